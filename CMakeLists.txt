@@ -1,0 +1,67 @@
+cmake_minimum_required(VERSION 3.20)
+project(pdfatigue VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(PDF_NATIVE "Compile with -march=native (not portable)" OFF)
+option(PDF_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(OpenMP REQUIRED)
+find_package(nanoflann REQUIRED)
+find_package(VTK REQUIRED COMPONENTS IOXML CommonCore CommonDataModel)
+find_package(tomlplusplus REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(fmt REQUIRED)
+find_package(doctest REQUIRED)
+
+add_compile_options(-Wall -Wextra)
+if(PDF_NATIVE)
+  add_compile_options(-march=native)
+endif()
+if(PDF_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+configure_file(include/pdfatigue/version.hpp.in ${CMAKE_BINARY_DIR}/generated/pdfatigue/version.hpp)
+
+add_library(pdfcore
+  src/config.cpp
+  src/discretization.cpp
+  src/bonds.cpp
+  src/model.cpp
+  src/kernel.cpp
+  src/solver.cpp
+  src/vtu_writer.cpp
+  src/summary.cpp
+  src/run.cpp)
+target_include_directories(pdfcore PUBLIC include ${CMAKE_BINARY_DIR}/generated)
+target_link_libraries(pdfcore
+  PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json fmt::fmt
+  PRIVATE nanoflann::nanoflann tomlplusplus::tomlplusplus
+          VTK::IOXML VTK::CommonCore VTK::CommonDataModel)
+vtk_module_autoinit(TARGETS pdfcore MODULES VTK::IOXML VTK::CommonCore VTK::CommonDataModel)
+
+add_executable(pdfatigue src/main.cpp)
+target_link_libraries(pdfatigue PRIVATE pdfcore CLI11::CLI11)
+
+enable_testing()
+add_executable(pdftests
+  tests/main.cpp
+  tests/test_material.cpp
+  tests/test_bonds.cpp
+  tests/test_kernel.cpp
+  tests/test_config.cpp
+  tests/test_sheet.cpp)
+target_link_libraries(pdftests PRIVATE pdfcore doctest::doctest VTK::IOXML VTK::CommonCore VTK::CommonDataModel)
+vtk_module_autoinit(TARGETS pdftests MODULES VTK::IOXML VTK::CommonCore VTK::CommonDataModel)
+target_compile_definitions(pdftests PRIVATE PDF_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+add_test(NAME pdftests COMMAND pdftests)
+add_test(NAME cli_smoke COMMAND ${CMAKE_SOURCE_DIR}/tests/cli_smoke.sh $<TARGET_FILE:pdfatigue> ${CMAKE_SOURCE_DIR})

@@ -1,0 +1,27 @@
+# Thin wrapper: install missing Debian packages, configure, build, then run or test.
+PKGS := cmake g++ make libeigen3-dev libvtk9-dev libnanoflann-dev doctest-dev \
+        libtomlplusplus-dev libcli11-dev nlohmann-json3-dev libfmt-dev
+BUILD ?= build
+JOBS ?= $(shell nproc)
+MAIN_SCENE ?= input/pure_shear_notched.toml
+
+.PHONY: deps build run test clean
+deps:
+	@missing=$$(for p in $(PKGS); do dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q 'install ok installed' || echo $$p; done); \
+	if [ -n "$$missing" ]; then \
+	  echo "installing: $$missing"; \
+	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $$missing; \
+	fi
+
+build: deps
+	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release >/dev/null
+	cmake --build $(BUILD) -j $(JOBS)
+
+run: build
+	$(BUILD)/pdfatigue run $(MAIN_SCENE) --out out/main
+
+test: build
+	ctest --test-dir $(BUILD) --output-on-failure
+
+clean:
+	rm -rf $(BUILD) out

@@ -1,0 +1,107 @@
+// Scene configuration: the plain, validated struct every other module reads, and the one
+// schema (section, key, type, default, range, unit, meaning) that drives parsing, `--set`
+// overrides, range checks, the resolved scene in summary.json and input/README.md.
+//
+// SI units throughout (m, Pa, J/m^3). Loading is single threaded; the result is immutable.
+#pragma once
+
+#include <string>
+#include <utility>
+#include <variant>
+#include <vector>
+
+#include <nlohmann/json_fwd.hpp>
+
+#include "pdfatigue/weight.hpp"
+
+namespace pdf {
+
+enum class SolverMethod { adr, damped_explicit };
+
+struct GeometryConfig {
+  double length = 0.050;        // sheet length along x [m]
+  double height = 0.010;        // sheet height along y (between the grips) [m]
+  int nx = 150;                 // points along x
+  int ny = 30;                  // points along y
+  double notch_length = 0.020;  // pre-notch from the left edge at mid-height [m]; 0 = none
+};
+
+struct MaterialConfig {
+  double shear_modulus = 3060.0;   // mu [Pa]
+  double bulk_modulus = 153000.0;  // K [Pa] (50 mu)
+  double density = 1000.0;         // physical mass density [kg/m^3]
+};
+
+struct PeridynamicsConfig {
+  double horizon_factor = 3.015;  // delta / dx
+  std::string weight = "inverse_distance";
+  double min_family_fraction = 0.5;  // bond carries no force below this intact BAF fraction
+  double min_shape_rcond = 1e-3;     // ... or when lambda_min/lambda_max of K_xi is below this
+  WeightKind weight_kind = WeightKind::inverse_distance;  // derived from `weight`
+};
+
+struct LoadingConfig {
+  double lambda_bulk = 1.65;  // grip stretch
+  int ramp_iterations = 0;    // first solve: 0 = start from the affine field at lambda_bulk;
+                              // n > 0 = start from the reference state, ramp grips over n steps
+};
+
+struct SolverConfig {
+  std::string method = "adr";
+  double tolerance = 1e-4;       // |net force on free points| <= tol * |grip reaction|
+  int max_iterations = 200000;   // per solve
+  double damping_factor = 0.18;  // damped_explicit: c = damping_factor * mu / dx^2 (dt = 1 s)
+  double density_safety = 1.0;   // multiplies the Gershgorin fictitious density
+  double divergence_factor = 1e4;  // residual above this x its best value -> diverged
+  SolverMethod method_kind = SolverMethod::adr;  // derived from `method`
+};
+
+struct OutputConfig {
+  bool vtu = true;     // write VTU/PVD
+  int every = 1;       // a VTU every k fatigue steps (k = 1: every step)
+  bool stress = true;  // first_pk_stress and strain_energy_density arrays
+};
+
+struct Config {
+  GeometryConfig geometry;
+  MaterialConfig material;
+  PeridynamicsConfig peridynamics;
+  LoadingConfig loading;
+  SolverConfig solver;
+  OutputConfig output;
+  std::string source = "<defaults>";  // file the scene came from
+
+  double dx() const { return geometry.length / geometry.nx; }
+  double delta() const { return peridynamics.horizon_factor * dx(); }
+};
+
+// One schema entry. `target` points into a Config instance.
+struct KeySpec {
+  std::string section, name;
+  std::variant<double*, int*, bool*, std::string*> target;
+  double lo = 0, hi = 0;           // accepted closed range for numbers
+  bool lo_open = false;            // lo excluded (e.g. > 0)
+  std::vector<std::string> choices;  // accepted values for strings
+  std::string unit, doc;
+  std::string full() const { return section + "." + name; }
+};
+
+std::vector<KeySpec> schema(Config& c);
+
+// Reads a TOML scene, applies `overrides` ("section.key=value", value in TOML syntax; a bare
+// word is taken as a string), validates every key, and derives enums. Throws InputError with
+// one message naming the file (or --set), the key, the value and the accepted range.
+Config load_scene(const std::string& path, const std::vector<std::string>& overrides = {});
+Config load_scene_from_string(const std::string& text, const std::string& source_name,
+                              const std::vector<std::string>& overrides = {});
+
+// Every key with its resolved value, grouped by section, same names as the file.
+nlohmann::json scene_json(const Config& c);
+
+// Markdown table of all keys (for input/README.md).
+std::string schema_markdown();
+
+// Rough peak memory of a run on this scene [bytes], used to refuse grids that cannot fit.
+double estimate_memory_bytes(const Config& c);
+
+}  // namespace pdf

@@ -1,0 +1,21 @@
+// Exceptions thrown by the library. Only main() turns them into exit codes.
+#pragma once
+
+#include <stdexcept>
+#include <string>
+
+namespace pdf {
+
+// A scene, an override or a command-line value that cannot be accepted. The message names the
+// file (or --set), the key, the value and the accepted range.
+struct InputError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+// A quasi-static solve that did not converge: NaN/Inf, residual blow-up, a material point
+// without a plane-stress state, or the iteration cap. The state it leaves is not a result.
+struct SolverError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+}  // namespace pdf

@@ -1,0 +1,79 @@
+// The discrete model: point state (struct of arrays), bond topology and bond state.
+//
+// Who touches what:
+//   - build_model() creates everything once (grid, families, bond-associated families, notch);
+//   - break_bond() is the only way a bond dies (both directions at once, never revived) and
+//     marks both end points so refresh_shapes() recomputes K_xi only where a family changed;
+//   - the kernel (kernel.hpp) reads the bond state and writes per-bond force densities t and
+//     per-point forces f; the solvers (solver.hpp) move u and v of free points only.
+//
+// Bond b = (i -> j) carries force ("active") when it is intact, the intact share (by volume)
+// of its bond-associated family is >= min_family_fraction, and the shape tensor K_xi over the
+// intact members is well conditioned (lambda_min / lambda_max >= min_shape_rcond). An inactive
+// intact bond carries no force but still counts as material in other bonds' F (its end points
+// are still connected) and in the damage (Eq. 17 counts only broken bonds).
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "pdfatigue/bonds.hpp"
+#include "pdfatigue/config.hpp"
+#include "pdfatigue/discretization.hpp"
+#include "pdfatigue/material.hpp"
+
+namespace pdf {
+
+struct BondState {
+  std::vector<std::uint8_t> intact;  // gamma of Eq. 16 (1 until broken)
+  std::vector<std::uint8_t> active;  // carries force (see above)
+  std::vector<Vec2> g;               // w V_j xi if intact, else 0: the bond as a family member
+  std::vector<Mat2> kinv;            // K_xi^-1 over intact members (Eq. 8)
+  std::vector<Vec2> a;               // 1/2 (phi_xi/phi) w K_xi^-1 xi (Eq. 9), 0 if inactive
+  std::vector<double> stiff;         // |a| * sum_m |K^-1 g_m|: kernel stiffness per unit modulus
+  std::vector<double> s33;           // C33^(1/3) of the last force evaluation (Newton warm start)
+  std::vector<Vec2> t;               // force density of the bond [N/m^6 * m^3 = N/m^3 per m^3]
+};
+
+struct Model {
+  Config cfg;
+  Cloud cloud;
+  Bonds bonds;
+  BondState bs;
+  NeoHookean mat;
+  std::vector<double> weight;  // w(|xi|) per bond
+
+  // Point state.
+  std::vector<Vec2> u, v, f;  // displacement [m], velocity, force density [N/m^3]
+  std::vector<std::uint8_t> dirty;  // family changed since the last refresh_shapes()
+
+  std::size_t points() const { return cloud.size(); }
+  bool is_free(std::size_t i) const { return cloud.kind[i] == PointKind::free; }
+};
+
+// Builds grid, families, bond-associated families and the pre-notch, and sets the affine
+// initial guess at cfg.loading.lambda_bulk (grips held there).
+Model build_model(const Config& cfg);
+
+// Recomputes K_xi, activity and the force factors a for every bond of every dirty point
+// (all points at the first call). Returns the number of bonds recomputed.
+std::size_t refresh_shapes(Model& m);
+
+// Breaks bond b and its reverse. Returns false if it was already broken.
+bool break_bond(Model& m, std::uint32_t b);
+
+// Sets grips (and, if `affine_all`, every point) to the pure-shear field at lambda.
+void apply_grips(Model& m, double lambda, bool affine_all);
+
+// Damage per Eq. 17 at every point.
+std::vector<double> damage(const Model& m);
+
+// Current stretch |y_j - y_i| / |xi| of bond b.
+double bond_stretch(const Model& m, std::uint32_t b);
+
+// Number of intact bond pairs and of active bonds.
+std::size_t count_intact(const Model& m);
+
+}  // namespace pdf

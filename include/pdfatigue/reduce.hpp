@@ -1,0 +1,39 @@
+// Deterministic parallel sums: fixed blocks of points, summed in a fixed order, so a sum does
+// not depend on the number of threads (an OpenMP reduction's order does).
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <vector>
+
+namespace pdf {
+
+template <std::size_t K>
+class BlockSum {
+ public:
+  static constexpr std::size_t kBlock = 2048;
+  explicit BlockSum(std::size_t n) : n_(n), parts_((n + kBlock - 1) / kBlock) {}
+
+  // term(i, acc) adds point i's K contributions into acc. Returns the K totals.
+  template <class Term>
+  std::array<double, K> operator()(Term&& term) {
+    const std::size_t nblocks = parts_.size();
+#pragma omp parallel for schedule(static)
+    for (std::size_t b = 0; b < nblocks; ++b) {
+      std::array<double, K> acc{};
+      const std::size_t end = std::min(n_, (b + 1) * kBlock);
+      for (std::size_t i = b * kBlock; i < end; ++i) term(i, acc);
+      parts_[b] = acc;
+    }
+    std::array<double, K> tot{};
+    for (const auto& p : parts_)
+      for (std::size_t k = 0; k < K; ++k) tot[k] += p[k];
+    return tot;
+  }
+
+ private:
+  std::size_t n_;
+  std::vector<std::array<double, K>> parts_;
+};
+
+}  // namespace pdf

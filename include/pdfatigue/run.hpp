@@ -1,0 +1,34 @@
+// Commands of the pdfatigue executable as library functions (main.cpp only parses the command
+// line and maps exceptions to exit codes).
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "pdfatigue/config.hpp"
+#include "pdfatigue/model.hpp"
+#include "pdfatigue/solver.hpp"
+
+namespace pdf {
+
+struct RunOptions {
+  std::string scene;
+  std::filesystem::path out;
+  std::vector<std::string> overrides;
+  bool quiet = false;
+};
+
+// `pdfatigue run`: equilibrium of the scene at loading.lambda_bulk; writes DIR/sheet.pvd,
+// DIR/sheet_0000.vtu and DIR/summary.json. Returns the summary.
+nlohmann::json run_scene(const RunOptions& opt);
+
+// The physical results of an equilibrium state, as summary.json "results" entries.
+nlohmann::json equilibrium_results(const Model& m, const SolveResult& s);
+
+// Writes DIR/summary.json = {version, scene, results}.
+void write_summary(const std::filesystem::path& dir, const Config& cfg, const nlohmann::json& results);
+
+}  // namespace pdf

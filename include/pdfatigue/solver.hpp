@@ -1,0 +1,50 @@
+// Quasi-static equilibrium under held grips, by pseudo-dynamic relaxation with a unit time
+// step and a fictitious density.
+//
+// Both methods integrate  rho_i v' = f_i - c_i v,  u' = v  by the central difference
+//   v^{n+1/2} = ((2 - c) v^{n-1/2} + 2 f^n / rho) / (2 + c),   u^{n+1} = u^n + v^{n+1/2}
+// on free points only (grip points stay at their held displacement).
+//   - adr: adaptive dynamic relaxation (Kilic and Madenci 2010): c^n = 2 sqrt(u K u / u u)
+//     from the diagonal local stiffness -(f^n - f^{n-1}) / (rho v^{n-1/2}).
+//   - damped_explicit: the paper's Eq. 6 with a fixed damping c = damping_factor * mu / dx^2,
+//     i.e. c_i = that / rho_i in the update above.
+// Fictitious density (stability of the unit step, Gershgorin bound on the tangent of the
+// kernel): rho_i = safety * 1/4 * sum_j |K_ij| <= safety * 1/2 * sum_b V_j (C_b S_b + C_rev S_rev)
+// with S_b = |a_b| sum_m |K_b^-1 g_m| (model.hpp) and C_b a finite-difference bound on the
+// material tangent at the bond's F at the start of the solve.
+//
+// Convergence: |net force on free points| <= tolerance * |grip reaction|, both as 2-norms of
+// point forces f_i V_i. A solve whose state turns NaN/Inf, whose residual exceeds
+// divergence_factor times its best value, whose material has no state, or which reaches
+// max_iterations throws SolverError; the model is then left as it was at the failure (callers
+// restore their last equilibrium). Call from outside any parallel region.
+#pragma once
+
+#include <string>
+
+#include "pdfatigue/model.hpp"
+
+namespace pdf {
+
+struct SolveResult {
+  int iterations = 0;
+  double residual = 0.0;         // relative: |f_free| / |reaction|
+  double reaction_force = 0.0;   // y force the top grip exerts on the sheet [N per m thickness]
+  double wall_s = 0.0;
+  double kernel_s = 0.0;         // time spent in compute_forces
+  std::size_t bond_steps = 0;    // bonds x force evaluations
+};
+
+// `ramp_iterations` > 0: the grips move linearly from their current stretch to `lambda` over
+// that many iterations (convergence is tested only afterwards); 0: grips are set to `lambda`.
+SolveResult solve_equilibrium(Model& m, const SolverConfig& opt, double lambda, int ramp_iterations = 0);
+// Convenience: the first solve of a scene at cfg.loading (affine start or ramp from rest).
+SolveResult solve_initial(Model& m);
+
+// Relative residual and reaction of the current state (evaluates forces once).
+SolveResult evaluate_residual(Model& m);
+
+// Tangent-based fictitious density per point (exposed for tests and the stability study).
+std::vector<double> fictitious_density(Model& m, double safety);
+
+}  // namespace pdf

@@ -1,0 +1,313 @@
+// Scene parsing and validation (see config.hpp).
+#include "pdfatigue/config.hpp"
+
+#include <cmath>
+#include <limits>
+#include <map>
+#include <numbers>
+#include <set>
+#include <sstream>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+#include <unistd.h>
+
+#define TOML_EXCEPTIONS 1
+#include <toml++/toml.h>
+
+#include "pdfatigue/errors.hpp"
+
+namespace pdf {
+
+namespace {
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+KeySpec num(std::string s, std::string n, double* t, double lo, double hi, bool lo_open,
+            std::string unit, std::string doc) {
+  KeySpec k{std::move(s), std::move(n), t, lo, hi, lo_open, {}, std::move(unit), std::move(doc)};
+  return k;
+}
+KeySpec inum(std::string s, std::string n, int* t, double lo, double hi, std::string doc) {
+  return KeySpec{std::move(s), std::move(n), t, lo, hi, false, {}, "-", std::move(doc)};
+}
+KeySpec choice(std::string s, std::string n, std::string* t, std::vector<std::string> c,
+               std::string doc) {
+  return KeySpec{std::move(s), std::move(n), t, 0, 0, false, std::move(c), "-", std::move(doc)};
+}
+KeySpec flag(std::string s, std::string n, bool* t, std::string doc) {
+  return KeySpec{std::move(s), std::move(n), t, 0, 1, false, {}, "-", std::move(doc)};
+}
+
+std::string range_text(const KeySpec& k) {
+  if (!k.choices.empty()) {
+    std::string out = "one of";
+    for (const auto& c : k.choices) out += " \"" + c + "\"";
+    return out;
+  }
+  if (std::holds_alternative<bool*>(k.target)) return "true or false";
+  auto f = [](double v) { return std::isinf(v) ? std::string("inf") : fmt::format("{:g}", v); };
+  const bool is_int = std::holds_alternative<int*>(k.target);
+  return fmt::format("{}{}{}, {}]", is_int ? "an integer in " : "", k.lo_open ? "(" : "[",
+                     f(k.lo), f(k.hi));
+}
+
+std::string value_text(const toml::node& v) {
+  std::ostringstream os;
+  v.visit([&](auto&& x) {
+    if constexpr (toml::is_string<decltype(x)>) os << '"' << x.get() << '"';
+    else os << x;
+  });
+  return os.str();
+}
+
+// Where a key's value came from, for error messages.
+struct Origin {
+  std::string where;  // file path or "--set a.b=c"
+};
+
+void assign(const KeySpec& k, const toml::node& v, const std::string& where) {
+  auto fail = [&](const std::string& why) {
+    throw InputError(fmt::format("{}: key {} = {} {}; accepted: {}", where, k.full(),
+                                 value_text(v), why, range_text(k)));
+  };
+  if (auto* pd = std::get_if<double*>(&k.target)) {
+    if (!v.is_number()) fail("is not a number");
+    const double x = *v.value<double>();
+    if (!std::isfinite(x) || x < k.lo || x > k.hi || (k.lo_open && x == k.lo)) fail("is out of range");
+    **pd = x;
+  } else if (auto* pi = std::get_if<int*>(&k.target)) {
+    if (!v.is_integer()) fail("is not an integer");
+    const auto x = *v.value<int64_t>();
+    if (static_cast<double>(x) < k.lo || static_cast<double>(x) > k.hi) fail("is out of range");
+    **pi = static_cast<int>(x);
+  } else if (auto* pb = std::get_if<bool*>(&k.target)) {
+    if (!v.is_boolean()) fail("is not a boolean");
+    **pb = *v.value<bool>();
+  } else if (auto* ps = std::get_if<std::string*>(&k.target)) {
+    if (!v.is_string()) fail("is not a string");
+    const auto x = *v.value<std::string>();
+    bool ok = false;
+    for (const auto& c : k.choices) ok = ok || (c == x);
+    if (!ok) fail("is not accepted");
+    **ps = x;
+  }
+}
+
+// Splits "section.key=value" and parses value as TOML (a bare word becomes a string).
+std::pair<std::string, toml::table> parse_override(const std::string& ov) {
+  const auto eq = ov.find('=');
+  const auto dot = ov.find('.');
+  if (eq == std::string::npos || dot == std::string::npos || dot > eq)
+    throw InputError(fmt::format("--set {}: expected section.key=value", ov));
+  const std::string key = ov.substr(0, eq);
+  const std::string value = ov.substr(eq + 1);
+  toml::table frag;
+  try {
+    frag = toml::parse("v = " + value);
+  } catch (const toml::parse_error&) {
+    frag.insert_or_assign("v", value);
+  }
+  return {key, std::move(frag)};
+}
+
+void derive_and_check(Config& c, const std::string& where) {
+  auto& p = c.peridynamics;
+  p.weight_kind = p.weight == "constant"   ? WeightKind::constant
+                  : p.weight == "gaussian" ? WeightKind::gaussian
+                                           : WeightKind::inverse_distance;
+  c.solver.method_kind =
+      c.solver.method == "damped_explicit" ? SolverMethod::damped_explicit : SolverMethod::adr;
+  const auto& g = c.geometry;
+  const double dx = g.length / g.nx, dy = g.height / g.ny;
+  if (std::abs(dx - dy) > 1e-9 * dx)
+    throw InputError(fmt::format(
+        "{}: geometry.length/geometry.nx = {:g} m differs from geometry.height/geometry.ny = "
+        "{:g} m; the grid must be square (choose nx/ny = length/height = {:g})",
+        where, dx, dy, g.length / g.height));
+  if (g.notch_length >= g.length)
+    throw InputError(fmt::format(
+        "{}: key geometry.notch_length = {:g} reaches past the sheet; accepted: [0, {:g}) "
+        "(geometry.length)", where, g.notch_length, g.length));
+  const double need = estimate_memory_bytes(c);
+  const double have = static_cast<double>(sysconf(_SC_PHYS_PAGES)) * sysconf(_SC_PAGE_SIZE);
+  if (need > 0.8 * have)
+    throw InputError(fmt::format(
+        "{}: a {} x {} grid with horizon_factor {:g} needs about {:.1f} GiB, more than 80 % of "
+        "this machine's {:.1f} GiB; reduce geometry.nx/geometry.ny",
+        where, g.nx, g.ny, p.horizon_factor, need / (1 << 30), have / (1 << 30)));
+}
+
+Config load_table(toml::table root, const std::string& source,
+                  const std::vector<std::string>& overrides) {
+  Config c;
+  c.source = source;
+  auto specs = schema(c);
+  std::map<std::string, const KeySpec*> by_name;
+  std::set<std::string> sections;
+  for (const auto& k : specs) {
+    by_name[k.full()] = &k;
+    sections.insert(k.section);
+  }
+  auto known_in = [&](const std::string& sec) {
+    std::string out;
+    for (const auto& k : specs)
+      if (k.section == sec) out += (out.empty() ? "" : ", ") + k.name;
+    return out;
+  };
+  auto lookup = [&](const std::string& full, const std::string& where) -> const KeySpec& {
+    auto it = by_name.find(full);
+    if (it != by_name.end()) return *it->second;
+    const auto dot = full.find('.');
+    const std::string sec = full.substr(0, dot);
+    if (!sections.count(sec)) {
+      std::string all;
+      for (const auto& s : sections) all += (all.empty() ? "" : ", ") + s;
+      throw InputError(fmt::format("{}: unknown section [{}]; known sections: {}", where, sec, all));
+    }
+    throw InputError(fmt::format("{}: unknown key {}; known keys in [{}]: {}", where, full, sec,
+                                 known_in(sec)));
+  };
+
+  for (auto&& [sec, node] : root) {
+    const std::string s(sec.str());
+    if (!node.is_table()) {
+      if (!sections.count(s))
+        throw InputError(fmt::format("{}: unknown key {} at top level; keys belong in sections "
+                                     "such as [geometry]", source, s));
+      throw InputError(fmt::format("{}: {} must be a table [{}]", source, s, s));
+    }
+    for (auto&& [key, v] : *node.as_table()) {
+      const KeySpec& k = lookup(s + "." + std::string(key.str()), source);
+      assign(k, v, source);
+    }
+  }
+  for (const auto& ov : overrides) {
+    auto [full, frag] = parse_override(ov);
+    const KeySpec& k = lookup(full, "--set " + ov);
+    assign(k, *frag.get("v"), "--set " + ov);
+  }
+  derive_and_check(c, source);
+  return c;
+}
+}  // namespace
+
+std::vector<KeySpec> schema(Config& c) {
+  auto& g = c.geometry;
+  auto& m = c.material;
+  auto& p = c.peridynamics;
+  auto& s = c.solver;
+  auto& o = c.output;
+  return {
+      num("geometry", "length", &g.length, 0, 10, true, "m", "sheet length (x)"),
+      num("geometry", "height", &g.height, 0, 10, true, "m",
+          "sheet height H between the grips (y)"),
+      inum("geometry", "nx", &g.nx, 4, 100000, "points along x; length/nx = height/ny = dx"),
+      inum("geometry", "ny", &g.ny, 4, 100000, "points along y"),
+      num("geometry", "notch_length", &g.notch_length, 0, 10, false, "m",
+          "pre-notch at mid-height from the left edge; 0 = intact sheet"),
+      num("material", "shear_modulus", &m.shear_modulus, 0, 1e12, true, "Pa", "mu"),
+      num("material", "bulk_modulus", &m.bulk_modulus, 0, 1e15, true, "Pa",
+          "K (slight compressibility, Eq. 11); default 50 mu"),
+      num("material", "density", &m.density, 0, 1e5, true, "kg/m^3",
+          "physical mass density; recorded only: the quasi-static solvers use a fictitious "
+          "density, and equilibrium does not depend on either"),
+      num("peridynamics", "horizon_factor", &p.horizon_factor, 1.0, 8.0, true, "-",
+          "delta/dx"),
+      choice("peridynamics", "weight", &p.weight, {"inverse_distance", "constant", "gaussian"},
+             "influence function w: delta/|xi|, 1, or exp(-|xi|^2/delta^2)"),
+      num("peridynamics", "min_family_fraction", &p.min_family_fraction, 0, 1, false, "-",
+          "a bond carries no force once the intact share of its bond-associated family (by "
+          "volume) falls below this"),
+      num("peridynamics", "min_shape_rcond", &p.min_shape_rcond, 0, 1, false, "-",
+          "a bond carries no force when lambda_min/lambda_max of its shape tensor K_xi falls "
+          "below this"),
+      num("loading", "lambda_bulk", &c.loading.lambda_bulk, 1.0, 10.0, false, "-",
+          "grip stretch; the far field reaches F = diag(~1, lambda_bulk)"),
+      inum("loading", "ramp_iterations", &c.loading.ramp_iterations, 0, 10000000,
+           "first solve: 0 starts from the affine pure-shear field at lambda_bulk; n > 0 starts "
+           "from the reference state and raises the grips linearly over n iterations"),
+      choice("solver", "method", &s.method, {"adr", "damped_explicit"},
+             "quasi-static solver: adaptive dynamic relaxation or the paper's damped explicit "
+             "dynamics (Eq. 6)"),
+      num("solver", "tolerance", &s.tolerance, 0, 1, true, "-",
+          "stop when |net force on free points| <= tolerance * |grip reaction|"),
+      inum("solver", "max_iterations", &s.max_iterations, 1, 100000000,
+           "iteration cap per solve (reaching it is an error)"),
+      num("solver", "damping_factor", &s.damping_factor, 0, 100, true, "-",
+          "damped_explicit: c = damping_factor * mu / dx^2 with the unit time step"),
+      num("solver", "density_safety", &s.density_safety, 1, 1000, false, "-",
+          "multiplies the fictitious density bound (larger = more stable, slower)"),
+      num("solver", "divergence_factor", &s.divergence_factor, 10, 1e12, false, "-",
+          "a residual this many times above its best value is a divergence"),
+      flag("output", "vtu", &o.vtu, "write VTU snapshots and a .pvd collection"),
+      inum("output", "every", &o.every, 1, 1000000, "a VTU every k fatigue steps"),
+      flag("output", "stress", &o.stress,
+           "include first_pk_stress and strain_energy_density point arrays"),
+  };
+}
+
+Config load_scene(const std::string& path, const std::vector<std::string>& overrides) {
+  toml::table root;
+  try {
+    root = toml::parse_file(path);
+  } catch (const toml::parse_error& e) {
+    const auto& b = e.source().begin;
+    if (b.line == 0)
+      throw InputError(fmt::format("{}: cannot read scene: {}", path, e.description()));
+    throw InputError(fmt::format("{}:{}:{}: malformed TOML: {}", path, b.line, b.column,
+                                 e.description()));
+  }
+  return load_table(std::move(root), path, overrides);
+}
+
+Config load_scene_from_string(const std::string& text, const std::string& source_name,
+                              const std::vector<std::string>& overrides) {
+  toml::table root;
+  try {
+    root = toml::parse(text, source_name);
+  } catch (const toml::parse_error& e) {
+    const auto& b = e.source().begin;
+    throw InputError(fmt::format("{}:{}:{}: malformed TOML: {}", source_name, b.line, b.column,
+                                 e.description()));
+  }
+  return load_table(std::move(root), source_name, overrides);
+}
+
+nlohmann::json scene_json(const Config& c0) {
+  Config c = c0;
+  nlohmann::json j = nlohmann::json::object();
+  for (const auto& k : schema(c)) {
+    std::visit([&](auto* p) { j[k.section][k.name] = *p; }, k.target);
+  }
+  return j;
+}
+
+std::string schema_markdown() {
+  Config c;
+  std::string out = "| key | unit | default | accepted | meaning |\n|---|---|---|---|---|\n";
+  for (const auto& k : schema(c)) {
+    std::string def;
+    std::visit(
+        [&](auto* p) {
+          using T = std::decay_t<decltype(*p)>;
+          if constexpr (std::is_same_v<T, std::string>) def = "\"" + *p + "\"";
+          else if constexpr (std::is_same_v<T, bool>) def = *p ? "true" : "false";
+          else def = fmt::format("{:g}", static_cast<double>(*p));
+        },
+        k.target);
+    out += fmt::format("| `{}` | {} | {} | {} | {} |\n", k.full(), k.unit, def, range_text(k),
+                       k.doc);
+  }
+  return out;
+}
+
+double estimate_memory_bytes(const Config& c) {
+  const double hf = c.peridynamics.horizon_factor;
+  const double grip_rows = 2.0 * std::floor(hf + 1e-9);
+  const double points = double(c.geometry.nx) * (c.geometry.ny + grip_rows);
+  const double bonds = points * std::numbers::pi * hf * hf;
+  const double members = bonds * 0.6 * std::numbers::pi * hf * hf;
+  return points * 200.0 + bonds * 120.0 + members * 2.0;
+}
+
+}  // namespace pdf

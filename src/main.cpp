@@ -1,0 +1,49 @@
+// pdfatigue command line: parses arguments, calls the library, maps errors to exit codes
+// (1 internal, 2 bad input, 3 solver failure).
+#include <cstdio>
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include "pdfatigue/config.hpp"
+#include "pdfatigue/errors.hpp"
+#include "pdfatigue/run.hpp"
+#include "pdfatigue/version.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"pdfatigue: bond-associated peridynamics of fatigue crack growth in hydrogel sheets"};
+  app.set_version_flag("--version", std::string("pdfatigue ") + pdf::kVersion);
+  app.require_subcommand(1);
+
+  pdf::RunOptions run;
+  auto* cmd_run = app.add_subcommand("run", "solve a scene (equilibrium at loading.lambda_bulk)");
+  cmd_run->add_option("scene", run.scene, "scene file (TOML)")->required();
+  cmd_run->add_option("--out", run.out, "output directory (default out/<scene name>)");
+  cmd_run->add_option("--set", run.overrides, "override a key: section.key=value")->take_all();
+  cmd_run->add_flag("--quiet", run.quiet, "no summary line on stdout");
+
+  auto* cmd_keys = app.add_subcommand("keys", "print every scene key as a Markdown table");
+
+  CLI11_PARSE(app, argc, argv);
+  try {
+    if (*cmd_keys) {
+      std::cout << pdf::schema_markdown();
+      return 0;
+    }
+    if (*cmd_run) {
+      if (run.out.empty()) run.out = std::filesystem::path("out") / std::filesystem::path(run.scene).stem();
+      pdf::run_scene(run);
+    }
+  } catch (const pdf::InputError& e) {
+    fmt::print(stderr, "error: {}\n", e.what());
+    return 2;
+  } catch (const pdf::SolverError& e) {
+    fmt::print(stderr, "error: {}\n", e.what());
+    return 3;
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "error: {}\n", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,145 @@
+#include "pdfatigue/model.hpp"
+
+#include <cmath>
+
+#include "pdfatigue/weight.hpp"
+
+namespace pdf {
+
+Model build_model(const Config& cfg) {
+  Model m;
+  m.cfg = cfg;
+  m.cloud = build_sheet(cfg);
+  m.bonds = build_bonds(m.cloud.X, m.cloud.volume, cfg.delta());
+  m.mat = NeoHookean{cfg.material.shear_modulus, cfg.material.bulk_modulus};
+  const std::size_t n = m.points(), nb = m.bonds.size();
+  const auto& B = m.bonds;
+  m.weight.resize(nb);
+  m.bs.intact.assign(nb, 1);
+  m.bs.active.assign(nb, 0);
+  m.bs.g.resize(nb);
+  m.bs.kinv.assign(nb, Mat2::Zero());
+  m.bs.a.assign(nb, Vec2::Zero());
+  m.bs.stiff.assign(nb, 0.0);
+  m.bs.s33.assign(nb, 1.0);
+  m.bs.t.assign(nb, Vec2::Zero());
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::uint32_t e = B.offset[i]; e < B.offset[i + 1]; ++e) {
+      m.weight[e] = influence(cfg.peridynamics.weight_kind, B.xi[e].norm(), B.delta);
+      m.bs.g[e] = m.weight[e] * m.cloud.volume[B.nbr[e]] * B.xi[e];
+    }
+  m.u.assign(n, Vec2::Zero());
+  m.v.assign(n, Vec2::Zero());
+  m.f.assign(n, Vec2::Zero());
+  m.dirty.assign(n, 1);
+
+  // Pre-notch along y = height/2 from x = 0 (a hair outside the sheet) to notch_length.
+  if (cfg.geometry.notch_length > 0.0) {
+    const Vec2 q0(-B.delta, 0.5 * cfg.geometry.height), q1(cfg.geometry.notch_length, 0.5 * cfg.geometry.height);
+    for (std::size_t i = 0; i < n; ++i)
+      for (std::uint32_t e = B.offset[i]; e < B.offset[i + 1]; ++e)
+        if (B.nbr[e] > i && segments_cross(m.cloud.X[i], m.cloud.X[B.nbr[e]], q0, q1)) break_bond(m, e);
+  }
+  apply_grips(m, cfg.loading.lambda_bulk, true);
+  refresh_shapes(m);
+  return m;
+}
+
+std::size_t refresh_shapes(Model& m) {
+  const auto& B = m.bonds;
+  const auto& P = m.cfg.peridynamics;
+  const std::size_t n = m.points();
+  std::size_t count = 0;
+#pragma omp parallel for schedule(dynamic, 64) reduction(+ : count)
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!m.dirty[i]) continue;
+    const std::uint32_t base = B.offset[i];
+    for (std::uint32_t e = base; e < B.offset[i + 1]; ++e) {
+      ++count;
+      Mat2 K = Mat2::Zero();
+      double vol_all = 0.0, vol_intact = 0.0;
+      for (std::uint32_t q = B.baf_offset[e]; q < B.baf_offset[e + 1]; ++q) {
+        const std::uint32_t mb = base + B.baf_local[q];
+        const double V = m.cloud.volume[B.nbr[mb]];
+        vol_all += V;
+        if (m.bs.intact[mb]) vol_intact += V;
+        K += m.bs.g[mb] * B.xi[mb].transpose();  // Eq. 8: sum w V xi (x) xi over intact members
+      }
+      const double tr = K.trace(), det = K.determinant();
+      const double disc = std::sqrt(std::max(0.0, 0.25 * tr * tr - det));
+      const double lmax = 0.5 * tr + disc, lmin = 0.5 * tr - disc;
+      const bool ok = m.bs.intact[e] && vol_intact >= P.min_family_fraction * vol_all &&
+                      lmax > 0.0 && lmin > P.min_shape_rcond * lmax;
+      m.bs.active[e] = ok;
+      if (!ok) {
+        m.bs.kinv[e].setZero();
+        m.bs.a[e].setZero();
+        m.bs.stiff[e] = 0.0;
+        m.bs.t[e].setZero();
+        continue;
+      }
+      const Mat2 Ki = K.inverse();
+      m.bs.kinv[e] = Ki;
+      m.bs.a[e] = 0.5 * B.phi_ratio[e] * m.weight[e] * (Ki * B.xi[e]);  // Eq. 9 factors
+      double sum = 0.0;
+      for (std::uint32_t q = B.baf_offset[e]; q < B.baf_offset[e + 1]; ++q)
+        sum += (Ki * m.bs.g[base + B.baf_local[q]]).norm();
+      m.bs.stiff[e] = m.bs.a[e].norm() * sum;
+    }
+    m.dirty[i] = 0;
+  }
+  return count;
+}
+
+bool break_bond(Model& m, std::uint32_t b) {
+  if (!m.bs.intact[b]) return false;
+  const std::uint32_t r = m.bonds.rev[b];
+  for (std::uint32_t e : {b, r}) {
+    m.bs.intact[e] = 0;
+    m.bs.active[e] = 0;
+    m.bs.g[e].setZero();
+    m.bs.a[e].setZero();
+    m.bs.t[e].setZero();
+  }
+  m.dirty[m.bonds.nbr[b]] = 1;
+  m.dirty[m.bonds.nbr[r]] = 1;
+  return true;
+}
+
+void apply_grips(Model& m, double lambda, bool affine_all) {
+  const double H = m.cfg.geometry.height;
+  for (std::size_t i = 0; i < m.points(); ++i)
+    if (affine_all || !m.is_free(i)) {
+      m.u[i] = grip_displacement(m.cloud.X[i], lambda, H);
+      m.v[i].setZero();
+    }
+}
+
+std::vector<double> damage(const Model& m) {
+  const auto& B = m.bonds;
+  std::vector<double> d(m.points(), 0.0);
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < m.points(); ++i) {
+    double all = 0.0, intact = 0.0;
+    for (std::uint32_t e = B.offset[i]; e < B.offset[i + 1]; ++e) {
+      const double V = m.cloud.volume[B.nbr[e]];
+      all += V;
+      if (m.bs.intact[e]) intact += V;
+    }
+    d[i] = all > 0.0 ? 1.0 - intact / all : 0.0;  // Eq. 17
+  }
+  return d;
+}
+
+double bond_stretch(const Model& m, std::uint32_t b) {
+  const std::uint32_t j = m.bonds.nbr[b], i = m.bonds.nbr[m.bonds.rev[b]];
+  return (m.bonds.xi[b] + m.u[j] - m.u[i]).norm() / m.bonds.xi[b].norm();
+}
+
+std::size_t count_intact(const Model& m) {
+  std::size_t c = 0;
+  for (auto x : m.bs.intact) c += x;
+  return c / 2;
+}
+
+}  // namespace pdf

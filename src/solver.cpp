@@ -1,0 +1,216 @@
+#include "pdfatigue/solver.hpp"
+
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+
+#include <fmt/format.h>
+
+#include "pdfatigue/errors.hpp"
+#include "pdfatigue/kernel.hpp"
+#include "pdfatigue/reduce.hpp"
+
+namespace pdf {
+
+namespace {
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+// |dP/dF| bound at F by central differences over the four entries (Frobenius norm of the
+// largest column of the 4x4 tangent). Falls back to 4 mu where F has no state.
+double tangent_bound(const NeoHookean& mat, const Mat2& F) {
+  const double h = 1e-6;
+  double best = 0.0;
+  for (int k = 0; k < 4; ++k) {
+    Mat2 Fp = F, Fm = F, Pp, Pm;
+    Fp(k / 2, k % 2) += h;
+    Fm(k / 2, k % 2) -= h;
+    if (!pk1_stress(mat, Fp, Pp) || !pk1_stress(mat, Fm, Pm)) return 4.0 * mat.mu;
+    best = std::max(best, (Pp - Pm).norm() / (2 * h));
+  }
+  return std::max(best, mat.mu);
+}
+
+struct Totals {
+  double residual2 = 0, reaction_y = 0, reaction2 = 0;
+};
+
+Totals totals(Model& m, BlockSum<4>& sum) {
+  const auto t = sum([&](std::size_t i, std::array<double, 4>& acc) {
+    const Vec2 F = m.f[i] * m.cloud.volume[i];
+    if (m.cloud.kind[i] == PointKind::free) acc[0] += F.squaredNorm();
+    else if (m.cloud.kind[i] == PointKind::grip_top) {
+      acc[1] += F.x();
+      acc[2] += F.y();
+    } else if (!std::isfinite(F.x() + F.y())) acc[0] += F.squaredNorm();
+    if (!std::isfinite(m.u[i].x() + m.u[i].y())) acc[3] += 1.0;
+  });
+  Totals o;
+  o.residual2 = t[0] + (t[3] > 0 ? NAN : 0.0);
+  o.reaction_y = -t[2];
+  o.reaction2 = t[1] * t[1] + t[2] * t[2];
+  return o;
+}
+}  // namespace
+
+std::vector<double> fictitious_density(Model& m, double safety) {
+  const Bonds& B = m.bonds;
+  const std::size_t nb = B.size(), n = m.points();
+  std::vector<double> cs(nb, 0.0);  // C_b * S_b
+#pragma omp parallel for schedule(dynamic, 1024)
+  for (std::size_t e = 0; e < nb; ++e) {
+    if (!m.bs.active[e]) continue;
+    const Mat2 F = bond_deformation_gradient(m, static_cast<std::uint32_t>(e));
+    cs[e] = tangent_bound(m.mat, F) * m.bs.stiff[e];
+  }
+  std::vector<double> rho(n, 0.0);
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    double s = 0.0;
+    for (std::uint32_t e = B.offset[i]; e < B.offset[i + 1]; ++e)
+      s += (cs[e] + cs[B.rev[e]]) * m.cloud.volume[B.nbr[e]];
+    // The smallest positive value keeps isolated points (all bonds inactive) finite.
+    rho[i] = safety * 0.5 * std::max(s, 1e-300);
+  }
+  return rho;
+}
+
+SolveResult evaluate_residual(Model& m) {
+  BlockSum<4> sum(m.points());
+  const ForceStatus fs = compute_forces(m);
+  const Totals t = totals(m, sum);
+  SolveResult r;
+  r.reaction_force = t.reaction_y;
+  r.residual = std::sqrt(t.residual2) / std::max(std::sqrt(t.reaction2), 1e-300);
+  if (!fs.ok) r.residual = NAN;
+  return r;
+}
+
+SolveResult solve_initial(Model& m) {
+  const int ramp = m.cfg.loading.ramp_iterations;
+  apply_grips(m, ramp > 0 ? 1.0 : m.cfg.loading.lambda_bulk, true);
+  return solve_equilibrium(m, m.cfg.solver, m.cfg.loading.lambda_bulk, ramp);
+}
+
+SolveResult solve_equilibrium(Model& m, const SolverConfig& opt, double lambda, int ramp) {
+  const auto t0 = Clock::now();
+  // Grip stretch at the start, read back from a top grip point.
+  double lambda0 = lambda;
+  for (std::size_t i = 0; i < m.points(); ++i)
+    if (m.cloud.kind[i] == PointKind::grip_top) {
+      lambda0 = 1.0 + m.u[i].y() / (m.cloud.X[i].y() - 0.5 * m.cfg.geometry.height);
+      break;
+    }
+  if (ramp <= 0) apply_grips(m, lambda, false);
+  refresh_shapes(m);
+  const std::size_t n = m.points();
+  const std::vector<double> rho = fictitious_density(m, opt.density_safety);
+  const bool adr = opt.method_kind == SolverMethod::adr;
+  const double c_fixed = opt.damping_factor * m.mat.mu / (m.cloud.dx * m.cloud.dx);
+  std::vector<Vec2> f_prev(n, Vec2::Zero());
+  const std::vector<Vec2> u_start = m.u;  // ADR's Rayleigh quotient uses the change in this solve
+  BlockSum<4> sum(n);
+  BlockSum<2> rq(n);
+  std::size_t active = 0;
+  for (auto a : m.bs.active) active += a;
+
+  SolveResult r;
+  double kernel_s = 0.0;
+  auto forces = [&](int it) {
+    const auto tk = Clock::now();
+    const ForceStatus fs = compute_forces(m);
+    kernel_s += seconds_since(tk);
+    r.bond_steps += active;
+    if (!fs.ok) {
+      const std::uint32_t b = fs.bad_bond;
+      const std::uint32_t i = m.bonds.nbr[m.bonds.rev[b]];
+      const Mat2 F = bond_deformation_gradient(m, b);
+      throw SolverError(fmt::format(
+          "solver diverged at iteration {}: bond {} of point {} at ({:.4g}, {:.4g}) mm has "
+          "det F = {:.3g}, no plane-stress state (try a larger solver.density_safety)",
+          it, b, i, 1e3 * m.cloud.X[i].x(), 1e3 * m.cloud.X[i].y(), F.determinant()));
+    }
+  };
+
+  forces(0);
+  const char* trace_env = std::getenv("PDF_TRACE");
+  const int trace = trace_env ? std::max(1, std::atoi(trace_env)) : 0;
+  double best = HUGE_VAL;
+  double c_adr = 0.0;
+  for (int it = 1;; ++it) {
+    const Totals t = totals(m, sum);
+    const double reaction = std::sqrt(t.reaction2);
+    const double res = std::sqrt(t.residual2) / std::max(reaction, 1e-300);
+    r.iterations = it - 1;
+    r.residual = res;
+    r.reaction_force = t.reaction_y;
+    if (!std::isfinite(res))
+      throw SolverError(fmt::format("solver diverged at iteration {}: NaN or Inf in the state", it - 1));
+    if (trace && (it - 1) % trace == 0) {
+      std::size_t worst = 0;
+      double fw = -1.0;
+      for (std::size_t i = 0; i < n; ++i)
+        if (m.is_free(i) && m.f[i].squaredNorm() > fw) fw = m.f[worst = i].squaredNorm();
+      fmt::print(stderr, "  iteration {:7d}  residual {:.3e}  reaction {:.5g} N/m  c {:.3e}  worst point {} at ({:.3f}, {:.3f}) mm |f| {:.3e} rho {:.3e}\n",
+                 it - 1, res, t.reaction_y, c_adr, worst, 1e3 * m.cloud.X[worst].x(), 1e3 * m.cloud.X[worst].y(),
+                 m.f[worst].norm() * m.cloud.volume[worst] / std::max(reaction, 1e-300), rho[worst]);
+    }
+    const bool ramping = it <= ramp;
+    if (ramping) {
+      apply_grips(m, lambda0 + (lambda - lambda0) * it / ramp, false);
+    } else {
+      if (res <= opt.tolerance) break;
+      best = std::min(best, res);
+    }
+    if (res > opt.divergence_factor * best)
+      throw SolverError(fmt::format(
+          "solver diverged at iteration {}: residual {:.3g} is {:.3g} times its best value "
+          "{:.3g} (limit solver.divergence_factor = {:g}; try a larger solver.density_safety)",
+          it - 1, res, res / best, best, opt.divergence_factor));
+    if (it > opt.max_iterations + ramp)
+      throw SolverError(fmt::format(
+          "solver did not converge in solver.max_iterations = {} iterations: residual {:.3g} > "
+          "solver.tolerance {:g}", opt.max_iterations, res, opt.tolerance));
+
+    if (adr && it > 1) {
+      // Kilic & Madenci (2010): Rayleigh quotient of the diagonal local stiffness.
+      const auto q = rq([&](std::size_t i, std::array<double, 2>& acc) {
+        if (!m.is_free(i)) return;
+        for (int d = 0; d < 2; ++d) {
+          const double vi = m.v[i][d];
+          if (vi == 0.0) continue;
+          const double k = -(m.f[i][d] - f_prev[i][d]) / (rho[i] * vi);
+          const double du = m.u[i][d] - u_start[i][d];
+          acc[0] += du * k * du;
+          acc[1] += du * du;
+        }
+      });
+      c_adr = (q[0] > 0.0 && q[1] > 0.0) ? std::min(2.0 * std::sqrt(q[0] / q[1]), 1.99) : 0.0;
+    }
+    const bool first = it == 1;
+#pragma omp parallel for schedule(static)
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!m.is_free(i)) continue;
+      const Vec2 a = m.f[i] / rho[i];
+      if (first) {
+        m.v[i] = 0.5 * a;  // v^{1/2} from rest
+      } else {
+        const double c = adr ? c_adr : c_fixed / rho[i];
+        m.v[i] = ((2.0 - c) * m.v[i] + 2.0 * a) / (2.0 + c);
+      }
+      m.u[i] += m.v[i];
+      f_prev[i] = m.f[i];
+    }
+    forces(it);
+  }
+  // Leave the model at rest at equilibrium.
+  for (auto& x : m.v) x.setZero();
+  r.kernel_s = kernel_s;
+  r.wall_s = seconds_since(t0);
+  return r;
+}
+
+}  // namespace pdf

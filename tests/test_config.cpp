@@ -1,0 +1,85 @@
+// Scene parsing: defaults, overrides, and the messages bad input gets.
+#include <doctest/doctest.h>
+
+#include <fstream>
+#include <iterator>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "pdfatigue/config.hpp"
+#include "pdfatigue/errors.hpp"
+
+namespace {
+std::string error_of(const std::string& text, const std::vector<std::string>& ov = {}) {
+  try {
+    pdf::load_scene_from_string(text, "scene.toml", ov);
+  } catch (const pdf::InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+bool has(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
+}  // namespace
+
+TEST_CASE("defaults are the paper's sheet and overrides are typed") {
+  const auto c = pdf::load_scene_from_string("", "empty.toml");
+  CHECK(c.geometry.nx == 150);
+  CHECK(c.dx() == doctest::Approx(1e-3 / 3));
+  CHECK(c.delta() == doctest::Approx(3.015e-3 / 3));
+  const auto d = pdf::load_scene_from_string("[solver]\nmethod = \"adr\"\n", "s.toml",
+                                             {"solver.method=damped_explicit", "loading.lambda_bulk=1.5",
+                                              "geometry.nx=300", "geometry.ny=60"});
+  CHECK(d.solver.method_kind == pdf::SolverMethod::damped_explicit);
+  CHECK(d.loading.lambda_bulk == 1.5);
+  CHECK(d.geometry.nx == 300);
+}
+
+TEST_CASE("bad input gets one message naming file, key, value and accepted range") {
+  auto e = error_of("[solver]\ntolerence = 1e-4\n");
+  CHECK(has(e, "scene.toml"));
+  CHECK(has(e, "unknown key solver.tolerence"));
+  CHECK(has(e, "tolerance"));  // lists the known keys
+  e = error_of("[solver]\ntolerance = -1.0\n");
+  CHECK(has(e, "solver.tolerance"));
+  CHECK(has(e, "-1"));
+  CHECK(has(e, "(0, 1]"));
+  e = error_of("[geometry]\nnx = 2.5\n");
+  CHECK(has(e, "geometry.nx"));
+  CHECK(has(e, "not an integer"));
+  e = error_of("[peridynamics]\nweight = \"cubic\"\n");
+  CHECK(has(e, "\"inverse_distance\""));
+  e = error_of("[geometry]\nnx = \n");
+  CHECK(has(e, "scene.toml:2:"));
+  CHECK(has(e, "malformed TOML"));
+  e = error_of("[geometry]\nnotch_length = 0.06\n");
+  CHECK(has(e, "geometry.notch_length"));
+  e = error_of("[geometry]\nnx = 100\n");
+  CHECK(has(e, "square"));
+  e = error_of("", {"loading.lambda_bulk=0.5"});
+  CHECK(has(e, "--set loading.lambda_bulk=0.5"));
+  CHECK(has(e, "[1, 10]"));
+  e = error_of("", {"solver.nope=1"});
+  CHECK(has(e, "unknown key solver.nope"));
+  e = error_of("[wrong]\na = 1\n");
+  CHECK(has(e, "unknown section [wrong]"));
+  e = error_of("", {"geometry.nx=90000", "geometry.ny=18000"});
+  CHECK(has(e, "GiB"));
+  CHECK_THROWS_AS(pdf::load_scene("/nonexistent/scene.toml"), pdf::InputError);
+}
+
+TEST_CASE("the resolved scene lists every key") {
+  const auto c = pdf::load_scene_from_string("", "empty.toml");
+  pdf::Config tmp;
+  const auto keys = pdf::schema(tmp);
+  const auto j = pdf::scene_json(c);
+  for (const auto& k : keys) CHECK(j.at(k.section).contains(k.name));
+}
+
+TEST_CASE("input/README.md documents every key") {
+  std::ifstream in(std::string(PDF_SOURCE_DIR) + "/input/README.md");
+  REQUIRE(in.good());
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  pdf::Config tmp;
+  for (const auto& k : pdf::schema(tmp)) CHECK_MESSAGE(has(text, "`" + k.full() + "`"), k.full());
+}

@@ -1,0 +1,83 @@
+// Kernel: patch test (affine field reproduced exactly, no interior force) and the pre-notch.
+#include <doctest/doctest.h>
+
+#include <cmath>
+
+#include "pdfatigue/kernel.hpp"
+#include "pdfatigue/model.hpp"
+
+namespace {
+pdf::Config small_sheet(int nx, int ny, double notch) {
+  pdf::Config c;
+  c.geometry.nx = nx;
+  c.geometry.ny = ny;
+  c.geometry.length = nx * 1e-3 / 3;
+  c.geometry.height = ny * 1e-3 / 3;
+  c.geometry.notch_length = notch;
+  return c;
+}
+}  // namespace
+
+TEST_CASE("patch test: affine displacement gives the applied F in every bond, no interior force") {
+  for (const char* w : {"inverse_distance", "constant", "gaussian"}) {
+    pdf::Config c = small_sheet(40, 20, 0.0);
+    c.peridynamics.weight = w;
+    c.peridynamics.weight_kind = std::string(w) == "constant" ? pdf::WeightKind::constant
+                                 : std::string(w) == "gaussian" ? pdf::WeightKind::gaussian
+                                                                : pdf::WeightKind::inverse_distance;
+    pdf::Model m = pdf::build_model(c);
+    pdf::Mat2 F;
+    F << 1.3, 0.25, -0.1, 1.6;  // stretch plus shear
+    for (std::size_t i = 0; i < m.points(); ++i) m.u[i] = (F - pdf::Mat2::Identity()) * m.cloud.X[i];
+    REQUIRE(pdf::compute_forces(m).ok);
+    double worst = 0;
+    for (std::uint32_t e = 0; e < m.bonds.size(); ++e)
+      if (m.bs.active[e]) worst = std::max(worst, (pdf::bond_deformation_gradient(m, e) - F).norm());
+    CAPTURE(w);
+    CHECK(worst <= 1e-12);
+    // Points whose whole 2 delta neighbourhood lies inside the cloud: forces cancel.
+    double xmin = 1e9, xmax = -1e9, ymin = 1e9, ymax = -1e9;
+    for (const auto& X : m.cloud.X) {
+      xmin = std::min(xmin, X.x()); xmax = std::max(xmax, X.x());
+      ymin = std::min(ymin, X.y()); ymax = std::max(ymax, X.y());
+    }
+    const double r = 2 * m.bonds.delta + 1e-12;
+    std::size_t interior = 0;
+    for (std::size_t i = 0; i < m.points(); ++i) {
+      const auto& X = m.cloud.X[i];
+      if (X.x() - xmin < r || xmax - X.x() < r || X.y() - ymin < r || ymax - X.y() < r) continue;
+      double scale = 0;
+      for (std::uint32_t e = m.bonds.offset[i]; e < m.bonds.offset[i + 1]; ++e)
+        scale += m.bs.t[e].norm() * m.cloud.volume[m.bonds.nbr[e]];
+      REQUIRE(scale > 0);
+      CHECK(m.f[i].norm() <= 1e-10 * scale);
+      ++interior;
+    }
+    CHECK(interior > 100);
+  }
+}
+
+TEST_CASE("pre-notch breaks exactly the bonds crossing the notch line") {
+  pdf::Config c = small_sheet(30, 12, 0.004);  // notch 12 dx long at y = 2 mm
+  pdf::Model m = pdf::build_model(c);
+  const double yc = 0.5 * c.geometry.height;
+  std::size_t broken = 0;
+  for (std::size_t i = 0; i < m.points(); ++i)
+    for (std::uint32_t e = m.bonds.offset[i]; e < m.bonds.offset[i + 1]; ++e) {
+      const auto& a = m.cloud.X[i];
+      const auto& b = m.cloud.X[m.bonds.nbr[e]];
+      bool crosses = false;
+      if ((a.y() - yc) * (b.y() - yc) < 0) {
+        const double t = (yc - a.y()) / (b.y() - a.y());
+        crosses = a.x() + t * (b.x() - a.x()) < c.geometry.notch_length * (1 - 1e-6);
+      }
+      CHECK(static_cast<bool>(m.bs.intact[e]) == !crosses);
+      broken += !m.bs.intact[e];
+    }
+  CHECK(broken > 0);
+  // Damage (Eq. 17) is positive only next to the notch.
+  const auto D = pdf::damage(m);
+  for (std::size_t i = 0; i < m.points(); ++i)
+    if (std::abs(m.cloud.X[i].y() - yc) > m.bonds.delta || m.cloud.X[i].x() > c.geometry.notch_length + m.bonds.delta)
+      CHECK(D[i] == 0.0);
+}

@@ -1,0 +1,115 @@
+// The intact pure-shear sheet against the material law; thread independence; both solvers;
+// VTU output read back by VTK.
+#include <doctest/doctest.h>
+
+#include <filesystem>
+
+#include <omp.h>
+#include <vtkDataArray.h>
+#include <vtkNew.h>
+#include <vtkPointData.h>
+#include <vtkUnstructuredGrid.h>
+#include <vtkXMLUnstructuredGridReader.h>
+
+#include "pdfatigue/kernel.hpp"
+#include "pdfatigue/model.hpp"
+#include "pdfatigue/run.hpp"
+#include "pdfatigue/solver.hpp"
+
+namespace fs = std::filesystem;
+
+TEST_CASE("intact sheet: centre F = diag(1, lambda) within 1 %, P_yy = material law within 2 %") {
+  for (double lam : {1.2, 1.4, 1.65}) {
+    pdf::Config c;
+    c.geometry.notch_length = 0.0;
+    c.loading.lambda_bulk = lam;
+    pdf::Model m = pdf::build_model(c);
+    const pdf::SolveResult s = pdf::solve_initial(m);
+    CHECK(s.residual <= c.solver.tolerance);
+    const pdf::Mat2 F = pdf::mean_deformation(m, 0.3, 0.7, 0.3, 0.7);
+    CAPTURE(lam);
+    CAPTURE(F);
+    CHECK(F(0, 0) == doctest::Approx(1.0).epsilon(0.01));
+    CHECK(F(1, 1) == doctest::Approx(lam).epsilon(0.01));
+    CHECK(std::abs(F(0, 1)) < 0.01);
+    CHECK(std::abs(F(1, 0)) < 0.01);
+    // Point-averaged P over the centre against P(F) of the material law.
+    std::vector<pdf::Mat2> P;
+    std::vector<double> W;
+    pdf::point_stress_fields(m, P, W);
+    double pyy = 0;
+    int cnt = 0;
+    for (std::size_t i = 0; i < m.points(); ++i) {
+      const auto& X = m.cloud.X[i];
+      if (!m.is_free(i) || X.x() < 0.3 * c.geometry.length || X.x() > 0.7 * c.geometry.length ||
+          X.y() < 0.3 * c.geometry.height || X.y() > 0.7 * c.geometry.height) continue;
+      pyy += P[i](1, 1);
+      ++cnt;
+    }
+    pyy /= cnt;
+    pdf::Mat2 Plaw;
+    REQUIRE(pdf::pk1_stress(m.mat, F, Plaw));
+    CHECK(pyy == doctest::Approx(Plaw(1, 1)).epsilon(0.02));
+  }
+}
+
+TEST_CASE("results identical for 1 and 2 threads; both solvers reach the tolerance") {
+  pdf::Config c;
+  c.geometry.nx = 60;
+  c.geometry.ny = 12;
+  c.geometry.length = 0.02;
+  c.geometry.height = 0.004;
+  c.geometry.notch_length = 0.008;
+  for (auto method : {pdf::SolverMethod::adr, pdf::SolverMethod::damped_explicit}) {
+    c.solver.method_kind = method;
+    // The paper's damped dynamics overshoots (J < 0 at the notch faces) when the notch is
+    // released from the affine field at once; it loads the grips gradually instead.
+    c.loading.ramp_iterations = method == pdf::SolverMethod::damped_explicit ? 400 : 0;
+    std::vector<pdf::Vec2> u[2];
+    int iters[2];
+    for (int t = 1; t <= 2; ++t) {
+      omp_set_num_threads(t);
+      pdf::Model m = pdf::build_model(c);
+      const auto s = pdf::solve_initial(m);
+      CHECK(s.residual <= c.solver.tolerance);
+      u[t - 1] = m.u;
+      iters[t - 1] = s.iterations;
+    }
+    omp_set_num_threads(2);
+    CHECK(iters[0] == iters[1]);
+    bool same = true;
+    for (std::size_t i = 0; i < u[0].size(); ++i) same = same && (u[0][i] == u[1][i]);
+    CHECK(same);
+  }
+}
+
+TEST_CASE("a run writes a VTU that VTK reads back with its arrays, and summary.json") {
+  const fs::path dir = fs::temp_directory_path() / "pdfatigue_test_vtu";
+  fs::remove_all(dir);
+  pdf::RunOptions opt;
+  opt.scene = std::string(PDF_SOURCE_DIR) + "/input/pure_shear_notched.toml";
+  opt.out = dir;
+  opt.overrides = {"geometry.nx=60", "geometry.ny=12", "geometry.length=0.02", "geometry.height=0.004",
+                   "geometry.notch_length=0.008"};
+  opt.quiet = true;
+  const auto res = pdf::run_scene(opt);
+  CHECK(res["final_residual"].get<double>() <= 1e-4);
+  REQUIRE(fs::exists(dir / "summary.json"));
+  REQUIRE(fs::exists(dir / "sheet.pvd"));
+  vtkNew<vtkXMLUnstructuredGridReader> r;
+  r->SetFileName((dir / "sheet_0000.vtu").string().c_str());
+  r->Update();
+  vtkUnstructuredGrid* g = r->GetOutput();
+  REQUIRE(g != nullptr);
+  CHECK(g->GetNumberOfPoints() == 60 * (12 + 6));
+  auto* pd = g->GetPointData();
+  for (const char* name : {"displacement", "damage", "first_pk_stress", "strain_energy_density"})
+    CHECK_MESSAGE(pd->GetArray(name) != nullptr, name);
+  CHECK(pd->GetArray("displacement")->GetNumberOfComponents() == 3);
+  CHECK(pd->GetArray("first_pk_stress")->GetNumberOfComponents() == 9);
+  double range[2];
+  pd->GetArray("damage")->GetRange(range);
+  CHECK(range[0] == 0.0);
+  CHECK(range[1] > 0.2);  // the notch faces lost bonds
+  fs::remove_all(dir);
+}
