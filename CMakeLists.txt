@@ -41,7 +41,8 @@ add_library(pdfcore
   src/solver.cpp
   src/vtu_writer.cpp
   src/summary.cpp
-  src/run.cpp)
+  src/run.cpp
+  src/calibration.cpp)
 target_include_directories(pdfcore PUBLIC include ${CMAKE_BINARY_DIR}/generated)
 target_link_libraries(pdfcore
   PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json fmt::fmt
@@ -59,7 +60,8 @@ add_executable(pdftests
   tests/test_bonds.cpp
   tests/test_kernel.cpp
   tests/test_config.cpp
-  tests/test_sheet.cpp)
+  tests/test_sheet.cpp
+  tests/test_calibration.cpp)
 target_link_libraries(pdftests PRIVATE pdfcore doctest::doctest VTK::IOXML VTK::CommonCore VTK::CommonDataModel)
 vtk_module_autoinit(TARGETS pdftests MODULES VTK::IOXML VTK::CommonCore VTK::CommonDataModel)
 target_compile_definitions(pdftests PRIVATE PDF_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

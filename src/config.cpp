@@ -45,6 +45,8 @@ std::string range_text(const KeySpec& k) {
     return out;
   }
   if (std::holds_alternative<bool*>(k.target)) return "true or false";
+  if (std::holds_alternative<std::vector<double>*>(k.target))
+    return fmt::format("a list of numbers in [{:g}, {:g}]", k.lo, k.hi);
   auto f = [](double v) { return std::isinf(v) ? std::string("inf") : fmt::format("{:g}", v); };
   const bool is_int = std::holds_alternative<int*>(k.target);
   return fmt::format("{}{}{}, {}]", is_int ? "an integer in " : "", k.lo_open ? "(" : "[",
@@ -83,6 +85,17 @@ void assign(const KeySpec& k, const toml::node& v, const std::string& where) {
   } else if (auto* pb = std::get_if<bool*>(&k.target)) {
     if (!v.is_boolean()) fail("is not a boolean");
     **pb = *v.value<bool>();
+  } else if (auto* pv = std::get_if<std::vector<double>*>(&k.target)) {
+    const auto* arr = v.as_array();
+    if (!arr || arr->empty()) fail("is not a non-empty array of numbers");
+    std::vector<double> out;
+    for (const auto& e : *arr) {
+      if (!e.is_number()) fail("holds a value that is not a number");
+      const double x = *e.value<double>();
+      if (!std::isfinite(x) || x < k.lo || x > k.hi || (k.lo_open && x == k.lo)) fail("holds a value out of range");
+      out.push_back(x);
+    }
+    **pv = out;
   } else if (auto* ps = std::get_if<std::string*>(&k.target)) {
     if (!v.is_string()) fail("is not a string");
     const auto x = *v.value<std::string>();
@@ -197,6 +210,7 @@ std::vector<KeySpec> schema(Config& c) {
   auto& p = c.peridynamics;
   auto& s = c.solver;
   auto& o = c.output;
+  auto& cal = c.calibration;
   return {
       num("geometry", "length", &g.length, 0, 10, true, "m", "sheet length (x)"),
       num("geometry", "height", &g.height, 0, 10, true, "m",
@@ -243,6 +257,21 @@ std::vector<KeySpec> schema(Config& c) {
       inum("output", "every", &o.every, 1, 1000000, "a VTU every k fatigue steps"),
       flag("output", "stress", &o.stress,
            "include first_pk_stress and strain_energy_density point arrays"),
+      inum("calibration", "bonds_per_iteration", &cal.bonds_per_iteration, 1, 50,
+           "crack-tip study: intact bonds of largest stretch broken per iteration"),
+      num("calibration", "target_advance", &cal.target_advance, 0, 10, true, "m",
+          "crack-tip study: stop once the tip has advanced this far"),
+      inum("calibration", "max_iterations", &cal.max_iterations, 1, 1000000,
+           "crack-tip study: breaking iterations per load before giving up (an error)"),
+      num("calibration", "threshold_load", &cal.threshold_load, 0, 10, false, "-",
+          "threshold row of Table 1; 0 = the stretch where H W(lambda) = fatigue_threshold "
+          "(1.395 for the paper's sheet); the printed 1.495 is an option"),
+      KeySpec{"calibration", "loads", &cal.loads, 1.0, 10.0, false, {}, "-",
+              "lambda_bulk of the other rows of Table 1"},
+      num("calibration", "fatigue_threshold", &cal.fatigue_threshold, 0, 1e6, true, "J/m^2",
+          "G_th of Eq. 4"),
+      num("calibration", "rate_slope", &cal.rate_slope, 0, 1, true, "mm/cycle per J/m^2",
+          "experimental da/dN = rate_slope (G - G_th) (Eq. 4 corrected: 1.99e-4, NOTES.md)"),
   };
 }
 
@@ -292,6 +321,11 @@ std::string schema_markdown() {
           using T = std::decay_t<decltype(*p)>;
           if constexpr (std::is_same_v<T, std::string>) def = "\"" + *p + "\"";
           else if constexpr (std::is_same_v<T, bool>) def = *p ? "true" : "false";
+          else if constexpr (std::is_same_v<T, std::vector<double>>) {
+            def = "[";
+            for (std::size_t q = 0; q < p->size(); ++q) def += fmt::format("{}{:g}", q ? ", " : "", (*p)[q]);
+            def += "]";
+          }
           else def = fmt::format("{:g}", static_cast<double>(*p));
         },
         k.target);

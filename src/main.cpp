@@ -6,6 +6,7 @@
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include "pdfatigue/calibration.hpp"
 #include "pdfatigue/config.hpp"
 #include "pdfatigue/errors.hpp"
 #include "pdfatigue/run.hpp"
@@ -23,6 +24,13 @@ int main(int argc, char** argv) {
   cmd_run->add_option("--set", run.overrides, "override a key: section.key=value")->take_all();
   cmd_run->add_flag("--quiet", run.quiet, "no summary line on stdout");
 
+  pdf::CalibrateOptions cal;
+  auto* cmd_cal = app.add_subcommand("calibrate", "crack-tip stretch study at the threshold load and calibration.loads: Table 1, eps_inf, B");
+  cmd_cal->add_option("scene", cal.scene, "scene file (TOML) with a notch")->required();
+  cmd_cal->add_option("--out", cal.out, "output directory (default out/<scene name>)");
+  cmd_cal->add_option("--set", cal.overrides, "override a key: section.key=value")->take_all();
+  cmd_cal->add_flag("--quiet", cal.quiet, "no table on stdout, no progress on stderr");
+
   auto* cmd_keys = app.add_subcommand("keys", "print every scene key as a Markdown table");
 
   CLI11_PARSE(app, argc, argv);
@@ -30,6 +38,10 @@ int main(int argc, char** argv) {
     if (*cmd_keys) {
       std::cout << pdf::schema_markdown();
       return 0;
+    }
+    if (*cmd_cal) {
+      if (cal.out.empty()) cal.out = (std::filesystem::path("out") / std::filesystem::path(cal.scene).stem()).string();
+      pdf::calibrate(cal);
     }
     if (*cmd_run) {
       if (run.out.empty()) run.out = std::filesystem::path("out") / std::filesystem::path(run.scene).stem();

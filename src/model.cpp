@@ -1,5 +1,6 @@
 #include "pdfatigue/model.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "pdfatigue/weight.hpp"
@@ -134,6 +135,24 @@ std::vector<double> damage(const Model& m) {
 double bond_stretch(const Model& m, std::uint32_t b) {
   const std::uint32_t j = m.bonds.nbr[b], i = m.bonds.nbr[m.bonds.rev[b]];
   return (m.bonds.xi[b] + m.u[j] - m.u[i]).norm() / m.bonds.xi[b].norm();
+}
+
+double crack_tip_x(const Model& m) {
+  const double yc = 0.5 * m.cfg.geometry.height;
+  double tip = 0.0;
+  for (std::size_t i = 0; i < m.points(); ++i) {
+    if (!m.is_free(i)) continue;
+    const Vec2& a = m.cloud.X[i];
+    for (std::uint32_t e = m.bonds.offset[i]; e < m.bonds.offset[i + 1]; ++e) {
+      const std::uint32_t j = m.bonds.nbr[e];
+      if (m.bs.intact[e] || j < i || !m.is_free(j)) continue;
+      const Vec2& b = m.cloud.X[j];
+      if ((a.y() - yc) * (b.y() - yc) >= 0.0) continue;
+      const double t = (yc - a.y()) / (b.y() - a.y());
+      tip = std::max(tip, a.x() + t * (b.x() - a.x()));
+    }
+  }
+  return tip;
 }
 
 std::size_t count_intact(const Model& m) {

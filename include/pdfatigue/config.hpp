@@ -62,6 +62,17 @@ struct OutputConfig {
   bool stress = true;  // first_pk_stress and strain_energy_density arrays
 };
 
+struct CalibrationConfig {
+  int bonds_per_iteration = 2;       // n intact bonds of largest stretch broken per iteration
+  double target_advance = 0.005;     // stop once the tip has advanced this far [m]
+  int max_iterations = 600;          // breaking iterations per load (reaching it is an error)
+  double threshold_load = 0.0;       // 0: the stretch where G = fatigue_threshold (Eq. 2-3)
+  std::vector<double> loads = {1.55, 1.60, 1.65};  // loads above the threshold
+  double fatigue_threshold = 7.03;   // G_th [J/m^2] (Eq. 4)
+  double rate_slope = 1.99e-4;       // da/dN = rate_slope (G - G_th) [mm/cycle per J/m^2]
+                                     // (Eq. 4 corrected, NOTES.md item 2)
+};
+
 struct Config {
   GeometryConfig geometry;
   MaterialConfig material;
@@ -69,6 +80,7 @@ struct Config {
   LoadingConfig loading;
   SolverConfig solver;
   OutputConfig output;
+  CalibrationConfig calibration;
   std::string source = "<defaults>";  // file the scene came from
 
   double dx() const { return geometry.length / geometry.nx; }
@@ -78,7 +90,7 @@ struct Config {
 // One schema entry. `target` points into a Config instance.
 struct KeySpec {
   std::string section, name;
-  std::variant<double*, int*, bool*, std::string*> target;
+  std::variant<double*, int*, bool*, std::string*, std::vector<double>*> target;
   double lo = 0, hi = 0;           // accepted closed range for numbers
   bool lo_open = false;            // lo excluded (e.g. > 0)
   std::vector<std::string> choices;  // accepted values for strings
