@@ -1,5 +1,6 @@
 #include "pdfatigue/output.hpp"
 
+#include <cmath>
 #include <fstream>
 
 #include <fmt/format.h>
@@ -57,6 +58,9 @@ void prepare_output_dir(const fs::path& dir) {
 
 void write_vtu(const fs::path& file, const Model& m, const SnapshotInfo& info) {
   const vtkIdType n = static_cast<vtkIdType>(m.points());
+  for (const auto& u : m.u)
+    if (!std::isfinite(u.x()) || !std::isfinite(u.y()))
+      throw SolverError(fmt::format("refusing to write {}: the displacement holds NaN/Inf", file.string()));
   vtkNew<vtkPoints> pts;
   pts->SetDataTypeToDouble();
   pts->SetNumberOfPoints(n);

@@ -75,14 +75,12 @@ inline PlaneStressState solve_plane_stress(const NeoHookean& m, double J, double
     // Newton converges quadratically: once a step is below 1e-9 s, the next iterate is
     // accurate to round-off, so take it and stop.
     if (step <= 1e-9 * s) {
-      {
-        const double t2 = s * s, t3 = t2 * s;
-        const double gn = m.mu * jm23 * (2.0 / 3.0 * t2 - trC / (3.0 * s)) +
-                          0.25 * m.K * (t3 * J2 - 1.0 / (t3 * J2));
-        const double dgn = m.mu * jm23 * (4.0 / 3.0 * s + trC / (3.0 * t2)) +
-                           0.25 * m.K * (3.0 * t2 * J2 + 3.0 / (t3 * s * J2));
-        s -= gn / dgn;
-      }
+      const double t2 = s * s, t3 = t2 * s;
+      const double gn = m.mu * jm23 * (2.0 / 3.0 * t2 - trC / (3.0 * s)) +
+                        0.25 * m.K * (t3 * J2 - 1.0 / (t3 * J2));
+      const double dgn = m.mu * jm23 * (4.0 / 3.0 * s + trC / (3.0 * t2)) +
+                         0.25 * m.K * (3.0 * t2 * J2 + 3.0 / (t3 * s * J2));
+      s -= gn / dgn;
       st.s = s;
       st.iterations = it;
       return st;
