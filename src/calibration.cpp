@@ -23,12 +23,13 @@ namespace fs = std::filesystem;
 namespace {
 using Clock = std::chrono::steady_clock;
 
-// Re-solve from the last equilibrium; on divergence restore it and double the density.
-SolveResult resolve_with_recovery(Model& m, const std::vector<Vec2>& u_eq, double lambda, int& retries) {
+// Solve from `u_eq` (the last equilibrium, or the initial guess); on divergence restore it and
+// retry with twice the fictitious density, up to three times.
+SolveResult solve_with_recovery(Model& m, const std::vector<Vec2>& u_eq, double lambda, int ramp, int& retries) {
   SolverConfig opt = m.cfg.solver;
   for (retries = 0;; ++retries) {
     try {
-      return solve_equilibrium(m, opt, lambda, 0);
+      return solve_equilibrium(m, opt, lambda, ramp);
     } catch (const SolverError& e) {
       m.u = u_eq;
       for (auto& v : m.v) v.setZero();
@@ -46,7 +47,10 @@ StudyResult tip_stretch_study(Model& m, const CalibrationConfig& opt,
   const auto t0 = Clock::now();
   StudyResult out;
   const double lambda = m.cfg.loading.lambda_bulk;
-  SolveResult s0 = solve_initial(m);
+  const int ramp = m.cfg.loading.ramp_iterations;
+  apply_grips(m, ramp > 0 ? 1.0 : lambda, true);  // as solve_initial
+  int retries0 = 0;
+  SolveResult s0 = solve_with_recovery(m, std::vector<Vec2>(m.u), lambda, ramp, retries0);
   out.initial_solver_iterations = s0.iterations;
   out.bond_steps += s0.bond_steps;
   out.kernel_s += s0.kernel_s;
@@ -79,7 +83,7 @@ StudyResult tip_stretch_study(Model& m, const CalibrationConfig& opt,
     }
     rec.bonds_broken = static_cast<int>(n);
     rec.tip_x = crack_tip_x(m);
-    const SolveResult s = resolve_with_recovery(m, u_eq, lambda, rec.retries);
+    const SolveResult s = solve_with_recovery(m, u_eq, lambda, 0, rec.retries);
     rec.solver_iterations = s.iterations;
     out.bond_steps += s.bond_steps;
     out.kernel_s += s.kernel_s;

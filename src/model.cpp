@@ -34,9 +34,9 @@ Model build_model(const Config& cfg) {
   m.f.assign(n, Vec2::Zero());
   m.dirty.assign(n, 1);
 
-  // Pre-notch along y = height/2 from x = 0 (a hair outside the sheet) to notch_length.
+  // Pre-notch along the crack line from outside the left edge to notch_length.
   if (cfg.geometry.notch_length > 0.0) {
-    const Vec2 q0(-B.delta, 0.5 * cfg.geometry.height), q1(cfg.geometry.notch_length, 0.5 * cfg.geometry.height);
+    const Vec2 q0(-B.delta, cfg.crack_line_y()), q1(cfg.geometry.notch_length, cfg.crack_line_y());
     for (std::size_t i = 0; i < n; ++i)
       for (std::uint32_t e = B.offset[i]; e < B.offset[i + 1]; ++e)
         if (B.nbr[e] > i && segments_cross(m.cloud.X[i], m.cloud.X[B.nbr[e]], q0, q1)) break_bond(m, e);
@@ -138,7 +138,7 @@ double bond_stretch(const Model& m, std::uint32_t b) {
 }
 
 double crack_tip_x(const Model& m) {
-  const double yc = 0.5 * m.cfg.geometry.height;
+  const double yc = m.cfg.crack_line_y();
   double tip = 0.0;
   for (std::size_t i = 0; i < m.points(); ++i) {
     if (!m.is_free(i)) continue;

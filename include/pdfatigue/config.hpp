@@ -85,6 +85,9 @@ struct Config {
 
   double dx() const { return geometry.length / geometry.nx; }
   double delta() const { return peridynamics.horizon_factor * dx(); }
+  // The notch and crack line: the grid line between rows nearest mid-height, y = (ny/2) dx
+  // (integer division), so no point lies on it; = height/2 for even ny.
+  double crack_line_y() const { return dx() * (geometry.ny / 2); }
 };
 
 // One schema entry. `target` points into a Config instance.

@@ -74,7 +74,7 @@ std::vector<double> damage(const Model& m);
 double bond_stretch(const Model& m, std::uint32_t b);
 
 // Crack tip: the largest x at which a broken bond between two sheet points crosses the crack
-// line y = height/2 (the pre-notch gives notch_length minus a fraction of dx). 0 if none.
+// line y = cfg.crack_line_y() (the pre-notch gives notch_length minus a fraction of dx). 0 if none.
 double crack_tip_x(const Model& m);
 
 // Number of intact bond pairs and of active bonds.
