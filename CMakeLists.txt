@@ -42,7 +42,8 @@ add_library(pdfcore
   src/vtu_writer.cpp
   src/summary.cpp
   src/run.cpp
-  src/calibration.cpp)
+  src/calibration.cpp
+  src/fatigue.cpp)
 target_include_directories(pdfcore PUBLIC include ${CMAKE_BINARY_DIR}/generated)
 target_link_libraries(pdfcore
   PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json fmt::fmt
@@ -61,7 +62,8 @@ add_executable(pdftests
   tests/test_kernel.cpp
   tests/test_config.cpp
   tests/test_sheet.cpp
-  tests/test_calibration.cpp)
+  tests/test_calibration.cpp
+  tests/test_fatigue.cpp)
 target_link_libraries(pdftests PRIVATE pdfcore doctest::doctest VTK::IOXML VTK::CommonCore VTK::CommonDataModel)
 vtk_module_autoinit(TARGETS pdftests MODULES VTK::IOXML VTK::CommonCore VTK::CommonDataModel)
 target_compile_definitions(pdftests PRIVATE PDF_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

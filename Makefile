@@ -3,7 +3,7 @@ PKGS := cmake g++ make libeigen3-dev libvtk9-dev libnanoflann-dev doctest-dev \
         libtomlplusplus-dev libcli11-dev nlohmann-json3-dev libfmt-dev
 BUILD ?= build
 JOBS ?= $(shell nproc)
-MAIN_SCENE ?= input/pure_shear_notched.toml
+MAIN_SCENE ?= input/fatigue_paper.toml
 
 .PHONY: deps build run test clean
 deps:

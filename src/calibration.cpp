@@ -22,24 +22,6 @@ namespace fs = std::filesystem;
 
 namespace {
 using Clock = std::chrono::steady_clock;
-
-// Solve from `u_eq` (the last equilibrium, or the initial guess); on divergence restore it and
-// retry with twice the fictitious density, up to three times.
-SolveResult solve_with_recovery(Model& m, const std::vector<Vec2>& u_eq, double lambda, int ramp, int& retries) {
-  SolverConfig opt = m.cfg.solver;
-  for (retries = 0;; ++retries) {
-    try {
-      return solve_equilibrium(m, opt, lambda, ramp);
-    } catch (const SolverError& e) {
-      m.u = u_eq;
-      for (auto& v : m.v) v.setZero();
-      if (retries == 3)
-        throw SolverError(fmt::format("{} (after 3 restarts from the last equilibrium with up to "
-                                      "{:g}x the fictitious density)", e.what(), opt.density_safety / m.cfg.solver.density_safety));
-      opt.density_safety *= 2.0;
-    }
-  }
-}
 }  // namespace
 
 StudyResult tip_stretch_study(Model& m, const CalibrationConfig& opt,

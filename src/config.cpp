@@ -141,6 +141,16 @@ void derive_and_check(Config& c, const std::string& where) {
     throw InputError(fmt::format(
         "{}: key geometry.notch_length = {:g} reaches past the sheet; accepted: [0, {:g}) "
         "(geometry.length)", where, g.notch_length, g.length));
+  const auto& f = c.fatigue;
+  if (f.enabled && f.target_crack_extension > g.length - g.notch_length)
+    throw InputError(fmt::format(
+        "{}: key fatigue.target_crack_extension = {:g} m is longer than the ligament; accepted: "
+        "(0, {:g}] (geometry.length - geometry.notch_length)", where, f.target_crack_extension,
+        g.length - g.notch_length));
+  if (f.enabled && f.fit_from >= f.target_crack_extension)
+    throw InputError(fmt::format(
+        "{}: key fatigue.fit_from = {:g} m leaves nothing to fit; accepted: [0, {:g}) "
+        "(fatigue.target_crack_extension)", where, f.fit_from, f.target_crack_extension));
   const double need = estimate_memory_bytes(c);
   const double have = static_cast<double>(sysconf(_SC_PHYS_PAGES)) * sysconf(_SC_PAGE_SIZE);
   if (need > 0.8 * have)
@@ -211,6 +221,7 @@ std::vector<KeySpec> schema(Config& c) {
   auto& s = c.solver;
   auto& o = c.output;
   auto& cal = c.calibration;
+  auto& fa = c.fatigue;
   return {
       num("geometry", "length", &g.length, 0, 10, true, "m", "sheet length (x)"),
       num("geometry", "height", &g.height, 0, 10, true, "m",
@@ -272,6 +283,28 @@ std::vector<KeySpec> schema(Config& c) {
           "G_th of Eq. 4"),
       num("calibration", "rate_slope", &cal.rate_slope, 0, 1, true, "mm/cycle per J/m^2",
           "experimental da/dN = rate_slope (G - G_th) (Eq. 4 corrected: 1.99e-4, NOTES.md)"),
+      flag("fatigue", "enabled", &fa.enabled,
+           "`run` performs the fatigue loop of Sec. 5.3 (otherwise one equilibrium solve)"),
+      num("fatigue", "A", &fa.A, 0, 1e6, true, "(J/m^3)^-B per cycle",
+          "Eq. 14 rate coefficient (the paper's 1.74e-3 per kJ/m^3 is 1.74e-6 here for B = 1); "
+          "`pdfatigue calibrate-A` computes it by Eq. 15"),
+      num("fatigue", "B", &fa.B, 0, 10, true, "-", "Eq. 14 exponent"),
+      num("fatigue", "eps_inf", &fa.eps_inf, 0, 1e9, false, "J/m^3",
+          "fatigue limit: bonds at eps <= eps_inf never lose life (`pdfatigue calibrate` "
+          "writes ours)"),
+      num("fatigue", "D0", &fa.D0, 0, 1, true, "-",
+          "phase II: a bond pair loses life when an end point or a member of an end point's "
+          "family has damage >= D0"),
+      inum("fatigue", "bonds_per_step", &fa.bonds_per_step, 1, 50,
+           "each step jumps by the k-th smallest remaining life (Eq. 18), breaking at least k pairs"),
+      num("fatigue", "target_crack_extension", &fa.target_crack_extension, 0, 10, true, "m",
+          "stop once the crack has grown this far beyond the notch tip"),
+      num("fatigue", "max_cycles", &fa.max_cycles, 0, 1e300, true, "cycles",
+          "stop (run-out) once N exceeds this"),
+      inum("fatigue", "max_steps", &fa.max_steps, 1, 100000000,
+           "fatigue steps before giving up (an error)"),
+      num("fatigue", "fit_from", &fa.fit_from, 0, 10, false, "m",
+          "da/dN is the least-squares slope of da against N over da >= fit_from"),
   };
 }
 

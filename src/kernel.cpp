@@ -43,14 +43,15 @@ ForceStatus compute_forces(Model& m) {
       for (std::uint32_t e = base; e < end; ++e) {
         if (!bs.active[e]) continue;
         const Mat2 F = deformation(B, bs, base, e, eta.data());
-        const PlaneStressState st = solve_plane_stress(mat, F.determinant(), F.squaredNorm(), bs.s33[e]);
+        const double J = F.determinant();
+        const PlaneStressState st = solve_plane_stress(mat, J, F.squaredNorm(), bs.s33[e]);
         if (st.status != MaterialStatus::ok) {
           bs.t[e].setZero();
           bad = std::min(bad, e);
           continue;
         }
         bs.s33[e] = st.s;
-        bs.t[e] = pk1_stress(mat, F, st.s) * bs.a[e];
+        bs.t[e] = pk1_stress(mat, F, J, st.jm23, st.s) * bs.a[e];
       }
     }
 #pragma omp for schedule(static)

@@ -9,6 +9,7 @@
 #include "pdfatigue/calibration.hpp"
 #include "pdfatigue/config.hpp"
 #include "pdfatigue/errors.hpp"
+#include "pdfatigue/fatigue.hpp"
 #include "pdfatigue/run.hpp"
 #include "pdfatigue/version.hpp"
 
@@ -18,7 +19,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
 
   pdf::RunOptions run;
-  auto* cmd_run = app.add_subcommand("run", "solve a scene (equilibrium at loading.lambda_bulk)");
+  auto* cmd_run = app.add_subcommand("run", "solve a scene: equilibrium at loading.lambda_bulk, or the fatigue loop if fatigue.enabled");
   cmd_run->add_option("scene", run.scene, "scene file (TOML)")->required();
   cmd_run->add_option("--out", run.out, "output directory (default out/<scene name>)");
   cmd_run->add_option("--set", run.overrides, "override a key: section.key=value")->take_all();
@@ -31,6 +32,13 @@ int main(int argc, char** argv) {
   cmd_cal->add_option("--set", cal.overrides, "override a key: section.key=value")->take_all();
   cmd_cal->add_flag("--quiet", cal.quiet, "no table on stdout, no progress on stderr");
 
+  pdf::CalibrateAOptions cala;
+  auto* cmd_cala = app.add_subcommand("calibrate-A", "Eq. 15: run the fatigue scene with its A as the trial, fit da/dN, write the A that gives the experimental rate (Eq. 4)");
+  cmd_cala->add_option("scene", cala.scene, "fatigue scene file (TOML)")->required();
+  cmd_cala->add_option("--out", cala.out, "output directory (default out/<scene name>_calibrate_A)");
+  cmd_cala->add_option("--set", cala.overrides, "override a key: section.key=value")->take_all();
+  cmd_cala->add_flag("--quiet", cala.quiet, "no result on stdout, no progress on stderr");
+
   auto* cmd_keys = app.add_subcommand("keys", "print every scene key as a Markdown table");
 
   CLI11_PARSE(app, argc, argv);
@@ -42,6 +50,10 @@ int main(int argc, char** argv) {
     if (*cmd_cal) {
       if (cal.out.empty()) cal.out = (std::filesystem::path("out") / std::filesystem::path(cal.scene).stem()).string();
       pdf::calibrate(cal);
+    }
+    if (*cmd_cala) {
+      if (cala.out.empty()) cala.out = std::filesystem::path("out") / (std::filesystem::path(cala.scene).stem().string() + "_calibrate_A");
+      pdf::calibrate_A(cala);
     }
     if (*cmd_run) {
       if (run.out.empty()) run.out = std::filesystem::path("out") / std::filesystem::path(run.scene).stem();

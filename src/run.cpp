@@ -6,15 +6,46 @@
 #include <fmt/format.h>
 
 #include "pdfatigue/errors.hpp"
+#include "pdfatigue/fatigue.hpp"
 #include "pdfatigue/output.hpp"
 
 namespace pdf {
+
+namespace {
+nlohmann::json run_fatigue_scene(Model& m, const RunOptions& opt, std::chrono::steady_clock::time_point t0) {
+  const Config& cfg = m.cfg;
+  const FatigueRun run = run_fatigue(m, {opt.out, !opt.quiet});
+  nlohmann::json res = fatigue_results(m, run);
+  res["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  write_summary(opt.out, cfg, res);
+  if (!opt.quiet) {
+    auto val = [&](const char* k) {
+      const auto& v = res["cycles_at_da_mm"][k];
+      return v.is_number() ? fmt::format("{:9.1f}", v.get<double>()) : fmt::format("{:>9}", "-");
+    };
+    fmt::print("{}: fatigue at lambda_bulk {:.4g}, stopped by {} at da = {:.2f} mm, N = {:.1f}\n"
+               "  da [mm]   N (ours)   N (paper)\n", cfg.source, cfg.loading.lambda_bulk,
+               run.stop_reason, res["final_crack_extension_mm"].get<double>(), res["final_cycles"].get<double>());
+    for (const char* k : {"5", "10", "15"})
+      fmt::print("  {:>6}  {}  {:9.0f}\n", k, val(k), res["paper_cycles_at_da_mm"][k].get<double>());
+    const auto& rate = res["dadN_mm_per_cycle"];
+    fmt::print("  da/dN {} mm/cycle (fit over da >= {:g} mm; experiment, Eq. 4: {:.4e}); {} steps, "
+               "{} solver iterations, {:.1f} ns/bond/step, wall {:.1f} s -> {}\n",
+               rate.is_number() ? fmt::format("{:.4e}", rate.get<double>()) : "-", res["dadN_fit_from_mm"].get<double>(),
+               res["dadN_experiment_mm_per_cycle"].get<double>(), res["steps"].get<int>(),
+               res["solver_iterations_total"].get<int>(), res["ns_per_bond_step"].get<double>(),
+               res["wall_s"].get<double>(), opt.out.string());
+  }
+  return res;
+}
+}  // namespace
 
 nlohmann::json run_scene(const RunOptions& opt) {
   const auto t0 = std::chrono::steady_clock::now();
   const Config cfg = load_scene(opt.scene, opt.overrides);
   prepare_output_dir(opt.out);
   Model m = build_model(cfg);
+  if (cfg.fatigue.enabled) return run_fatigue_scene(m, opt, t0);
   const SolveResult s = solve_initial(m);
   nlohmann::json res = equilibrium_results(m, s);
   if (cfg.output.vtu) {

@@ -89,6 +89,24 @@ SolveResult evaluate_residual(Model& m) {
   return r;
 }
 
+SolveResult solve_with_recovery(Model& m, const std::vector<Vec2>& u_eq, double lambda, int ramp,
+                                int& restarts, int max_restarts) {
+  SolverConfig opt = m.cfg.solver;
+  for (restarts = 0;; ++restarts) {
+    try {
+      return solve_equilibrium(m, opt, lambda, ramp);
+    } catch (const SolverError& e) {
+      m.u = u_eq;
+      for (auto& v : m.v) v.setZero();
+      if (restarts == max_restarts)
+        throw SolverError(fmt::format("{} (after {} restarts from the last equilibrium with up to "
+                                      "{:g}x the fictitious density)",
+                                      e.what(), max_restarts, opt.density_safety / m.cfg.solver.density_safety));
+      opt.density_safety *= 2.0;
+    }
+  }
+}
+
 SolveResult solve_initial(Model& m) {
   const int ramp = m.cfg.loading.ramp_iterations;
   apply_grips(m, ramp > 0 ? 1.0 : m.cfg.loading.lambda_bulk, true);

@@ -17,4 +17,16 @@ grep -q "solver.tolerance" "$tmp/err" || fail "bad value message"
 [ $? -eq 2 ] || fail "missing file exit code"
 grep -q "missing.toml" "$tmp/err" || fail "missing file message"
 [ ! -e "$tmp/bad2" ] || fail "output left behind on missing scene"
+# The fatigue scene on a small sheet: crack_growth.csv, a VTU per step, a .pvd timed in cycles,
+# and calibrate-A writing an A that reproduces the experimental rate.
+fsmall="$small --set fatigue.target_crack_extension=0.001 --set fatigue.fit_from=0.0002 --set loading.lambda_bulk=1.8"
+"$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/fat" $fsmall --quiet || fail "small fatigue run"
+[ -s "$tmp/fat/crack_growth.csv" ] && [ -s "$tmp/fat/damage.pvd" ] && [ -s "$tmp/fat/damage_00001.vtu" ] || fail "fatigue output"
+steps=$(($(wc -l < "$tmp/fat/crack_growth.csv") - 1))
+vtus=$(ls "$tmp/fat"/damage_*.vtu | wc -l)
+[ "$steps" -eq "$vtus" ] || fail "a VTU per fatigue step ($steps steps, $vtus VTUs)"
+grep -q 'timestep="0"' "$tmp/fat/damage.pvd" || fail "pvd starts at N = 0"
+grep -q '"cycles_at_da_mm"' "$tmp/fat/summary.json" || fail "fatigue summary"
+"$exe" calibrate-A "$src/input/fatigue_paper.toml" --out "$tmp/cala" $fsmall --quiet || fail "calibrate-A"
+grep -q "^A = " "$tmp/cala/calibrated_A.toml" || fail "calibrated_A.toml"
 echo "cli smoke: ok"

@@ -12,15 +12,11 @@
 
 #include "pdfatigue/calibration.hpp"
 #include "pdfatigue/material.hpp"
+#include "small_sheet.hpp"
 
 namespace {
 pdf::Config small_notched() {
-  pdf::Config c;
-  c.geometry.nx = 60;
-  c.geometry.ny = 12;
-  c.geometry.length = 0.02;
-  c.geometry.height = 0.004;
-  c.geometry.notch_length = 0.008;
+  pdf::Config c = small_notched_sheet();
   c.calibration.target_advance = 0.0015;
   c.calibration.max_iterations = 200;
   return c;

@@ -2,6 +2,8 @@
 // VTU output read back by VTK.
 #include <doctest/doctest.h>
 
+#include "small_sheet.hpp"
+
 #include <filesystem>
 
 #include <omp.h>
@@ -54,12 +56,7 @@ TEST_CASE("intact sheet: centre F = diag(1, lambda) within 1 %, P_yy = material 
 }
 
 TEST_CASE("results identical for 1 and 2 threads; both solvers reach the tolerance") {
-  pdf::Config c;
-  c.geometry.nx = 60;
-  c.geometry.ny = 12;
-  c.geometry.length = 0.02;
-  c.geometry.height = 0.004;
-  c.geometry.notch_length = 0.008;
+  pdf::Config c = small_notched_sheet();
   for (auto method : {pdf::SolverMethod::adr, pdf::SolverMethod::damped_explicit}) {
     c.solver.method_kind = method;
     // The paper's damped dynamics overshoots (J < 0 at the notch faces) when the notch is

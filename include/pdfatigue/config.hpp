@@ -73,6 +73,20 @@ struct CalibrationConfig {
                                      // (Eq. 4 corrected, NOTES.md item 2)
 };
 
+struct FatigueConfig {
+  bool enabled = false;               // `run` does the fatigue loop (else one equilibrium)
+  double A = 1.74e-6;                 // Eq. 14 [(J/m^3)^-B per cycle]; the paper's 1.74e-3
+                                      // per kJ/m^3 with B = 1
+  double B = 1.0;                     // Eq. 14 exponent
+  double eps_inf = 7540.0;            // fatigue limit [J/m^3] (Table 1's threshold row)
+  double D0 = 0.39;                   // phase II where an end point or a family member has D >= D0
+  int bonds_per_step = 2;             // k: the cycle jump is the k-th smallest remaining life
+  double target_crack_extension = 0.015;  // stop at this da [m]
+  double max_cycles = 1e9;            // stop (run-out) beyond this many cycles
+  int max_steps = 100000;             // fatigue steps before giving up (an error)
+  double fit_from = 0.002;            // da/dN is fitted over da >= fit_from [m]
+};
+
 struct Config {
   GeometryConfig geometry;
   MaterialConfig material;
@@ -81,6 +95,7 @@ struct Config {
   SolverConfig solver;
   OutputConfig output;
   CalibrationConfig calibration;
+  FatigueConfig fatigue;
   std::string source = "<defaults>";  // file the scene came from
 
   double dx() const { return geometry.length / geometry.nx; }

@@ -31,6 +31,7 @@ enum class MaterialStatus { ok, non_positive_jacobian, no_convergence };
 
 struct PlaneStressState {
   double s = 1.0;  // s = C33^(1/3); the unknown of the Newton iteration
+  double jm23 = 1.0;  // J^(-2/3), for pk1_stress
   MaterialStatus status = MaterialStatus::ok;
   int iterations = 0;
 };
@@ -48,7 +49,9 @@ inline PlaneStressState solve_plane_stress(const NeoHookean& m, double J, double
     st.status = MaterialStatus::non_positive_jacobian;
     return st;
   }
-  const double jm23 = 1.0 / (std::cbrt(J) * std::cbrt(J));
+  const double cj = std::cbrt(J);
+  const double jm23 = 1.0 / (cj * cj);
+  st.jm23 = jm23;
   const double J2 = J * J;
   double lo = 0.0, hi = HUGE_VAL;
   double s = (s0 > 0.0 && std::isfinite(s0)) ? s0 : jm23;
@@ -92,15 +95,20 @@ inline PlaneStressState solve_plane_stress(const NeoHookean& m, double J, double
   return st;
 }
 
-// First Piola-Kirchhoff stress (Eq. 12 corrected) at a solved plane-stress state.
+// First Piola-Kirchhoff stress (Eq. 12 corrected) at a solved plane-stress state, given
+// J = det F and jm23 = J^(-2/3) (the kernel's fast path: no further cube roots).
+inline Mat2 pk1_stress(const NeoHookean& m, const Mat2& F, double J, double jm23, double s) {
+  const double c33J = s * s * s / J;
+  Mat2 P;  // mu J^(-2/3) s^-1 (F - C33 F^-T), with F^-T = [[F11, -F10], [-F01, F00]] / J
+  const double a = m.mu * jm23 / s;
+  P << a * (F(0, 0) - c33J * F(1, 1)), a * (F(0, 1) + c33J * F(1, 0)),
+      a * (F(1, 0) + c33J * F(0, 1)), a * (F(1, 1) - c33J * F(0, 0));
+  return P;
+}
 inline Mat2 pk1_stress(const NeoHookean& m, const Mat2& F, double s) {
   const double J = F.determinant();
-  const double jm23 = 1.0 / (std::cbrt(J) * std::cbrt(J));
-  Mat2 FinvT;  // F^(-T)
-  FinvT << F(1, 1), -F(1, 0), -F(0, 1), F(0, 0);
-  FinvT /= J;
-  const double c33 = s * s * s;
-  return (m.mu * jm23 / s) * (F - c33 * FinvT);
+  const double cj = std::cbrt(J);
+  return pk1_stress(m, F, J, 1.0 / (cj * cj), s);
 }
 
 // Reduced strain energy density W(F) = W3(F, C33(F)) (Eq. 11) at a solved state [J/m^3].

@@ -41,6 +41,13 @@ SolveResult solve_equilibrium(Model& m, const SolverConfig& opt, double lambda, 
 // Convenience: the first solve of a scene at cfg.loading (affine start or ramp from rest).
 SolveResult solve_initial(Model& m);
 
+// solve_equilibrium from the state in m.u; on divergence, restores `u_eq` (the last
+// equilibrium, or the initial guess), and retries with twice the fictitious density, up to
+// `max_restarts` times (8x by default); then throws SolverError saying so. `restarts` returns
+// how many restarts the solve needed.
+SolveResult solve_with_recovery(Model& m, const std::vector<Vec2>& u_eq, double lambda, int ramp,
+                                int& restarts, int max_restarts = 3);
+
 // Relative residual and reaction of the current state (evaluates forces once).
 SolveResult evaluate_residual(Model& m);
 

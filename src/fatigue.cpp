@@ -1,0 +1,377 @@
+#include "pdfatigue/fatigue.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include "pdfatigue/errors.hpp"
+#include "pdfatigue/material.hpp"
+#include "pdfatigue/output.hpp"
+#include "pdfatigue/run.hpp"
+#include "pdfatigue/solver.hpp"
+
+namespace pdf {
+
+namespace fs = std::filesystem;
+
+namespace {
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+std::uint32_t pair_of(const Bonds& B, std::uint32_t e) { return std::min(e, B.rev[e]); }
+
+// The paper's Fig. 7 / 8 milestones and cycle counts.
+constexpr double kMilestonesMm[] = {5.0, 10.0, 15.0};
+constexpr double kPaperCycles[] = {2564.0, 5211.0, 7782.0};
+}  // namespace
+
+FatigueState::FatigueState(const Model& m)
+    : life_(m.bonds.size(), 1.0),
+      phase2_flag_(m.bonds.size(), 0),
+      broken_volume_(m.points(), 0.0),
+      family_volume_(m.points(), 0.0),
+      near_(m.points(), 0),
+      over_(m.points(), 0) {
+  const Bonds& B = m.bonds;
+  for (std::size_t i = 0; i < m.points(); ++i)
+    for (std::uint32_t e = B.offset[i]; e < B.offset[i + 1]; ++e) {
+      const double V = m.cloud.volume[B.nbr[e]];
+      family_volume_[i] += V;
+      if (!m.bs.intact[e]) {
+        broken_volume_[i] += V;
+        life_[e] = 0.0;
+      }
+    }
+  for (std::uint32_t i = 0; i < m.points(); ++i) update_damage(m, i);
+}
+
+void FatigueState::mark_near(const Model& m, std::uint32_t p) {
+  if (near_[p]) return;
+  near_[p] = 1;
+  const Bonds& B = m.bonds;
+  for (std::uint32_t e = B.offset[p]; e < B.offset[p + 1]; ++e) {
+    const std::uint32_t q = pair_of(B, e);
+    if (phase2_flag_[q] || !m.bs.intact[q]) continue;
+    phase2_flag_[q] = 1;
+    phase2_.push_back(q);
+  }
+}
+
+void FatigueState::update_damage(const Model& m, std::uint32_t i) {
+  if (over_[i] || family_volume_[i] <= 0.0) return;
+  if (broken_volume_[i] / family_volume_[i] < m.cfg.fatigue.D0) return;
+  over_[i] = 1;
+  mark_near(m, i);
+  for (std::uint32_t e = m.bonds.offset[i]; e < m.bonds.offset[i + 1]; ++e) mark_near(m, m.bonds.nbr[e]);
+}
+
+bool FatigueState::advance(Model& m, FatigueRecord& rec) {
+  const FatigueConfig& fc = m.cfg.fatigue;
+  const Bonds& B = m.bonds;
+  const double mu = m.mat.mu;
+  // Candidates: phase-II pairs above the fatigue limit. Broken pairs leave the list here.
+  cand_.clear();
+  std::size_t keep = 0;
+  for (std::size_t k = 0; k < phase2_.size(); ++k) {
+    const std::uint32_t e = phase2_[k];
+    if (!m.bs.intact[e]) continue;
+    phase2_[keep++] = e;
+    const std::uint32_t j = B.nbr[e], i = B.nbr[B.rev[e]];
+    if (!m.is_free(i) || !m.is_free(j) || !(m.bs.active[e] || m.bs.active[B.rev[e]])) continue;
+    const double eps = bond_energy_density(mu, bond_stretch(m, e));
+    if (!(eps > fc.eps_inf)) continue;
+    const double rate = fc.A * std::pow(eps - fc.eps_inf, fc.B);  // Eq. 14
+    cand_.push_back({life_[e] / rate, rate, e});                   // Eq. 18
+  }
+  phase2_.resize(keep);
+  if (cand_.empty()) return false;
+
+  const std::size_t k = std::min<std::size_t>(fc.bonds_per_step, cand_.size());
+  auto less = [](const Candidate& a, const Candidate& b) {
+    return a.remaining < b.remaining || (a.remaining == b.remaining && a.bond < b.bond);
+  };
+  std::nth_element(cand_.begin(), cand_.begin() + (k - 1), cand_.end(), less);
+  const double dN = cand_[k - 1].remaining;
+
+  rec = FatigueRecord{};
+  rec.step = ++step_;
+  rec.dN = dN;
+  cycles_ += dN;
+  rec.cycles = cycles_;
+  // Break in bond order so the damage bookkeeping (and thus phase II) is order independent.
+  std::vector<std::uint32_t> broken;
+  for (const Candidate& c : cand_) {
+    const double left = c.remaining <= dN ? 0.0 : life_[c.bond] - c.rate * dN;
+    if (left > 0.0) {
+      life_[c.bond] = life_[B.rev[c.bond]] = left;
+    } else {
+      broken.push_back(c.bond);
+    }
+  }
+  std::sort(broken.begin(), broken.end());
+  for (const std::uint32_t e : broken) rec.mean_stretch += bond_stretch(m, e);
+  for (const std::uint32_t e : broken) {
+    life_[e] = life_[B.rev[e]] = 0.0;
+    break_bond(m, e);
+    const std::uint32_t j = B.nbr[e], i = B.nbr[B.rev[e]];
+    broken_volume_[i] += m.cloud.volume[j];
+    broken_volume_[j] += m.cloud.volume[i];
+  }
+  for (const std::uint32_t e : broken) {
+    update_damage(m, B.nbr[e]);
+    update_damage(m, B.nbr[B.rev[e]]);
+  }
+  rec.bonds_broken = static_cast<int>(broken.size());
+  rec.mean_stretch /= static_cast<double>(broken.size());
+  return true;
+}
+
+std::vector<double> FatigueState::point_remaining_life(const Model& m) const {
+  std::vector<double> out(m.points(), 0.0);
+  for (std::size_t i = 0; i < m.points(); ++i) {
+    double lo = std::numeric_limits<double>::infinity();
+    for (std::uint32_t e = m.bonds.offset[i]; e < m.bonds.offset[i + 1]; ++e)
+      if (m.bs.intact[e]) lo = std::min(lo, life_[e]);
+    out[i] = std::isfinite(lo) ? lo : 0.0;
+  }
+  return out;
+}
+
+std::vector<double> FatigueState::point_bond_energy_max(const Model& m) {
+  std::vector<double> out(m.points(), 0.0);
+  for (std::size_t i = 0; i < m.points(); ++i) {
+    if (!m.is_free(i)) continue;
+    double hi = 0.0;
+    for (std::uint32_t e = m.bonds.offset[i]; e < m.bonds.offset[i + 1]; ++e)
+      if (m.bs.intact[e] && m.is_free(m.bonds.nbr[e]))
+        hi = std::max(hi, bond_energy_density(m.mat.mu, bond_stretch(m, e)));
+    out[i] = hi;
+  }
+  return out;
+}
+
+double fit_rate_mm_per_cycle(const std::vector<FatigueRecord>& r, double from) {
+  double n = 0, sx = 0, sy = 0;
+  for (const auto& x : r)
+    if (x.da >= from) {
+      n += 1;
+      sx += x.cycles;
+      sy += 1e3 * x.da;
+    }
+  if (n < 3) return NAN;
+  const double mx = sx / n, my = sy / n;
+  double sxx = 0, sxy = 0;
+  for (const auto& x : r)
+    if (x.da >= from) {
+      sxx += (x.cycles - mx) * (x.cycles - mx);
+      sxy += (x.cycles - mx) * (1e3 * x.da - my);
+    }
+  return sxx > 0 ? sxy / sxx : NAN;
+}
+
+double cycles_at(const std::vector<FatigueRecord>& r, double x) {
+  for (const auto& rec : r)
+    if (rec.da >= x) return rec.cycles;
+  return NAN;
+}
+
+double experimental_rate(const Config& c, double lam) {
+  const double W = 0.5 * c.material.shear_modulus * (lam * lam + 1.0 / (lam * lam) - 2.0);  // Eq. 2
+  const double G = c.geometry.height * W;                                                  // Eq. 3
+  return std::max(0.0, c.calibration.rate_slope * (G - c.calibration.fatigue_threshold));  // Eq. 4
+}
+
+namespace {
+std::string csv_header() {
+  return "step,cycles,dN,da_mm,bonds_broken,mean_stretch,solver_iterations,restarts,residual,wall_s\n";
+}
+std::string csv_row(const FatigueRecord& r) {
+  return fmt::format("{},{:.10g},{:.10g},{:.10g},{},{:.8g},{},{},{:.4e},{:.4f}\n", r.step, r.cycles, r.dN,
+                     1e3 * r.da, r.bonds_broken, r.mean_stretch, r.solver_iterations, r.restarts, r.residual,
+                     r.wall_s);
+}
+}  // namespace
+
+FatigueRun run_fatigue(Model& m, const FatigueOutput& out) {
+  const auto t0 = Clock::now();
+  const FatigueConfig& fc = m.cfg.fatigue;
+  const double lambda = m.cfg.loading.lambda_bulk;
+  FatigueRun run;
+  const bool files = !out.dir.empty();
+  const bool vtu = files && m.cfg.output.vtu;
+  PvdSeries pvd(out.dir / "damage.pvd");
+
+  const int ramp = m.cfg.loading.ramp_iterations;
+  apply_grips(m, ramp > 0 ? 1.0 : lambda, true);
+  FatigueRecord r0;
+  {
+    const SolveResult s = solve_with_recovery(m, std::vector<Vec2>(m.u), lambda, ramp, r0.restarts);
+    r0.solver_iterations = run.initial_solver_iterations = s.iterations;
+    r0.residual = s.residual;
+    run.kernel_s += s.kernel_s;
+    run.bond_steps += s.bond_steps;
+  }
+  FatigueState st(m);
+  const double tip0 = crack_tip_x(m);
+  std::vector<Vec2> u_eq = m.u;
+  std::string csv = csv_header();
+
+  auto snapshot = [&](const FatigueRecord& r) {
+    if (!vtu) return;
+    SnapshotInfo info;
+    info.time = r.cycles;
+    info.field = {{"cycles", r.cycles}, {"crack_extension_mm", 1e3 * r.da}, {"lambda_bulk", lambda}, {"step", r.step}};
+    info.point_scalars["remaining_life"] = st.point_remaining_life(m);
+    info.point_scalars["bond_energy_max"] = FatigueState::point_bond_energy_max(m);
+    const std::string name = fmt::format("damage_{:05d}.vtu", r.step);
+    write_vtu(out.dir / name, m, info);
+    pvd.add(r.cycles, name);
+  };
+  auto record = [&](FatigueRecord r) {
+    r.wall_s = since(t0);
+    run.records.push_back(r);
+    csv += csv_row(r);
+    if (files) write_file_atomic(out.dir / "crack_growth.csv", csv);
+  };
+  record(r0);
+  snapshot(r0);
+  const bool tty = out.progress && isatty(fileno(stderr));
+  int last_snapshot = 0;
+
+  for (int step = 1;; ++step) {
+    if (step > fc.max_steps)
+      throw SolverError(fmt::format("fatigue: the crack grew only {:.3g} mm in fatigue.max_steps = {} steps "
+                                    "(target {:.3g} mm)", 1e3 * run.records.back().da, fc.max_steps,
+                                    1e3 * fc.target_crack_extension));
+    FatigueRecord r;
+    if (!st.advance(m, r)) {
+      run.stop_reason = "arrested";
+      break;
+    }
+    const SolveResult s = solve_with_recovery(m, u_eq, lambda, 0, r.restarts);
+    u_eq = m.u;
+    r.solver_iterations = s.iterations;
+    r.residual = s.residual;
+    r.da = crack_tip_x(m) - tip0;
+    run.kernel_s += s.kernel_s;
+    run.bond_steps += s.bond_steps;
+    record(r);
+    const bool done = r.da >= fc.target_crack_extension;
+    const bool runout = r.cycles > fc.max_cycles;
+    if (step % m.cfg.output.every == 0 || done || runout) {
+      snapshot(run.records.back());
+      last_snapshot = step;
+    }
+    if (tty) {
+      const double wall = since(t0);
+      const double frac = std::clamp(r.da / fc.target_crack_extension, 1e-9, 1.0);
+      fmt::print(stderr, "\r  step {:5d}  da {:6.2f} mm  N {:9.1f}  dN {:7.2f}  {:5.1f} s, ~{:.0f} s left   ", step,
+                 1e3 * r.da, r.cycles, r.dN, wall, wall * (1.0 - frac) / frac);
+    }
+    if (done || runout) {
+      run.stop_reason = done ? "target_crack_extension" : "max_cycles";
+      break;
+    }
+  }
+  if (tty) fmt::print(stderr, "\n");
+  if (run.stop_reason == "arrested" && last_snapshot != run.records.back().step) snapshot(run.records.back());
+  run.wall_s = since(t0);
+  return run;
+}
+
+nlohmann::json fatigue_results(const Model& m, const FatigueRun& run) {
+  const FatigueConfig& fc = m.cfg.fatigue;
+  const auto& r = run.records;
+  auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
+  nlohmann::json res;
+  nlohmann::json at = nlohmann::json::object(), paper = nlohmann::json::object(), rel = nlohmann::json::object();
+  for (int k = 0; k < 3; ++k) {
+    const std::string key = fmt::format("{:g}", kMilestonesMm[k]);
+    const double n = cycles_at(r, 1e-3 * kMilestonesMm[k]);
+    at[key] = num(n);
+    paper[key] = kPaperCycles[k];
+    rel[key] = num(n / kPaperCycles[k] - 1.0);
+  }
+  res["cycles_at_da_mm"] = at;
+  res["paper_cycles_at_da_mm"] = paper;
+  res["relative_difference_to_paper"] = rel;
+  res["dadN_mm_per_cycle"] = num(fit_rate_mm_per_cycle(r, fc.fit_from));
+  res["dadN_fit_from_mm"] = 1e3 * fc.fit_from;
+  res["dadN_experiment_mm_per_cycle"] = experimental_rate(m.cfg, m.cfg.loading.lambda_bulk);
+  res["final_cycles"] = r.back().cycles;
+  res["final_crack_extension_mm"] = 1e3 * r.back().da;
+  res["stop_reason"] = run.stop_reason;
+  res["steps"] = static_cast<int>(r.size()) - 1;
+  int broken = 0, iters = 0, restarts = 0;
+  double stretch = 0.0;
+  int nst = 0;
+  for (const auto& x : r) {
+    broken += x.bonds_broken;
+    iters += x.solver_iterations;
+    restarts += x.restarts;
+    if (x.step > 0 && x.da >= fc.fit_from) {
+      stretch += x.mean_stretch;
+      ++nst;
+    }
+  }
+  res["bond_pairs_broken"] = broken;
+  res["solver_iterations_total"] = iters;
+  res["initial_solver_iterations"] = run.initial_solver_iterations;
+  res["solver_restarts"] = restarts;
+  res["mean_stretch_of_broken_bonds"] = num(nst ? stretch / nst : NAN);
+  res["A_per_kJ_per_m3"] = fc.A * std::pow(1e3, fc.B);
+  res["paper_A_per_kJ_per_m3"] = 1.74e-3;
+  res["points"] = m.points();
+  res["bonds"] = m.bonds.size();
+  res["wall_s"] = run.wall_s;
+  res["kernel_s"] = run.kernel_s;
+  res["ns_per_bond_step"] = run.bond_steps ? 1e9 * run.kernel_s / static_cast<double>(run.bond_steps) : 0.0;
+  return res;
+}
+
+nlohmann::json calibrate_A(const CalibrateAOptions& opt) {
+  const Config cfg = load_scene(opt.scene, opt.overrides);
+  if (!cfg.fatigue.enabled)
+    throw InputError(fmt::format("{}: calibrate-A needs a fatigue scene (fatigue.enabled = true)", cfg.source));
+  if (cfg.geometry.notch_length <= 0.0)
+    throw InputError(fmt::format("{}: calibrate-A needs a notch; geometry.notch_length = 0", cfg.source));
+  prepare_output_dir(opt.out);
+  Model m = build_model(cfg);
+  const FatigueRun run = run_fatigue(m, {opt.out, !opt.quiet});
+  nlohmann::json res = fatigue_results(m, run);
+  const double trial = res["dadN_mm_per_cycle"].is_number() ? res["dadN_mm_per_cycle"].get<double>() : NAN;
+  const double target = experimental_rate(cfg, cfg.loading.lambda_bulk);
+  if (!(trial > 0.0))
+    throw SolverError(fmt::format("{}: the trial run gave no steady crack growth to fit (stop: {}, da = {:.3g} mm); "
+                                  "raise fatigue.target_crack_extension or lower fatigue.fit_from",
+                                  cfg.source, run.stop_reason, 1e3 * run.records.back().da));
+  if (!(target > 0.0))
+    throw InputError(fmt::format("{}: at loading.lambda_bulk = {:g} the energy release rate is below "
+                                 "calibration.fatigue_threshold: the experiment predicts no growth to calibrate against",
+                                 cfg.source, cfg.loading.lambda_bulk));
+  const double A = cfg.fatigue.A * target / trial;  // Eq. 15
+  res["A_trial"] = cfg.fatigue.A;
+  res["dadN_trial_mm_per_cycle"] = trial;
+  res["dadN_target_mm_per_cycle"] = target;
+  res["A"] = A;
+  res["A_per_kJ_per_m3_calibrated"] = A * std::pow(1e3, cfg.fatigue.B);
+  write_file_atomic(opt.out / "calibrated_A.toml",
+                    fmt::format("# Written by pdfatigue calibrate-A from {} (Eq. 15: A_trial {:.6g} x target "
+                                "{:.6g} / trial {:.6g} mm/cycle at lambda_bulk {:g}).\n[fatigue]\nA = {:.10g}\n",
+                                cfg.source, cfg.fatigue.A, target, trial, cfg.loading.lambda_bulk, A));
+  write_summary(opt.out, cfg, res);
+  if (!opt.quiet)
+    fmt::print("{}: trial A {:.6g} gave da/dN {:.5g} mm/cycle; experiment (Eq. 4) {:.5g} mm/cycle at "
+               "lambda_bulk {:g}\ncalibrated A = {:.6g} (J/m^3)^-B per cycle = {:.6g} per (kJ/m^3)^B "
+               "(paper 1.74e-3, B = 1); wall {:.1f} s -> {}\n",
+               cfg.source, cfg.fatigue.A, trial, target, cfg.loading.lambda_bulk, A,
+               A * std::pow(1e3, cfg.fatigue.B), run.wall_s, opt.out.string());
+  return res;
+}
+
+}  // namespace pdf

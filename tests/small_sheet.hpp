@@ -1,0 +1,15 @@
+// The small notched sheet the tests share: 20 x 4 mm, 60 x 12 points (dx = 1/3 mm as in the
+// paper), 8 mm pre-notch at mid-height. Solves in well under a second.
+#pragma once
+
+#include "pdfatigue/config.hpp"
+
+inline pdf::Config small_notched_sheet() {
+  pdf::Config c;
+  c.geometry.nx = 60;
+  c.geometry.ny = 12;
+  c.geometry.length = 0.02;
+  c.geometry.height = 0.004;
+  c.geometry.notch_length = 0.008;
+  return c;
+}

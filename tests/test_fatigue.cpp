@@ -1,0 +1,193 @@
+// Fatigue loop: A scaling, the fatigue limit, life bookkeeping, phase II, monotonicity, thread
+// independence, Eq. 15.
+#include <doctest/doctest.h>
+
+#include <cmath>
+
+#include <omp.h>
+
+#include "pdfatigue/fatigue.hpp"
+#include "pdfatigue/material.hpp"
+#include "pdfatigue/solver.hpp"
+#include "small_sheet.hpp"
+
+namespace {
+pdf::Config small_fatigue() {
+  pdf::Config c = small_notched_sheet();
+  c.loading.lambda_bulk = 1.8;
+  c.fatigue.enabled = true;
+  c.fatigue.eps_inf = 6000.0;
+  c.fatigue.target_crack_extension = 0.0015;
+  c.fatigue.fit_from = 0.0003;
+  c.output.vtu = false;
+  return c;
+}
+
+pdf::FatigueRun run(const pdf::Config& c, std::vector<std::uint8_t>* intact = nullptr) {
+  pdf::Model m = pdf::build_model(c);
+  auto r = pdf::run_fatigue(m, {});
+  if (intact) *intact = m.bs.intact;
+  return r;
+}
+
+// Phase II by brute force from the damage field.
+std::vector<std::uint8_t> near_brute(const pdf::Model& m) {
+  const auto D = pdf::damage(m);
+  std::vector<std::uint8_t> near(m.points(), 0);
+  for (std::size_t i = 0; i < m.points(); ++i) {
+    bool n = D[i] >= m.cfg.fatigue.D0;
+    for (std::uint32_t e = m.bonds.offset[i]; e < m.bonds.offset[i + 1]; ++e)
+      n = n || D[m.bonds.nbr[e]] >= m.cfg.fatigue.D0;
+    near[i] = n;
+  }
+  return near;
+}
+
+void check_phase2(const pdf::Model& m, const pdf::FatigueState& st) {
+  const auto expect = near_brute(m);
+  int mismatch = 0, pairs = 0;
+  for (std::size_t i = 0; i < m.points(); ++i) {
+    mismatch += expect[i] != st.near()[i];
+    for (std::uint32_t e = m.bonds.offset[i]; e < m.bonds.offset[i + 1]; ++e) {
+      const std::uint32_t r = m.bonds.rev[e];
+      if (r < e || !m.bs.intact[e]) continue;
+      const bool want = expect[i] || expect[m.bonds.nbr[e]];
+      pairs += want;
+      mismatch += want != st.in_phase2(e);
+    }
+  }
+  CHECK(pairs > 0);
+  CHECK(mismatch == 0);
+}
+}  // namespace
+
+TEST_CASE("fatigue: with B = 1, twice A breaks the same bonds in the same order in half the cycles") {
+  pdf::Config c = small_fatigue();
+  c.fatigue.B = 1.0;
+  std::vector<std::uint8_t> i1, i2;
+  const auto r1 = run(c, &i1);
+  c.fatigue.A *= 2.0;
+  const auto r2 = run(c, &i2);
+  REQUIRE(r1.records.size() == r2.records.size());
+  REQUIRE(r1.records.size() > 5);
+  CHECK(i1 == i2);
+  for (std::size_t k = 0; k < r1.records.size(); ++k) {
+    CHECK(r2.records[k].bonds_broken == r1.records[k].bonds_broken);
+    CHECK(r2.records[k].mean_stretch == r1.records[k].mean_stretch);
+    CHECK(r2.records[k].da == r1.records[k].da);
+    CHECK(r2.records[k].cycles == doctest::Approx(0.5 * r1.records[k].cycles).epsilon(1e-12));
+  }
+}
+
+TEST_CASE("fatigue: the limit, the life bookkeeping and the phase-II set, step by step") {
+  pdf::Config c = small_fatigue();
+  c.fatigue.B = 0.9;
+  pdf::Model m = pdf::build_model(c);
+  pdf::solve_initial(m);
+  pdf::FatigueState st(m);
+  check_phase2(m, st);
+  const auto& B = m.bonds;
+  for (int step = 0; step < 12; ++step) {
+    std::vector<double> life0(B.size()), eps(B.size());
+    std::vector<std::uint8_t> intact0 = m.bs.intact;
+    for (std::uint32_t e = 0; e < B.size(); ++e) {
+      life0[e] = st.life(e);
+      eps[e] = pdf::bond_energy_density(m.mat.mu, pdf::bond_stretch(m, e));
+    }
+    pdf::FatigueRecord rec;
+    REQUIRE(st.advance(m, rec));
+    CHECK(rec.bonds_broken >= c.fatigue.bonds_per_step);
+    int broke = 0, lost = 0;
+    for (std::uint32_t e = 0; e < B.size(); ++e) {
+      CHECK(st.life(e) == st.life(B.rev[e]));
+      CHECK(st.life(e) <= life0[e]);  // life never increases
+      if (!intact0[e]) continue;
+      if (eps[e] <= c.fatigue.eps_inf) CHECK(st.life(e) == life0[e]);  // below the limit: no loss
+      if (st.life(e) < life0[e]) {
+        CHECK(st.in_phase2(std::min(e, B.rev[e])));
+        ++lost;
+      }
+      const double rate = c.fatigue.A * std::pow(eps[e] - c.fatigue.eps_inf, c.fatigue.B);
+      if (!m.bs.intact[e]) {
+        ++broke;
+        CHECK(st.life(e) == 0.0);
+        CHECK(life0[e] / rate <= rec.dN * (1 + 1e-12));  // breaks exactly when its life runs out
+      } else if (st.life(e) < life0[e]) {
+        CHECK(st.life(e) == doctest::Approx(life0[e] - rate * rec.dN).epsilon(1e-12));
+        CHECK(st.life(e) > 0.0);
+      }
+    }
+    CHECK(broke == 2 * rec.bonds_broken);
+    CHECK(lost >= broke);
+    check_phase2(m, st);  // the incremental set equals the brute-force one
+    pdf::solve_equilibrium(m, m.cfg.solver, c.loading.lambda_bulk);
+  }
+}
+
+TEST_CASE("fatigue: phase II of a hand-built damage pattern") {
+  pdf::Config c = small_fatigue();
+  c.geometry.notch_length = 0.0;
+  pdf::Model m = pdf::build_model(c);
+  // A point in the middle with every bond broken: it alone has D >= D0, so phase II is it and its
+  // family; everything else (its neighbours lost one bond each) stays in phase I.
+  std::uint32_t p = 0;
+  for (std::uint32_t i = 0; i < m.points(); ++i)
+    if (std::abs(m.cloud.X[i].x() - 0.01) < 0.2e-3 && std::abs(m.cloud.X[i].y() - 0.002) < 0.2e-3) p = i;
+  for (std::uint32_t e = m.bonds.offset[p]; e < m.bonds.offset[p + 1]; ++e) pdf::break_bond(m, e);
+  pdf::FatigueState st(m);
+  std::size_t near = 0;
+  for (auto x : st.near()) near += x;
+  CHECK(near == 1 + (m.bonds.offset[p + 1] - m.bonds.offset[p]));
+  CHECK(st.near()[p]);
+  for (std::uint32_t e = m.bonds.offset[p]; e < m.bonds.offset[p + 1]; ++e) CHECK(st.near()[m.bonds.nbr[e]]);
+  check_phase2(m, st);
+}
+
+TEST_CASE("fatigue: cycles and crack length are monotone; results identical for 1 and 2 threads") {
+  pdf::Config c = small_fatigue();
+  omp_set_num_threads(1);
+  std::vector<std::uint8_t> i1, i2;
+  const auto r1 = run(c, &i1);
+  omp_set_num_threads(2);
+  const auto r2 = run(c, &i2);
+  CHECK(r1.stop_reason == "target_crack_extension");
+  CHECK(r1.records.back().da >= c.fatigue.target_crack_extension);
+  REQUIRE(r1.records.size() == r2.records.size());
+  CHECK(i1 == i2);
+  for (std::size_t k = 0; k < r1.records.size(); ++k) {
+    CHECK(r1.records[k].cycles == r2.records[k].cycles);
+    CHECK(r1.records[k].da == r2.records[k].da);
+    CHECK(r1.records[k].solver_iterations == r2.records[k].solver_iterations);
+    CHECK(r1.records[k].residual == r2.records[k].residual);
+    if (k > 0) {
+      CHECK(r1.records[k].cycles > r1.records[k - 1].cycles);
+      CHECK(r1.records[k].da >= r1.records[k - 1].da);
+    }
+  }
+}
+
+TEST_CASE("fatigue: Eq. 15 is exact after one trial run (the calibrated A reproduces the target rate)") {
+  pdf::Config c = small_fatigue();
+  const auto trial = run(c);
+  const double rate = pdf::fit_rate_mm_per_cycle(trial.records, c.fatigue.fit_from);
+  REQUIRE(rate > 0.0);
+  const double target = pdf::experimental_rate(c, c.loading.lambda_bulk);
+  REQUIRE(target > 0.0);
+  c.fatigue.A *= target / rate;
+  const auto cal = run(c);
+  CHECK(pdf::fit_rate_mm_per_cycle(cal.records, c.fatigue.fit_from) == doctest::Approx(target).epsilon(1e-9));
+}
+
+TEST_CASE("fatigue: rate fit and milestone helpers") {
+  std::vector<pdf::FatigueRecord> r;
+  for (int k = 0; k <= 20; ++k) {
+    pdf::FatigueRecord x;
+    x.cycles = 100.0 * k;
+    x.da = k < 5 ? 0.0 : 1e-4 * (k - 5);  // 0.1 mm per 100 cycles after a stall
+    r.push_back(x);
+  }
+  CHECK(pdf::fit_rate_mm_per_cycle(r, 1e-4) == doctest::Approx(1e-3).epsilon(1e-12));
+  CHECK(pdf::cycles_at(r, 5e-4) == doctest::Approx(1000.0));
+  CHECK(std::isnan(pdf::cycles_at(r, 1.0)));
+  CHECK(std::isnan(pdf::fit_rate_mm_per_cycle(r, 1.0)));
+}
