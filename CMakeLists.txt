@@ -43,7 +43,8 @@ add_library(pdfcore
   src/summary.cpp
   src/run.cpp
   src/calibration.cpp
-  src/fatigue.cpp)
+  src/fatigue.cpp
+  src/bench.cpp)
 target_include_directories(pdfcore PUBLIC include ${CMAKE_BINARY_DIR}/generated)
 target_link_libraries(pdfcore
   PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json fmt::fmt

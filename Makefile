@@ -5,7 +5,9 @@ BUILD ?= build
 JOBS ?= $(shell nproc)
 MAIN_SCENE ?= input/fatigue_paper.toml
 
-.PHONY: deps build run test clean
+VIZ_PKGS := python3-numpy python3-matplotlib python3-vtk9
+
+.PHONY: deps build run test figures clean
 deps:
 	@missing=$$(for p in $(PKGS); do dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q 'install ok installed' || echo $$p; done); \
 	if [ -n "$$missing" ]; then \
@@ -22,6 +24,15 @@ run: build
 
 test: build
 	ctest --test-dir $(BUILD) --output-on-failure
+
+# After `make run` and a calibration in out/calibration: the paper's figures into viz/gallery.
+figures:
+	@missing=$$(for p in $(VIZ_PKGS); do dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q 'install ok installed' || echo $$p; done); \
+	if [ -n "$$missing" ]; then \
+	  echo "installing: $$missing"; \
+	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $$missing; \
+	fi
+	viz/figures --fatigue out/main --calibration out/calibration --out viz/gallery $(if $(wildcard perf/results/run_time_vs_error.csv),--perf perf/results/run_time_vs_error.csv)
 
 clean:
 	rm -rf $(BUILD) out

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <array>
 
+#include <omp.h>
+
 namespace pdf {
 
 namespace {
@@ -25,12 +27,14 @@ inline Mat2 deformation(const Bonds& B, const BondState& bs, std::uint32_t base,
 }
 }  // namespace
 
-ForceStatus compute_forces(Model& m) {
+ForceStatus compute_forces(Model& m, ForceTiming* timing) {
   const Bonds& B = m.bonds;
   BondState& bs = m.bs;
   const std::size_t n = m.points();
   const NeoHookean mat = m.mat;
   std::uint32_t bad = std::numeric_limits<std::uint32_t>::max();
+  double t0 = 0.0, t1 = 0.0;
+  if (timing) t0 = omp_get_wtime();
 
 #pragma omp parallel
   {
@@ -54,6 +58,10 @@ ForceStatus compute_forces(Model& m) {
         bs.t[e] = pk1_stress(mat, F, J, st.jm23, st.s) * bs.a[e];
       }
     }
+    if (timing) {
+#pragma omp master
+      t1 = omp_get_wtime();
+    }
 #pragma omp for schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
       Vec2 f = Vec2::Zero();
@@ -61,6 +69,10 @@ ForceStatus compute_forces(Model& m) {
         f += (bs.t[e] - bs.t[B.rev[e]]) * m.cloud.volume[B.nbr[e]];
       m.f[i] = f;
     }
+  }
+  if (timing) {
+    timing->bond_pass_s += t1 - t0;
+    timing->point_pass_s += omp_get_wtime() - t1;
   }
   ForceStatus s;
   s.ok = bad == std::numeric_limits<std::uint32_t>::max();

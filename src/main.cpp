@@ -6,6 +6,7 @@
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include "pdfatigue/bench.hpp"
 #include "pdfatigue/calibration.hpp"
 #include "pdfatigue/config.hpp"
 #include "pdfatigue/errors.hpp"
@@ -39,6 +40,14 @@ int main(int argc, char** argv) {
   cmd_cala->add_option("--set", cala.overrides, "override a key: section.key=value")->take_all();
   cmd_cala->add_flag("--quiet", cala.quiet, "no result on stdout, no progress on stderr");
 
+  pdf::BenchOptions ben;
+  auto* cmd_bench = app.add_subcommand("bench", "time the explicit step (F, P, forces, update) on a scene; writes DIR/bench.json");
+  cmd_bench->add_option("scene", ben.scene, "scene file (TOML)")->required();
+  cmd_bench->add_option("--steps", ben.steps, "timed steps (default 200)")->check(CLI::Range(1, 100000000));
+  cmd_bench->add_option("--out", ben.out, "output directory (default out/<scene name>_bench)");
+  cmd_bench->add_option("--set", ben.overrides, "override a key: section.key=value")->take_all();
+  cmd_bench->add_flag("--quiet", ben.quiet, "no result line on stdout");
+
   auto* cmd_keys = app.add_subcommand("keys", "print every scene key as a Markdown table");
 
   CLI11_PARSE(app, argc, argv);
@@ -50,6 +59,10 @@ int main(int argc, char** argv) {
     if (*cmd_cal) {
       if (cal.out.empty()) cal.out = (std::filesystem::path("out") / std::filesystem::path(cal.scene).stem()).string();
       pdf::calibrate(cal);
+    }
+    if (*cmd_bench) {
+      if (ben.out.empty()) ben.out = std::filesystem::path("out") / (std::filesystem::path(ben.scene).stem().string() + "_bench");
+      pdf::bench(ben);
     }
     if (*cmd_cala) {
       if (cala.out.empty()) cala.out = std::filesystem::path("out") / (std::filesystem::path(cala.scene).stem().string() + "_calibrate_A");

@@ -21,14 +21,22 @@ double seconds_since(Clock::time_point t0) {
 
 // |dP/dF| bound at F by central differences over the four entries (Frobenius norm of the
 // largest column of the 4x4 tangent). Falls back to 4 mu where F has no state.
-double tangent_bound(const NeoHookean& mat, const Mat2& F) {
+// `s0`: the bond's last C33^(1/3), a warm start for the eight perturbed plane-stress solves.
+double tangent_bound(const NeoHookean& mat, const Mat2& F, double s0) {
   const double h = 1e-6;
   double best = 0.0;
+  auto stress = [&](const Mat2& G, Mat2& P) {
+    const double J = G.determinant();
+    const PlaneStressState st = solve_plane_stress(mat, J, G.squaredNorm(), s0);
+    if (st.status != MaterialStatus::ok) return false;
+    P = pk1_stress(mat, G, J, st.jm23, st.s);
+    return true;
+  };
   for (int k = 0; k < 4; ++k) {
     Mat2 Fp = F, Fm = F, Pp, Pm;
     Fp(k / 2, k % 2) += h;
     Fm(k / 2, k % 2) -= h;
-    if (!pk1_stress(mat, Fp, Pp) || !pk1_stress(mat, Fm, Pm)) return 4.0 * mat.mu;
+    if (!stress(Fp, Pp) || !stress(Fm, Pm)) return 4.0 * mat.mu;
     best = std::max(best, (Pp - Pm).norm() / (2 * h));
   }
   return std::max(best, mat.mu);
@@ -64,7 +72,7 @@ std::vector<double> fictitious_density(Model& m, double safety) {
   for (std::size_t e = 0; e < nb; ++e) {
     if (!m.bs.active[e]) continue;
     const Mat2 F = bond_deformation_gradient(m, static_cast<std::uint32_t>(e));
-    cs[e] = tangent_bound(m.mat, F) * m.bs.stiff[e];
+    cs[e] = tangent_bound(m.mat, F, m.bs.s33[e]) * m.bs.stiff[e];
   }
   std::vector<double> rho(n, 0.0);
 #pragma omp parallel for schedule(static)

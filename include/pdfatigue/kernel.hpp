@@ -23,8 +23,14 @@ struct ForceStatus {
   std::uint32_t bad_bond = std::numeric_limits<std::uint32_t>::max();
 };
 
+// Wall time of the two passes, accumulated (for `pdfatigue bench`).
+struct ForceTiming {
+  double bond_pass_s = 0.0;   // pass 1: F, P, t per bond
+  double point_pass_s = 0.0;  // pass 2: f per point
+};
+
 // Pass 1 + pass 2. On failure t of the bad bonds is zero and status.ok is false.
-ForceStatus compute_forces(Model& m);
+ForceStatus compute_forces(Model& m, ForceTiming* timing = nullptr);
 
 // F_xi of one bond at the current displacement (Eq. 7); zero if the bond is inactive.
 Mat2 bond_deformation_gradient(const Model& m, std::uint32_t b);

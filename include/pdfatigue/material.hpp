@@ -52,42 +52,35 @@ inline PlaneStressState solve_plane_stress(const NeoHookean& m, double J, double
   const double cj = std::cbrt(J);
   const double jm23 = 1.0 / (cj * cj);
   st.jm23 = jm23;
-  const double J2 = J * J;
+  const double J2 = J * J, iJ2 = 1.0 / J2;
+  const double a = m.mu * jm23, b = 0.25 * m.K, tc3 = trC / 3.0;
   double lo = 0.0, hi = HUGE_VAL;
   double s = (s0 > 0.0 && std::isfinite(s0)) ? s0 : jm23;
   for (int it = 1; it <= 100; ++it) {
-    const double s2 = s * s, s3 = s2 * s;
-    const double g = m.mu * jm23 * (2.0 / 3.0 * s2 - trC / (3.0 * s)) +
-                     0.25 * m.K * (s3 * J2 - 1.0 / (s3 * J2));
-    const double dg = m.mu * jm23 * (4.0 / 3.0 * s + trC / (3.0 * s2)) +
-                      0.25 * m.K * (3.0 * s2 * J2 + 3.0 / (s3 * s * J2));
+    const double is = 1.0 / s, s2 = s * s, s3 = s2 * s, is3J = is * is * is * iJ2;
+    const double g = a * (2.0 / 3.0 * s2 - tc3 * is) + b * (s3 * J2 - is3J);
+    const double dg = a * (4.0 / 3.0 * s + tc3 * is * is) + b * (3.0 * s2 * J2 + 3.0 * is3J * is);
     if (g == 0.0) {
       st.s = s;
       st.iterations = it;
       return st;
     }
+    const double d = g / dg;
+    // Newton converges quadratically: once its step is below 1e-9 s, the iterate after it is
+    // accurate to round-off (the root may sit on a bracket end, so test before bracketing).
+    if (std::abs(d) <= 1e-9 * s) {
+      st.s = s - d;
+      st.iterations = it;
+      return st;
+    }
     if (g > 0.0) hi = s; else lo = s;
-    double next = s - g / dg;
+    double next = s - d;
     if (!(next > lo && next < hi)) {
       if (hi == HUGE_VAL) next = 2.0 * s;
       else if (lo == 0.0) next = 0.5 * s;
       else next = 0.5 * (lo + hi);
     }
-    const double step = std::abs(next - s);
     s = next;
-    // Newton converges quadratically: once a step is below 1e-9 s, the next iterate is
-    // accurate to round-off, so take it and stop.
-    if (step <= 1e-9 * s) {
-      const double t2 = s * s, t3 = t2 * s;
-      const double gn = m.mu * jm23 * (2.0 / 3.0 * t2 - trC / (3.0 * s)) +
-                        0.25 * m.K * (t3 * J2 - 1.0 / (t3 * J2));
-      const double dgn = m.mu * jm23 * (4.0 / 3.0 * s + trC / (3.0 * t2)) +
-                         0.25 * m.K * (3.0 * t2 * J2 + 3.0 / (t3 * s * J2));
-      s -= gn / dgn;
-      st.s = s;
-      st.iterations = it;
-      return st;
-    }
   }
   st.s = s;
   st.status = MaterialStatus::no_convergence;
