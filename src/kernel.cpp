@@ -48,14 +48,14 @@ ForceStatus compute_forces(Model& m, ForceTiming* timing) {
         if (!bs.active[e]) continue;
         const Mat2 F = deformation(B, bs, base, e, eta.data());
         const double J = F.determinant();
-        const PlaneStressState st = solve_plane_stress(mat, J, F.squaredNorm(), bs.s33[e]);
+        const PlaneStressState st = solve_plane_stress(mat, J, F.squaredNorm(), bs.z[e]);
         if (st.status != MaterialStatus::ok) {
           bs.t[e].setZero();
           bad = std::min(bad, e);
           continue;
         }
-        bs.s33[e] = st.s;
-        bs.t[e] = pk1_stress(mat, F, J, st.jm23, st.s) * bs.a[e];
+        bs.z[e] = st.z;
+        bs.t[e] = pk1_stress(mat, F, J, st.z) * bs.a[e];
       }
     }
     if (timing) {
@@ -106,11 +106,11 @@ void point_stress_fields(const Model& m, std::vector<Mat2>& P, std::vector<doubl
       for (std::uint32_t e = base; e < end; ++e) {
         if (!m.bs.active[e]) continue;
         const Mat2 F = deformation(B, m.bs, base, e, eta.data());
-        double s = 0.0;
+        double z = 1.0;
         Mat2 Pb;
-        if (!pk1_stress(m.mat, F, Pb, &s)) continue;
+        if (!pk1_stress(m.mat, F, Pb, &z)) continue;
         P[i] += Pb;
-        W[i] += strain_energy(m.mat, F, s);
+        W[i] += strain_energy(m.mat, F, z);
         ++cnt;
       }
       if (cnt > 0) {

@@ -22,7 +22,7 @@ Model build_model(const Config& cfg) {
   m.bs.kinv.assign(nb, Mat2::Zero());
   m.bs.a.assign(nb, Vec2::Zero());
   m.bs.stiff.assign(nb, 0.0);
-  m.bs.s33.assign(nb, 1.0);
+  m.bs.z.assign(nb, 1.0);
   m.bs.t.assign(nb, Vec2::Zero());
   for (std::size_t i = 0; i < n; ++i)
     for (std::uint32_t e = B.offset[i]; e < B.offset[i + 1]; ++e) {

@@ -21,15 +21,15 @@ double seconds_since(Clock::time_point t0) {
 
 // |dP/dF| bound at F by central differences over the four entries (Frobenius norm of the
 // largest column of the 4x4 tangent). Falls back to 4 mu where F has no state.
-// `s0`: the bond's last C33^(1/3), a warm start for the eight perturbed plane-stress solves.
-double tangent_bound(const NeoHookean& mat, const Mat2& F, double s0) {
+// `z0`: the bond's last plane-stress unknown z (material.hpp), a warm start for the eight perturbed plane-stress solves.
+double tangent_bound(const NeoHookean& mat, const Mat2& F, double z0) {
   const double h = 1e-6;
   double best = 0.0;
   auto stress = [&](const Mat2& G, Mat2& P) {
     const double J = G.determinant();
-    const PlaneStressState st = solve_plane_stress(mat, J, G.squaredNorm(), s0);
+    const PlaneStressState st = solve_plane_stress(mat, J, G.squaredNorm(), z0);
     if (st.status != MaterialStatus::ok) return false;
-    P = pk1_stress(mat, G, J, st.jm23, st.s);
+    P = pk1_stress(mat, G, J, st.z);
     return true;
   };
   for (int k = 0; k < 4; ++k) {
@@ -72,7 +72,7 @@ std::vector<double> fictitious_density(Model& m, double safety) {
   for (std::size_t e = 0; e < nb; ++e) {
     if (!m.bs.active[e]) continue;
     const Mat2 F = bond_deformation_gradient(m, static_cast<std::uint32_t>(e));
-    cs[e] = tangent_bound(m.mat, F, m.bs.s33[e]) * m.bs.stiff[e];
+    cs[e] = tangent_bound(m.mat, F, m.bs.z[e]) * m.bs.stiff[e];
   }
   std::vector<double> rho(n, 0.0);
 #pragma omp parallel for schedule(static)

@@ -14,16 +14,16 @@ namespace {
 double reduced_energy(const NeoHookean& m, const Mat2& F) {
   const auto st = pdf::solve_plane_stress(m, F.determinant(), F.squaredNorm(), -1.0);
   REQUIRE(st.status == pdf::MaterialStatus::ok);
-  return pdf::strain_energy(m, F, st.s);
+  return pdf::strain_energy(m, F, st.z);
 }
 // dW3/dC33 at the solved state: the plane-stress condition S33 = 2 dW3/dC33 = 0 (Eq. 11).
-double s33(const NeoHookean& m, const Mat2& F, double s) {
+double s33(const NeoHookean& m, const Mat2& F, double z) {
   auto W3 = [&](double c33) {
     const double J3 = F.determinant() * std::sqrt(c33);
     const double d = J3 - 1.0 / J3;
     return 0.5 * m.mu * (std::pow(J3, -2.0 / 3.0) * (F.squaredNorm() + c33) - 3.0) + 0.125 * m.K * d * d;
   };
-  const double c = s * s * s, h = 1e-6 * c;
+  const double J = F.determinant(), c = z * z * z / (J * J), h = 1e-6 * c;
   return 2.0 * (W3(c + h) - W3(c - h)) / (2 * h);
 }
 Mat2 random_F(std::mt19937& rng) {
@@ -47,8 +47,8 @@ TEST_CASE("P is the derivative of the reduced plane-stress energy at random F") 
     for (int n = 0; n < 25; ++n) {
       const Mat2 F = random_F(rng);
       Mat2 P;
-      double s = 0;
-      REQUIRE(pdf::pk1_stress(m, F, P, &s));
+      double z = 0;
+      REQUIRE(pdf::pk1_stress(m, F, P, &z));
       Mat2 Pfd;
       for (int k = 0; k < 4; ++k) {
         const double h = 1e-6;
@@ -60,7 +60,7 @@ TEST_CASE("P is the derivative of the reduced plane-stress energy at random F") 
       CAPTURE(F);
       CAPTURE(kr);
       CHECK((P - Pfd).norm() <= 1e-6 * P.norm());
-      CHECK(std::abs(s33(m, F, s)) <= 1e-6 * m.mu);  // plane stress: S33 = 0
+      CHECK(std::abs(s33(m, F, z)) <= 1e-6 * m.mu);  // plane stress: S33 = 0
     }
   }
 }
@@ -70,10 +70,10 @@ TEST_CASE("printed Eq. 12 exponent differs from the derivative (NOTES item 1)") 
   Mat2 F;
   F << 1.6, 0.1, 0.05, 0.9;
   Mat2 P;
-  double s = 0;
-  REQUIRE(pdf::pk1_stress(m, F, P, &s));
+  double z = 0;
+  REQUIRE(pdf::pk1_stress(m, F, P, &z));
   Mat2 FinvT = F.inverse().transpose();
-  const double J = F.determinant(), c33 = s * s * s;
+  const double J = F.determinant(), c33 = z * z * z / (J * J);
   const Mat2 printed = m.mu * (F - c33 * FinvT) * std::cbrt(c33) * std::pow(J, -2.0 / 3.0);
   CHECK((printed - P).norm() > 0.2 * P.norm());
 }
@@ -119,7 +119,7 @@ TEST_CASE("the plane-stress solve reports instead of returning garbage") {
     for (double s0 : {-1.0, 1e-6, 1.0, 1e6}) {
       const auto st = pdf::solve_plane_stress(m, J, 2.0 * J + 0.5, s0);
       CHECK(st.status == pdf::MaterialStatus::ok);
-      CHECK(std::isfinite(st.s));
+      CHECK(std::isfinite(st.z));
     }
   Mat2 F;
   F << 1.0, 0.0, 0.0, -0.5;

@@ -33,7 +33,7 @@ struct BondState {
   std::vector<Mat2> kinv;            // K_xi^-1 over intact members (Eq. 8)
   std::vector<Vec2> a;               // 1/2 (phi_xi/phi) w K_xi^-1 xi (Eq. 9), 0 if inactive
   std::vector<double> stiff;         // |a| * sum_m |K^-1 g_m|: kernel stiffness per unit modulus
-  std::vector<double> s33;           // C33^(1/3) of the last force evaluation (Newton warm start)
+  std::vector<double> z;             // plane-stress unknown of the last force evaluation (warm start)
   std::vector<Vec2> t;               // force density of the bond [N/m^6 * m^3 = N/m^3 per m^3]
 };
 
