@@ -268,6 +268,9 @@ std::vector<KeySpec> schema(Config& c) {
       inum("output", "every", &o.every, 1, 1000000, "a VTU every k fatigue steps"),
       flag("output", "stress", &o.stress,
            "include first_pk_stress and strain_energy_density point arrays"),
+      inum("output", "checkpoint_every", &o.checkpoint_every, 0, 1000000,
+           "fatigue runs: write DIR/checkpoint.bin every k steps (0: only at the end); "
+           "`run --resume` continues from it"),
       inum("calibration", "bonds_per_iteration", &cal.bonds_per_iteration, 1, 50,
            "crack-tip study: intact bonds of largest stretch broken per iteration"),
       num("calibration", "target_advance", &cal.target_advance, 0, 10, true, "m",

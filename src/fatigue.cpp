@@ -4,6 +4,12 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
+#include <csignal>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <type_traits>
 #include <limits>
 
 #include <fmt/format.h>
@@ -24,6 +30,66 @@ using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 std::uint32_t pair_of(const Bonds& B, std::uint32_t e) { return std::min(e, B.rev[e]); }
+
+// Checkpoint bytes: raw little-endian PODs and length-prefixed arrays (same machine/build).
+struct Writer {
+  std::string& s;
+  template <class T>
+  void pod(const T& x) {
+    static_assert(std::is_trivially_copyable_v<T>);
+    s.append(reinterpret_cast<const char*>(&x), sizeof(T));
+  }
+  template <class T>
+  void vec(const std::vector<T>& v) {
+    pod<std::uint64_t>(v.size());
+    if (!v.empty()) s.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
+  }
+  void str(const std::string& x) {
+    pod<std::uint64_t>(x.size());
+    s.append(x);
+  }
+};
+struct Reader {
+  const char*& p;
+  const char* end;
+  void need(std::size_t n) {
+    if (static_cast<std::size_t>(end - p) < n) throw std::runtime_error("checkpoint is truncated");
+  }
+  template <class T>
+  T pod() {
+    need(sizeof(T));
+    T x;
+    std::memcpy(&x, p, sizeof(T));
+    p += sizeof(T);
+    return x;
+  }
+  template <class T>
+  void vec(std::vector<T>& v) {
+    const auto n = pod<std::uint64_t>();
+    need(n * sizeof(T));
+    v.resize(n);
+    if (n) std::memcpy(v.data(), p, n * sizeof(T));
+    p += n * sizeof(T);
+  }
+  std::string str() {
+    const auto n = pod<std::uint64_t>();
+    need(n);
+    std::string x(p, n);
+    p += n;
+    return x;
+  }
+};
+constexpr char kMagic[8] = {'P', 'D', 'F', 'C', 'K', 'P', 'T', '1'};
+
+// The scene a checkpoint belongs to: everything but the stopping keys and [output].
+std::string scene_identity(const Config& c) {
+  nlohmann::json j = scene_json(c);
+  j.erase("output");
+  j["fatigue"].erase("target_crack_extension");
+  j["fatigue"].erase("max_cycles");
+  j["fatigue"].erase("max_steps");
+  return j.dump();
+}
 
 // The paper's Fig. 7 / 8 milestones and cycle counts.
 constexpr double kMilestonesMm[] = {5.0, 10.0, 15.0};
@@ -131,6 +197,34 @@ bool FatigueState::advance(Model& m, FatigueRecord& rec) {
   return true;
 }
 
+void FatigueState::save(std::string& out) const {
+  Writer w{out};
+  w.vec(life_);
+  w.vec(phase2_flag_);
+  w.vec(phase2_);
+  w.vec(broken_volume_);
+  w.vec(near_);
+  w.vec(over_);
+  w.pod(cycles_);
+  w.pod(step_);
+}
+
+void FatigueState::load(const char*& p, const char* end) {
+  Reader r{p, end};
+  const std::size_t nb = life_.size(), n = near_.size();
+  r.vec(life_);
+  r.vec(phase2_flag_);
+  r.vec(phase2_);
+  r.vec(broken_volume_);
+  r.vec(near_);
+  r.vec(over_);
+  cycles_ = r.pod<double>();
+  step_ = r.pod<int>();
+  if (life_.size() != nb || phase2_flag_.size() != nb || near_.size() != n || over_.size() != n ||
+      broken_volume_.size() != n)
+    throw std::runtime_error("checkpoint does not match the model's size");
+}
+
 std::vector<double> FatigueState::point_remaining_life(const Model& m) const {
   std::vector<double> out(m.points(), 0.0);
   for (std::size_t i = 0; i < m.points(); ++i) {
@@ -197,6 +291,88 @@ std::string csv_row(const FatigueRecord& r) {
 }
 }  // namespace
 
+namespace {
+struct RunHeader {
+  double tip0 = 0.0, wall_offset = 0.0, kernel_s = 0.0;
+  std::uint64_t bond_steps = 0;
+  int initial_solver_iterations = 0;
+};
+
+void write_checkpoint(const fs::path& file, const Model& m, const FatigueState& st, const FatigueRun& run,
+                      const RunHeader& h, const PvdSeries& pvd) {
+  std::string b;
+  Writer w{b};
+  b.append(kMagic, sizeof kMagic);
+  w.str(scene_identity(m.cfg));
+  w.pod<std::uint64_t>(m.points());
+  w.pod<std::uint64_t>(m.bonds.size());
+  w.pod(h);
+  w.vec(run.records);
+  w.vec(m.u);
+  w.vec(m.bs.z);
+  w.vec(m.bs.intact);
+  st.save(b);
+  w.pod<std::uint64_t>(pvd.entries().size());
+  for (const auto& [time, name] : pvd.entries()) {
+    w.pod(time);
+    w.str(name);
+  }
+  write_file_atomic(file, b);
+}
+
+// Restores model, state, records and series from `file`; throws InputError if it is missing,
+// corrupt or from another scene.
+void read_checkpoint(const fs::path& file, Model& m, FatigueState& st, FatigueRun& run, RunHeader& h,
+                     PvdSeries& pvd) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in)
+    throw InputError(fmt::format("--resume: no checkpoint {} (fatigue runs write one every "
+                                 "output.checkpoint_every steps and at the end)", file.string()));
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string b = ss.str();
+  const char* p = b.data();
+  const char* end = p + b.size();
+  try {
+    if (b.size() < sizeof kMagic || std::memcmp(p, kMagic, sizeof kMagic) != 0)
+      throw std::runtime_error("not a pdfatigue checkpoint");
+    p += sizeof kMagic;
+    Reader r{p, end};
+    if (r.str() != scene_identity(m.cfg))
+      throw std::runtime_error("it was written for a different scene (only fatigue.target_crack_extension, "
+                               "max_cycles, max_steps and [output] may change on resume)");
+    if (r.pod<std::uint64_t>() != m.points() || r.pod<std::uint64_t>() != m.bonds.size())
+      throw std::runtime_error("it does not match the model's size");
+    h = r.pod<RunHeader>();
+    r.vec(run.records);
+    std::vector<Vec2> u;
+    std::vector<double> z;
+    std::vector<std::uint8_t> intact;
+    r.vec(u);
+    r.vec(z);
+    r.vec(intact);
+    if (u.size() != m.points() || z.size() != m.bonds.size() || intact.size() != m.bonds.size() || run.records.empty())
+      throw std::runtime_error("it does not match the model's size");
+    st.load(p, end);
+    std::vector<std::pair<double, std::string>> entries(r.pod<std::uint64_t>());
+    for (auto& [time, name] : entries) {
+      time = r.pod<double>();
+      name = r.str();
+    }
+    if (p != end) throw std::runtime_error("trailing bytes");
+    for (std::uint32_t e = 0; e < m.bonds.size(); ++e)
+      if (m.bs.intact[e] && !intact[e]) break_bond(m, e);
+    refresh_shapes(m);
+    m.u = std::move(u);
+    m.bs.z = std::move(z);
+    for (auto& v : m.v) v.setZero();
+    pvd.restore(std::move(entries));
+  } catch (const std::runtime_error& e) {
+    throw InputError(fmt::format("--resume: cannot use checkpoint {}: {}", file.string(), e.what()));
+  }
+}
+}  // namespace
+
 FatigueRun run_fatigue(Model& m, const FatigueOutput& out) {
   const auto t0 = Clock::now();
   const FatigueConfig& fc = m.cfg.fatigue;
@@ -204,21 +380,10 @@ FatigueRun run_fatigue(Model& m, const FatigueOutput& out) {
   FatigueRun run;
   const bool files = !out.dir.empty();
   const bool vtu = files && m.cfg.output.vtu;
+  const fs::path ckpt = out.dir / "checkpoint.bin";
   PvdSeries pvd(out.dir / "damage.pvd");
-
-  const int ramp = m.cfg.loading.ramp_iterations;
-  apply_grips(m, ramp > 0 ? 1.0 : lambda, true);
-  FatigueRecord r0;
-  {
-    const SolveResult s = solve_with_recovery(m, std::vector<Vec2>(m.u), lambda, ramp, r0.restarts);
-    r0.solver_iterations = run.initial_solver_iterations = s.iterations;
-    r0.residual = s.residual;
-    run.kernel_s += s.kernel_s;
-    run.bond_steps += s.bond_steps;
-  }
   FatigueState st(m);
-  const double tip0 = crack_tip_x(m);
-  std::vector<Vec2> u_eq = m.u;
+  RunHeader h;
   std::string csv = csv_header();
 
   auto snapshot = [&](const FatigueRecord& r) {
@@ -232,18 +397,55 @@ FatigueRun run_fatigue(Model& m, const FatigueOutput& out) {
     write_vtu(out.dir / name, m, info);
     pvd.add(r.cycles, name);
   };
+  auto checkpoint = [&] {
+    if (!files) return;
+    h.kernel_s = run.kernel_s;
+    h.bond_steps = run.bond_steps;
+    h.initial_solver_iterations = run.initial_solver_iterations;
+    write_checkpoint(ckpt, m, st, run, h, pvd);
+  };
   auto record = [&](FatigueRecord r) {
-    r.wall_s = since(t0);
+    r.wall_s = h.wall_offset + since(t0);
     run.records.push_back(r);
     csv += csv_row(r);
     if (files) write_file_atomic(out.dir / "crack_growth.csv", csv);
   };
-  record(r0);
-  snapshot(r0);
-  const bool tty = out.progress && isatty(fileno(stderr));
-  int last_snapshot = 0;
 
-  for (int step = 1;; ++step) {
+  if (out.resume) {
+    read_checkpoint(ckpt, m, st, run, h, pvd);
+    run.kernel_s = h.kernel_s;
+    run.bond_steps = h.bond_steps;
+    run.initial_solver_iterations = h.initial_solver_iterations;
+    h.wall_offset = run.records.back().wall_s;
+    for (const auto& r : run.records) csv += csv_row(r);
+    if (files) write_file_atomic(out.dir / "crack_growth.csv", csv);
+    if (vtu) pvd.write();  // drops snapshots written after the checkpoint; they are redone
+  } else {
+    const int ramp = m.cfg.loading.ramp_iterations;
+    apply_grips(m, ramp > 0 ? 1.0 : lambda, true);
+    FatigueRecord r0;
+    const SolveResult s = solve_with_recovery(m, std::vector<Vec2>(m.u), lambda, ramp, r0.restarts);
+    r0.solver_iterations = run.initial_solver_iterations = s.iterations;
+    r0.residual = s.residual;
+    run.kernel_s += s.kernel_s;
+    run.bond_steps += s.bond_steps;
+    h.tip0 = crack_tip_x(m);
+    record(r0);
+    snapshot(r0);
+  }
+  std::vector<Vec2> u_eq = m.u;
+  const bool tty = out.progress && isatty(fileno(stderr));
+  const char* kill_env = std::getenv("PDF_KILL_AT_STEP");
+  const int kill_at = kill_env ? std::atoi(kill_env) : -1;
+  int last_snapshot = run.records.back().step;
+
+  auto finished = [&](const FatigueRecord& r) {
+    if (r.da >= fc.target_crack_extension) return "target_crack_extension";
+    if (r.cycles > fc.max_cycles) return "max_cycles";
+    return "";
+  };
+  run.stop_reason = finished(run.records.back());
+  for (int step = run.records.back().step + 1; run.stop_reason.empty(); ++step) {
     if (step > fc.max_steps)
       throw SolverError(fmt::format("fatigue: the crack grew only {:.3g} mm in fatigue.max_steps = {} steps "
                                     "(target {:.3g} mm)", 1e3 * run.records.back().da, fc.max_steps,
@@ -257,30 +459,29 @@ FatigueRun run_fatigue(Model& m, const FatigueOutput& out) {
     u_eq = m.u;
     r.solver_iterations = s.iterations;
     r.residual = s.residual;
-    r.da = crack_tip_x(m) - tip0;
+    r.da = crack_tip_x(m) - h.tip0;
     run.kernel_s += s.kernel_s;
     run.bond_steps += s.bond_steps;
     record(r);
-    const bool done = r.da >= fc.target_crack_extension;
-    const bool runout = r.cycles > fc.max_cycles;
-    if (step % m.cfg.output.every == 0 || done || runout) {
+    run.stop_reason = finished(r);
+    if (step % m.cfg.output.every == 0 || !run.stop_reason.empty()) {
       snapshot(run.records.back());
       last_snapshot = step;
     }
+    const int ce = m.cfg.output.checkpoint_every;
+    if (ce > 0 && step % ce == 0 && run.stop_reason.empty()) checkpoint();
+    if (step == kill_at) std::raise(SIGKILL);
     if (tty) {
-      const double wall = since(t0);
+      const double wall = h.wall_offset + since(t0);
       const double frac = std::clamp(r.da / fc.target_crack_extension, 1e-9, 1.0);
       fmt::print(stderr, "\r  step {:5d}  da {:6.2f} mm  N {:9.1f}  dN {:7.2f}  {:5.1f} s, ~{:.0f} s left   ", step,
                  1e3 * r.da, r.cycles, r.dN, wall, wall * (1.0 - frac) / frac);
     }
-    if (done || runout) {
-      run.stop_reason = done ? "target_crack_extension" : "max_cycles";
-      break;
-    }
   }
   if (tty) fmt::print(stderr, "\n");
-  if (run.stop_reason == "arrested" && last_snapshot != run.records.back().step) snapshot(run.records.back());
-  run.wall_s = since(t0);
+  if (last_snapshot != run.records.back().step) snapshot(run.records.back());
+  checkpoint();
+  run.wall_s = h.wall_offset + since(t0);
   return run;
 }
 

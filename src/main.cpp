@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
   cmd_run->add_option("--out", run.out, "output directory (default out/<scene name>)");
   cmd_run->add_option("--set", run.overrides, "override a key: section.key=value")->take_all();
   cmd_run->add_flag("--quiet", run.quiet, "no summary line on stdout");
+  cmd_run->add_flag("--resume", run.resume, "fatigue scenes: continue from DIR/checkpoint.bin (same scene; the stopping keys may change)");
 
   pdf::CalibrateOptions cal;
   auto* cmd_cal = app.add_subcommand("calibrate", "crack-tip stretch study at the threshold load and calibration.loads: Table 1, eps_inf, B");

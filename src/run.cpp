@@ -14,7 +14,7 @@ namespace pdf {
 namespace {
 nlohmann::json run_fatigue_scene(Model& m, const RunOptions& opt, std::chrono::steady_clock::time_point t0) {
   const Config& cfg = m.cfg;
-  const FatigueRun run = run_fatigue(m, {opt.out, !opt.quiet});
+  const FatigueRun run = run_fatigue(m, {opt.out, !opt.quiet, opt.resume});
   nlohmann::json res = fatigue_results(m, run);
   res["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   write_summary(opt.out, cfg, res);
@@ -43,7 +43,12 @@ nlohmann::json run_fatigue_scene(Model& m, const RunOptions& opt, std::chrono::s
 nlohmann::json run_scene(const RunOptions& opt) {
   const auto t0 = std::chrono::steady_clock::now();
   const Config cfg = load_scene(opt.scene, opt.overrides);
+  if (opt.resume && !std::filesystem::exists(opt.out / "checkpoint.bin"))
+    throw InputError(fmt::format("--resume: no checkpoint {} (fatigue runs write one every "
+                                 "output.checkpoint_every steps and at the end)", (opt.out / "checkpoint.bin").string()));
   prepare_output_dir(opt.out);
+  if (opt.resume && !cfg.fatigue.enabled)
+    throw InputError(fmt::format("{}: --resume continues fatigue runs only (fatigue.enabled = false)", cfg.source));
   Model m = build_model(cfg);
   if (cfg.fatigue.enabled) return run_fatigue_scene(m, opt, t0);
   const SolveResult s = solve_initial(m);

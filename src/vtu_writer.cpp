@@ -123,6 +123,10 @@ void write_vtu(const fs::path& file, const Model& m, const SnapshotInfo& info) {
 
 void PvdSeries::add(double time, const std::string& vtu_name) {
   entries_.emplace_back(time, vtu_name);
+  write();
+}
+
+void PvdSeries::write() const {
   std::string s = "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n  <Collection>\n";
   for (const auto& [t, f] : entries_)
     s += fmt::format("    <DataSet timestep=\"{:.17g}\" group=\"\" part=\"0\" file=\"{}\"/>\n", t, f);

@@ -29,4 +29,18 @@ grep -q 'timestep="0"' "$tmp/fat/damage.pvd" || fail "pvd starts at N = 0"
 grep -q '"cycles_at_da_mm"' "$tmp/fat/summary.json" || fail "fatigue summary"
 "$exe" calibrate-A "$src/input/fatigue_paper.toml" --out "$tmp/cala" $fsmall --quiet || fail "calibrate-A"
 grep -q "^A = " "$tmp/cala/calibrated_A.toml" || fail "calibrated_A.toml"
+# Resume: a run killed (SIGKILL) after step 7, with checkpoints every 3 steps, resumed, ends
+# with exactly the uninterrupted run's crack_growth.csv (wall-time column aside).
+fres="$fsmall --set output.checkpoint_every=3 --set output.vtu=true"
+"$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/full" $fres --quiet || fail "uninterrupted run"
+PDF_KILL_AT_STEP=7 "$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/res" $fres --quiet 2>/dev/null
+[ $? -ne 0 ] || fail "PDF_KILL_AT_STEP did not kill the run"
+[ "$(($(wc -l < "$tmp/res/crack_growth.csv") - 1))" -eq 8 ] || fail "killed run should have recorded steps 0-7"
+"$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/res" $fres --quiet --resume || fail "resume"
+cut -d, -f1-9 "$tmp/full/crack_growth.csv" > "$tmp/a.csv"; cut -d, -f1-9 "$tmp/res/crack_growth.csv" > "$tmp/b.csv"
+cmp -s "$tmp/a.csv" "$tmp/b.csv" || fail "resumed run differs from the uninterrupted one"
+[ "$(grep -c '<DataSet' "$tmp/res/damage.pvd")" -eq "$(grep -c '<DataSet' "$tmp/full/damage.pvd")" ] || fail "resumed .pvd"
+cmp -s "$tmp/full/damage_00005.vtu" "$tmp/res/damage_00005.vtu" || fail "VTU of a redone step differs"
+"$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/none" $fres --quiet --resume 2>"$tmp/err"
+[ $? -eq 2 ] && grep -q "checkpoint" "$tmp/err" && [ ! -e "$tmp/none" ] || fail "resume without a checkpoint"
 echo "cli smoke: ok"

@@ -60,6 +60,7 @@ struct OutputConfig {
   bool vtu = true;     // write VTU/PVD
   int every = 1;       // a VTU every k fatigue steps (k = 1: every step)
   bool stress = true;  // first_pk_stress and strain_energy_density arrays
+  int checkpoint_every = 25;  // fatigue: a checkpoint every k steps (0: only at the end)
 };
 
 struct CalibrationConfig {

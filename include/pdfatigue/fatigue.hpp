@@ -69,6 +69,11 @@ class FatigueState {
   std::vector<double> point_remaining_life(const Model& m) const;
   static std::vector<double> point_bond_energy_max(const Model& m);
 
+  // Checkpoint I/O (fatigue.cpp): the complete state, so a resumed run repeats the
+  // uninterrupted one bit for bit.
+  void save(std::string& out) const;
+  void load(const char*& p, const char* end);
+
  private:
   void mark_near(const Model& m, std::uint32_t i);
   void update_damage(const Model& m, std::uint32_t i);
@@ -107,11 +112,18 @@ double cycles_at(const std::vector<FatigueRecord>& r, double x);
 struct FatigueOutput {
   std::filesystem::path dir;  // empty: no files
   bool progress = false;      // progress line on stderr
+  bool resume = false;        // continue from DIR/checkpoint.bin
 };
 
 // The whole loop of a scene with fatigue.enabled: initial solve, steps until
-// target_crack_extension, max_cycles or arrest; writes DIR/crack_growth.csv after every step
-// and a VTU (time = N) every output.every steps and at the end.
+// target_crack_extension, max_cycles or arrest; writes DIR/crack_growth.csv after every step,
+// a VTU (time = N) every output.every steps and at the end, and DIR/checkpoint.bin every
+// output.checkpoint_every steps and at the end (all atomically: temporary file, then rename).
+// With `resume`, the run restarts from the checkpoint (which must come from the same scene;
+// the stopping keys fatigue.target_crack_extension, max_cycles, max_steps and the [output]
+// section may differ) and ends with exactly the records of an uninterrupted run (wall times
+// aside). The environment variable PDF_KILL_AT_STEP=k kills the process (SIGKILL) right after
+// step k is recorded: a test hook for resume.
 FatigueRun run_fatigue(Model& m, const FatigueOutput& out);
 
 // summary.json "results" of a fatigue run.

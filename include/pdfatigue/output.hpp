@@ -31,6 +31,9 @@ class PvdSeries {
  public:
   explicit PvdSeries(std::filesystem::path pvd) : pvd_(std::move(pvd)) {}
   void add(double time, const std::string& vtu_name);
+  const std::vector<std::pair<double, std::string>>& entries() const { return entries_; }
+  void restore(std::vector<std::pair<double, std::string>> e) { entries_ = std::move(e); }
+  void write() const;  // (re)writes the .pvd from the entries
 
  private:
   std::filesystem::path pvd_;

@@ -19,6 +19,7 @@ struct RunOptions {
   std::filesystem::path out;
   std::vector<std::string> overrides;
   bool quiet = false;
+  bool resume = false;  // fatigue scenes: continue from DIR/checkpoint.bin
 };
 
 // `pdfatigue run`: equilibrium of the scene at loading.lambda_bulk; writes DIR/sheet.pvd,
