@@ -150,7 +150,8 @@ void derive_and_check(Config& c, const std::string& where) {
   if (f.enabled && f.fit_from >= f.target_crack_extension)
     throw InputError(fmt::format(
         "{}: key fatigue.fit_from = {:g} m leaves nothing to fit; accepted: [0, {:g}) "
-        "(fatigue.target_crack_extension)", where, f.fit_from, f.target_crack_extension));
+        "(below fatigue.target_crack_extension; for a short run lower fatigue.fit_from too)",
+        where, f.fit_from, f.target_crack_extension));
   const double need = estimate_memory_bytes(c);
   const double have = static_cast<double>(sysconf(_SC_PHYS_PAGES)) * sysconf(_SC_PAGE_SIZE);
   if (need > 0.8 * have)
@@ -260,8 +261,10 @@ std::vector<KeySpec> schema(Config& c) {
            "iteration cap per solve (reaching it is an error)"),
       num("solver", "damping_factor", &s.damping_factor, 0, 100, true, "-",
           "damped_explicit: c = damping_factor * mu / dx^2 with the unit time step"),
-      num("solver", "density_safety", &s.density_safety, 1, 1000, false, "-",
-          "multiplies the fictitious density bound (larger = more stable, slower)"),
+      num("solver", "density_safety", &s.density_safety, 0.01, 1000, false, "-",
+          "multiplies the fictitious density bound (larger = more stable, slower; below 1 the "
+          "unit step may exceed the stability limit: a divergence is then detected, and the "
+          "fatigue and crack-tip loops restart with twice the density, up to 3 times)"),
       num("solver", "divergence_factor", &s.divergence_factor, 10, 1e12, false, "-",
           "a residual this many times above its best value is a divergence"),
       flag("output", "vtu", &o.vtu, "write VTU snapshots and a .pvd collection"),

@@ -515,9 +515,9 @@ nlohmann::json fatigue_results(const Model& m, const FatigueRun& run) {
     broken += x.bonds_broken;
     iters += x.solver_iterations;
     restarts += x.restarts;
-    if (x.step > 0 && x.da >= fc.fit_from) {
-      stretch += x.mean_stretch;
-      ++nst;
+    if (x.step > 0 && x.da >= fc.fit_from) {  // bond-weighted, over the fitted (steady) part
+      stretch += x.mean_stretch * x.bonds_broken;
+      nst += x.bonds_broken;
     }
   }
   res["bond_pairs_broken"] = broken;

@@ -42,6 +42,12 @@ double tangent_bound(const NeoHookean& mat, const Mat2& F, double z0) {
   return std::max(best, mat.mu);
 }
 
+// Force scale of the convergence test: the grip reaction, floored at 1e-6 mu L (the reaction
+// of a strain of about 1e-6), so an unloaded sheet (lambda_bulk = 1) converges too.
+double force_scale(const Model& m, double reaction) {
+  return std::max(reaction, 1e-6 * m.mat.mu * m.cfg.geometry.length);
+}
+
 struct Totals {
   double residual2 = 0, reaction_y = 0, reaction2 = 0;
 };
@@ -92,12 +98,12 @@ SolveResult evaluate_residual(Model& m) {
   const Totals t = totals(m, sum);
   SolveResult r;
   r.reaction_force = t.reaction_y;
-  r.residual = std::sqrt(t.residual2) / std::max(std::sqrt(t.reaction2), 1e-300);
+  r.residual = std::sqrt(t.residual2) / force_scale(m, std::sqrt(t.reaction2));
   if (!fs.ok) r.residual = NAN;
   return r;
 }
 
-SolveResult solve_with_recovery(Model& m, const std::vector<Vec2>& u_eq, double lambda, int ramp,
+SolveResult solve_with_recovery(Model& m, const std::vector<Vec2> u_eq, double lambda, int ramp,
                                 int& restarts, int max_restarts) {
   SolverConfig opt = m.cfg.solver;
   for (restarts = 0;; ++restarts) {
@@ -169,7 +175,7 @@ SolveResult solve_equilibrium(Model& m, const SolverConfig& opt, double lambda, 
   for (int it = 1;; ++it) {
     const Totals t = totals(m, sum);
     const double reaction = std::sqrt(t.reaction2);
-    const double res = std::sqrt(t.residual2) / std::max(reaction, 1e-300);
+    const double res = std::sqrt(t.residual2) / force_scale(m, reaction);
     r.iterations = it - 1;
     r.residual = res;
     r.reaction_force = t.reaction_y;
@@ -182,7 +188,7 @@ SolveResult solve_equilibrium(Model& m, const SolverConfig& opt, double lambda, 
         if (m.is_free(i) && m.f[i].squaredNorm() > fw) fw = m.f[worst = i].squaredNorm();
       fmt::print(stderr, "  iteration {:7d}  residual {:.3e}  reaction {:.5g} N/m  c {:.3e}  worst point {} at ({:.3f}, {:.3f}) mm |f| {:.3e} rho {:.3e}\n",
                  it - 1, res, t.reaction_y, c_adr, worst, 1e3 * m.cloud.X[worst].x(), 1e3 * m.cloud.X[worst].y(),
-                 m.f[worst].norm() * m.cloud.volume[worst] / std::max(reaction, 1e-300), rho[worst]);
+                 m.f[worst].norm() * m.cloud.volume[worst] / force_scale(m, reaction), rho[worst]);
     }
     const bool ramping = it <= ramp;
     if (ramping) {

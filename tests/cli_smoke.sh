@@ -17,6 +17,8 @@ grep -q "solver.tolerance" "$tmp/err" || fail "bad value message"
 [ $? -eq 2 ] || fail "missing file exit code"
 grep -q "missing.toml" "$tmp/err" || fail "missing file message"
 [ ! -e "$tmp/bad2" ] || fail "output left behind on missing scene"
+"$exe" run "$src/input/pure_shear_notched.toml" --out /proc/pdfatigue-cannot-write $small 2>"$tmp/err"
+[ $? -eq 2 ] && grep -q "cannot be created or written" "$tmp/err" || fail "unwritable output directory"
 # The fatigue scene on a small sheet: crack_growth.csv, a VTU per step, a .pvd timed in cycles,
 # and calibrate-A writing an A that reproduces the experimental rate.
 fsmall="$small --set fatigue.target_crack_extension=0.001 --set fatigue.fit_from=0.0002 --set loading.lambda_bulk=1.8"

@@ -83,3 +83,16 @@ TEST_CASE("input/README.md documents every key") {
   pdf::Config tmp;
   for (const auto& k : pdf::schema(tmp)) CHECK_MESSAGE(has(text, "`" + k.full() + "`"), k.full());
 }
+
+TEST_CASE("bad input: sizes, moduli, horizon, fatigue keys") {
+  CHECK(has(error_of("[geometry]\nlength = 0.0\n"), "geometry.length"));
+  CHECK(has(error_of("[material]\nshear_modulus = -3060.0\n"), "(0, 1e+12]"));
+  CHECK(has(error_of("[material]\nbulk_modulus = 0.0\n"), "material.bulk_modulus"));
+  CHECK(has(error_of("[peridynamics]\nhorizon_factor = 0.9\n"), "(1, 8]"));  // delta < dx
+  CHECK(has(error_of("[geometry]\nnotch_length = -0.001\n"), "geometry.notch_length"));
+  CHECK(has(error_of("[fatigue]\nenabled = true\ntarget_crack_extension = 0.04\n"), "ligament"));
+  CHECK(has(error_of("[fatigue]\nenabled = true\nfit_from = 0.02\n"), "fatigue.fit_from"));
+  CHECK(has(error_of("[fatigue]\nD0 = 1.5\n"), "fatigue.D0"));
+  CHECK(has(error_of("[fatigue]\nenabled = 1\n"), "not a boolean"));
+  CHECK(has(error_of("[fatigue]\nA = nan\n"), "fatigue.A"));
+}

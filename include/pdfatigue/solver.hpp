@@ -13,8 +13,8 @@
 // with S_b = |a_b| sum_m |K_b^-1 g_m| (model.hpp) and C_b a finite-difference bound on the
 // material tangent at the bond's F at the start of the solve.
 //
-// Convergence: |net force on free points| <= tolerance * |grip reaction|, both as 2-norms of
-// point forces f_i V_i. A solve whose state turns NaN/Inf, whose residual exceeds
+// Convergence: |net force on free points| <= tolerance * max(|grip reaction|, 1e-6 mu L), both
+// as 2-norms of point forces f_i V_i (the floor lets an unloaded sheet converge). A solve whose state turns NaN/Inf, whose residual exceeds
 // divergence_factor times its best value, whose material has no state, or which reaches
 // max_iterations throws SolverError; the model is then left as it was at the failure (callers
 // restore their last equilibrium). Call from outside any parallel region.
@@ -42,10 +42,10 @@ SolveResult solve_equilibrium(Model& m, const SolverConfig& opt, double lambda, 
 SolveResult solve_initial(Model& m);
 
 // solve_equilibrium from the state in m.u; on divergence, restores `u_eq` (the last
-// equilibrium, or the initial guess), and retries with twice the fictitious density, up to
+// equilibrium, or the initial guess; taken by value, so passing m.u is safe), and retries with twice the fictitious density, up to
 // `max_restarts` times (8x by default); then throws SolverError saying so. `restarts` returns
 // how many restarts the solve needed.
-SolveResult solve_with_recovery(Model& m, const std::vector<Vec2>& u_eq, double lambda, int ramp,
+SolveResult solve_with_recovery(Model& m, std::vector<Vec2> u_eq, double lambda, int ramp,
                                 int& restarts, int max_restarts = 3);
 
 // Relative residual and reaction of the current state (evaluates forces once).

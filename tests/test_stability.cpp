@@ -1,0 +1,138 @@
+// Numerical stability: the time step beyond its limit, extreme loads and moduli, horizons,
+// clusters of broken bonds, inverted deformations. Every case either converges with a finite
+// state or stops with a SolverError that names what it hit; none produces NaN silently.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <random>
+#include <string>
+
+#include "pdfatigue/errors.hpp"
+#include "pdfatigue/kernel.hpp"
+#include "pdfatigue/solver.hpp"
+#include "small_sheet.hpp"
+
+namespace {
+bool finite_state(const pdf::Model& m) {
+  for (std::size_t i = 0; i < m.points(); ++i)
+    if (!std::isfinite(m.u[i].squaredNorm()) || !std::isfinite(m.f[i].squaredNorm())) return false;
+  for (const auto& t : m.bs.t)
+    if (!std::isfinite(t.squaredNorm())) return false;
+  return true;
+}
+
+// Converges (finite, within tolerance) or reports; returns the message ("" on success).
+std::string solve_or_report(pdf::Model& m) {
+  try {
+    const auto s = pdf::solve_initial(m);
+    CHECK(s.residual <= m.cfg.solver.tolerance);
+    CHECK(finite_state(m));
+    return "";
+  } catch (const pdf::SolverError& e) {
+    const std::string msg = e.what();
+    CHECK(msg.find("solver") != std::string::npos);
+    return msg;
+  }
+}
+
+// Every active bond's shape tensor passes the conditioning guard (model.hpp).
+void check_guard(const pdf::Model& m) {
+  int bad = 0;
+  for (std::size_t e = 0; e < m.bonds.size(); ++e) {
+    if (!m.bs.active[e]) continue;
+    const pdf::Mat2& Ki = m.bs.kinv[e];
+    const double tr = Ki.trace(), det = Ki.determinant();
+    const double disc = std::sqrt(std::max(0.0, 0.25 * tr * tr - det));
+    const double lmax = 0.5 * tr + disc, lmin = 0.5 * tr - disc;
+    bad += !(lmin > 0.0 && lmin >= m.cfg.peridynamics.min_shape_rcond * lmax * (1 - 1e-9)) || !std::isfinite(tr);
+  }
+  CHECK(bad == 0);
+}
+}  // namespace
+
+TEST_CASE("stability: a step beyond the limit is detected, and the recovery restarts with more density") {
+  pdf::Config c = small_notched_sheet();
+  c.solver.density_safety = 0.05;  // a unit step far beyond the explicit stability limit
+  pdf::Model m = pdf::build_model(c);
+  pdf::apply_grips(m, c.loading.lambda_bulk, true);
+  std::string msg;
+  try {
+    pdf::solve_equilibrium(m, m.cfg.solver, c.loading.lambda_bulk);
+  } catch (const pdf::SolverError& e) {
+    msg = e.what();
+  }
+  CHECK(msg.find("diverged") != std::string::npos);
+  // 0.3 x the bound: diverges at first, converges after restarts with 0.6 / 1.2 x.
+  c.solver.density_safety = 0.3;
+  pdf::Model m2 = pdf::build_model(c);
+  pdf::apply_grips(m2, c.loading.lambda_bulk, true);
+  int restarts = 0;
+  const auto s = pdf::solve_with_recovery(m2, m2.u, c.loading.lambda_bulk, 0, restarts);
+  CHECK(s.residual <= c.solver.tolerance);
+  CHECK(finite_state(m2));
+  MESSAGE("restarts needed at density_safety 0.3: " << restarts);
+}
+
+TEST_CASE("stability: loads up to 3, K/mu 10 to 1e4, horizons 2.015 to 4.015 converge or report") {
+  struct Case {
+    double lambda, k_over_mu, hf;
+  };
+  const Case cases[] = {{1.0, 50, 3.015},  {2.0, 50, 3.015},   {3.0, 50, 3.015}, {1.65, 10, 3.015},
+                        {1.65, 1e4, 3.015}, {1.65, 50, 2.015}, {1.65, 50, 4.015}};
+  for (const auto& k : cases) {
+    pdf::Config c = small_notched_sheet();
+    c.loading.lambda_bulk = k.lambda;
+    c.material.bulk_modulus = k.k_over_mu * c.material.shear_modulus;
+    c.peridynamics.horizon_factor = k.hf;
+    pdf::Model m = pdf::build_model(c);
+    const std::string msg = solve_or_report(m);
+    MESSAGE("lambda " << k.lambda << ", K/mu " << k.k_over_mu << ", delta/dx " << k.hf << ": "
+                      << (msg.empty() ? "converged" : msg));
+  }
+}
+
+TEST_CASE("stability: clusters of broken bonds keep the shape guard and a finite state") {
+  pdf::Config c = small_notched_sheet();
+  c.geometry.notch_length = 0.0;
+  c.loading.lambda_bulk = 1.4;
+  SUBCASE("random 30 % of the bonds") {
+    pdf::Model m = pdf::build_model(c);
+    std::mt19937 rng(7);
+    std::bernoulli_distribution cut(0.3);
+    for (std::uint32_t e = 0; e < m.bonds.size(); ++e)
+      if (m.bonds.rev[e] > e && cut(rng)) pdf::break_bond(m, e);
+    pdf::refresh_shapes(m);
+    check_guard(m);
+    solve_or_report(m);
+  }
+  SUBCASE("a whole family and a line of families") {
+    pdf::Model m = pdf::build_model(c);
+    for (std::uint32_t i = 0; i < m.points(); ++i) {
+      const double x = m.cloud.X[i].x(), y = m.cloud.X[i].y();
+      const bool centre = std::abs(x - 0.005) < 0.2e-3 && std::abs(y - 0.002) < 0.2e-3;
+      const bool line = std::abs(y - 0.002) < 0.2e-3 && x > 0.010 && x < 0.015;
+      if (centre || line)
+        for (std::uint32_t e = m.bonds.offset[i]; e < m.bonds.offset[i + 1]; ++e) pdf::break_bond(m, e);
+    }
+    pdf::refresh_shapes(m);
+    check_guard(m);
+    CHECK(solve_or_report(m).empty());
+  }
+}
+
+TEST_CASE("stability: an inverted deformation is reported by the kernel, never NaN") {
+  pdf::Config c = small_notched_sheet();
+  pdf::Model m = pdf::build_model(c);
+  for (std::size_t i = 0; i < m.points(); ++i) m.u[i] = pdf::Vec2(-2.0 * m.cloud.X[i].x(), 0.0);  // x -> -x
+  const auto st = pdf::compute_forces(m);
+  CHECK_FALSE(st.ok);
+  CHECK(st.bad_bond < m.bonds.size());
+  CHECK(finite_state(m));
+  std::string msg;
+  try {
+    pdf::solve_equilibrium(m, m.cfg.solver, c.loading.lambda_bulk);
+  } catch (const pdf::SolverError& e) {
+    msg = e.what();
+  }
+  CHECK(msg.find("det F") != std::string::npos);
+}
