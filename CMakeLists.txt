@@ -26,7 +26,9 @@ if(PDF_NATIVE)
   add_compile_options(-march=native)
 endif()
 if(PDF_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  # UBSan errors abort (so ctest fails); libstdc++ assertions catch e.g. an empty optional.
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer -D_GLIBCXX_ASSERTIONS)
   add_link_options(-fsanitize=address,undefined)
 endif()
 

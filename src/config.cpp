@@ -62,6 +62,13 @@ std::string value_text(const toml::node& v) {
   return os.str();
 }
 
+// A TOML number as a double. toml++ refuses to convert integers beyond +-2^53 to double
+// (value<double>() is empty), so integers go through int64.
+double as_double(const toml::node& v) {
+  if (v.is_integer()) return static_cast<double>(v.as_integer()->get());
+  return v.as_floating_point()->get();
+}
+
 // Where a key's value came from, for error messages.
 struct Origin {
   std::string where;  // file path or "--set a.b=c"
@@ -74,7 +81,7 @@ void assign(const KeySpec& k, const toml::node& v, const std::string& where) {
   };
   if (auto* pd = std::get_if<double*>(&k.target)) {
     if (!v.is_number()) fail("is not a number");
-    const double x = *v.value<double>();
+    const double x = as_double(v);
     if (!std::isfinite(x) || x < k.lo || x > k.hi || (k.lo_open && x == k.lo)) fail("is out of range");
     **pd = x;
   } else if (auto* pi = std::get_if<int*>(&k.target)) {
@@ -91,7 +98,7 @@ void assign(const KeySpec& k, const toml::node& v, const std::string& where) {
     std::vector<double> out;
     for (const auto& e : *arr) {
       if (!e.is_number()) fail("holds a value that is not a number");
-      const double x = *e.value<double>();
+      const double x = as_double(e);
       if (!std::isfinite(x) || x < k.lo || x > k.hi || (k.lo_open && x == k.lo)) fail("holds a value out of range");
       out.push_back(x);
     }

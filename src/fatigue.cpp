@@ -66,7 +66,7 @@ struct Reader {
   template <class T>
   void vec(std::vector<T>& v) {
     const auto n = pod<std::uint64_t>();
-    need(n * sizeof(T));
+    if (n > static_cast<std::size_t>(end - p) / sizeof(T)) throw std::runtime_error("checkpoint is truncated");
     v.resize(n);
     if (n) std::memcpy(v.data(), p, n * sizeof(T));
     p += n * sizeof(T);
@@ -292,11 +292,13 @@ std::string csv_row(const FatigueRecord& r) {
 }  // namespace
 
 namespace {
-struct RunHeader {
+struct RunHeader {  // no padding: stored as raw bytes
   double tip0 = 0.0, wall_offset = 0.0, kernel_s = 0.0;
   std::uint64_t bond_steps = 0;
-  int initial_solver_iterations = 0;
+  std::int32_t initial_solver_iterations = 0;
+  std::int32_t reserved = 0;
 };
+static_assert(sizeof(RunHeader) == 40);
 
 void write_checkpoint(const fs::path& file, const Model& m, const FatigueState& st, const FatigueRun& run,
                       const RunHeader& h, const PvdSeries& pvd) {
@@ -354,7 +356,9 @@ void read_checkpoint(const fs::path& file, Model& m, FatigueState& st, FatigueRu
     if (u.size() != m.points() || z.size() != m.bonds.size() || intact.size() != m.bonds.size() || run.records.empty())
       throw std::runtime_error("it does not match the model's size");
     st.load(p, end);
-    std::vector<std::pair<double, std::string>> entries(r.pod<std::uint64_t>());
+    const auto n_entries = r.pod<std::uint64_t>();
+    if (n_entries > static_cast<std::size_t>(end - p) / (sizeof(double) + 8)) throw std::runtime_error("checkpoint is truncated");
+    std::vector<std::pair<double, std::string>> entries(n_entries);
     for (auto& [time, name] : entries) {
       time = r.pod<double>();
       name = r.str();
@@ -367,7 +371,7 @@ void read_checkpoint(const fs::path& file, Model& m, FatigueState& st, FatigueRu
     m.bs.z = std::move(z);
     for (auto& v : m.v) v.setZero();
     pvd.restore(std::move(entries));
-  } catch (const std::runtime_error& e) {
+  } catch (const std::exception& e) {  // runtime_error, and bad_alloc / length_error on corrupt sizes
     throw InputError(fmt::format("--resume: cannot use checkpoint {}: {}", file.string(), e.what()));
   }
 }

@@ -95,4 +95,8 @@ TEST_CASE("bad input: sizes, moduli, horizon, fatigue keys") {
   CHECK(has(error_of("[fatigue]\nD0 = 1.5\n"), "fatigue.D0"));
   CHECK(has(error_of("[fatigue]\nenabled = 1\n"), "not a boolean"));
   CHECK(has(error_of("[fatigue]\nA = nan\n"), "fatigue.A"));
+  // Integers beyond 2^53 (found by fuzzing: they used to slip through unconverted).
+  CHECK(has(error_of("[material]\nshear_modulus = 10000000000000000\n"), "out of range"));
+  CHECK(has(error_of("[calibration]\nloads = [1.5, 9007199254740993]\n"), "calibration.loads"));
+  CHECK(pdf::load_scene_from_string("[fatigue]\nmax_cycles = 10000000000000000\n", "s.toml").fatigue.max_cycles == 1e16);
 }

@@ -35,18 +35,19 @@
 
 namespace pdf {
 
-struct FatigueRecord {
+struct FatigueRecord {  // no padding: checkpoints store it as raw bytes
   int step = 0;
+  int bonds_broken = 0;      // pairs broken in this step
+  int solver_iterations = 0; // of the re-solve that followed
+  int restarts = 0;          // divergence recoveries in that re-solve
   double cycles = 0.0;       // N after this step's jump
   double dN = 0.0;           // the jump
   double da = 0.0;           // crack extension after breaking [m]
-  int bonds_broken = 0;      // pairs broken in this step
   double mean_stretch = 0.0; // mean stretch of the pairs broken (before breaking)
-  int solver_iterations = 0; // of the re-solve that followed
-  int restarts = 0;          // divergence recoveries in that re-solve
   double residual = 0.0;     // of the re-solve
   double wall_s = 0.0;       // since the start of the run
 };
+static_assert(sizeof(FatigueRecord) == 4 * sizeof(int) + 6 * sizeof(double));
 
 class FatigueState {
  public:
