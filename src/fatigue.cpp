@@ -149,8 +149,9 @@ bool FatigueState::advance(Model& m, FatigueRecord& rec) {
     phase2_[keep++] = e;
     const std::uint32_t j = B.nbr[e], i = B.nbr[B.rev[e]];
     if (!m.is_free(i) || !m.is_free(j) || !(m.bs.active[e] || m.bs.active[B.rev[e]])) continue;
-    const double eps = bond_energy_density(mu, bond_stretch(m, e));
-    if (!(eps > fc.eps_inf)) continue;
+    const double l = bond_stretch(m, e);
+    const double eps = bond_energy_density(mu, l);
+    if (!(l > 1.0 && eps > fc.eps_inf)) continue;  // stretched bonds only: compression never fatigues
     const double rate = fc.A * std::pow(eps - fc.eps_inf, fc.B);  // Eq. 14
     cand_.push_back({life_[e] / rate, rate, e});                   // Eq. 18
   }
@@ -223,6 +224,8 @@ void FatigueState::load(const char*& p, const char* end) {
   if (life_.size() != nb || phase2_flag_.size() != nb || near_.size() != n || over_.size() != n ||
       broken_volume_.size() != n)
     throw std::runtime_error("checkpoint does not match the model's size");
+  for (const std::uint32_t e : phase2_)
+    if (e >= nb) throw std::runtime_error("checkpoint holds a bond index out of range");
 }
 
 std::vector<double> FatigueState::point_remaining_life(const Model& m) const {
@@ -450,10 +453,12 @@ FatigueRun run_fatigue(Model& m, const FatigueOutput& out) {
   };
   run.stop_reason = finished(run.records.back());
   for (int step = run.records.back().step + 1; run.stop_reason.empty(); ++step) {
-    if (step > fc.max_steps)
+    if (step > fc.max_steps) {
+      checkpoint();  // so `--resume --set fatigue.max_steps=...` loses nothing
       throw SolverError(fmt::format("fatigue: the crack grew only {:.3g} mm in fatigue.max_steps = {} steps "
                                     "(target {:.3g} mm)", 1e3 * run.records.back().da, fc.max_steps,
                                     1e3 * fc.target_crack_extension));
+    }
     FatigueRecord r;
     if (!st.advance(m, r)) {
       run.stop_reason = "arrested";

@@ -20,7 +20,7 @@ grep -q "missing.toml" "$tmp/err" || fail "missing file message"
 "$exe" run "$src/input/pure_shear_notched.toml" --out /proc/pdfatigue-cannot-write $small 2>"$tmp/err"
 [ $? -eq 2 ] && grep -q "cannot be created or written" "$tmp/err" || fail "unwritable output directory"
 # The fatigue scene on a small sheet: crack_growth.csv, a VTU per step, a .pvd timed in cycles,
-# and calibrate-A writing an A that reproduces the experimental rate.
+# and calibrate-A writing its calibrated_A.toml (the rate itself: tests/test_fatigue.cpp).
 fsmall="$small --set fatigue.target_crack_extension=0.001 --set fatigue.fit_from=0.0002 --set loading.lambda_bulk=1.8"
 "$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/fat" $fsmall --quiet || fail "small fatigue run"
 [ -s "$tmp/fat/crack_growth.csv" ] && [ -s "$tmp/fat/damage.pvd" ] && [ -s "$tmp/fat/damage_00001.vtu" ] || fail "fatigue output"
@@ -42,7 +42,10 @@ PDF_KILL_AT_STEP=7 "$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/res" $
 cut -d, -f1-9 "$tmp/full/crack_growth.csv" > "$tmp/a.csv"; cut -d, -f1-9 "$tmp/res/crack_growth.csv" > "$tmp/b.csv"
 cmp -s "$tmp/a.csv" "$tmp/b.csv" || fail "resumed run differs from the uninterrupted one"
 [ "$(grep -c '<DataSet' "$tmp/res/damage.pvd")" -eq "$(grep -c '<DataSet' "$tmp/full/damage.pvd")" ] || fail "resumed .pvd"
-cmp -s "$tmp/full/damage_00005.vtu" "$tmp/res/damage_00005.vtu" || fail "VTU of a redone step differs"
+last=$(ls "$tmp/full"/damage_*.vtu | tail -1); last=${last##*/}
+for f in damage_00007.vtu "$last"; do  # step 7 was redone after the resume (checkpoint at 6)
+  cmp -s "$tmp/full/$f" "$tmp/res/$f" || fail "VTU $f of a redone step differs"
+done
 "$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/none" $fres --quiet --resume 2>"$tmp/err"
 [ $? -eq 2 ] && grep -q "checkpoint" "$tmp/err" && [ ! -e "$tmp/none" ] || fail "resume without a checkpoint"
 echo "cli smoke: ok"

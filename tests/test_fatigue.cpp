@@ -61,21 +61,24 @@ void check_phase2(const pdf::Model& m, const pdf::FatigueState& st) {
 }
 }  // namespace
 
-TEST_CASE("fatigue: with B = 1, twice A breaks the same bonds in the same order in half the cycles") {
-  pdf::Config c = small_fatigue();
-  c.fatigue.B = 1.0;
-  std::vector<std::uint8_t> i1, i2;
-  const auto r1 = run(c, &i1);
-  c.fatigue.A *= 2.0;
-  const auto r2 = run(c, &i2);
-  REQUIRE(r1.records.size() == r2.records.size());
-  REQUIRE(r1.records.size() > 5);
-  CHECK(i1 == i2);
-  for (std::size_t k = 0; k < r1.records.size(); ++k) {
-    CHECK(r2.records[k].bonds_broken == r1.records[k].bonds_broken);
-    CHECK(r2.records[k].mean_stretch == r1.records[k].mean_stretch);
-    CHECK(r2.records[k].da == r1.records[k].da);
-    CHECK(r2.records[k].cycles == doctest::Approx(0.5 * r1.records[k].cycles).epsilon(1e-12));
+TEST_CASE("fatigue: twice A breaks the same bonds in the same order in exactly half the cycles (B = 1, 0.9)") {
+  for (double Bexp : {1.0, 0.9}) {
+    pdf::Config c = small_fatigue();
+    c.fatigue.B = Bexp;
+    std::vector<std::uint8_t> i1, i2;
+    const auto r1 = run(c, &i1);
+    c.fatigue.A *= 2.0;
+    const auto r2 = run(c, &i2);
+    REQUIRE(r1.records.size() == r2.records.size());
+    REQUIRE(r1.records.size() > 5);
+    CHECK(i1 == i2);
+    for (std::size_t k = 0; k < r1.records.size(); ++k) {
+      CHECK(r2.records[k].bonds_broken == r1.records[k].bonds_broken);
+      CHECK(r2.records[k].mean_stretch == r1.records[k].mean_stretch);
+      CHECK(r2.records[k].da == r1.records[k].da);
+      CHECK(r2.records[k].residual == r1.records[k].residual);  // same equilibria: same bonds broken
+      CHECK(r2.records[k].cycles == 0.5 * r1.records[k].cycles);  // scaling by 2 is exact in binary
+    }
   }
 }
 
@@ -89,10 +92,11 @@ TEST_CASE("fatigue: the limit, the life bookkeeping and the phase-II set, step b
   const auto& B = m.bonds;
   for (int step = 0; step < 12; ++step) {
     std::vector<double> life0(B.size()), eps(B.size());
-    std::vector<std::uint8_t> intact0 = m.bs.intact;
+    std::vector<std::uint8_t> intact0 = m.bs.intact, phase0(B.size()), active0 = m.bs.active;
     for (std::uint32_t e = 0; e < B.size(); ++e) {
       life0[e] = st.life(e);
       eps[e] = pdf::bond_energy_density(m.mat.mu, pdf::bond_stretch(m, e));
+      phase0[e] = st.in_phase2(std::min(e, B.rev[e]));
     }
     pdf::FatigueRecord rec;
     REQUIRE(st.advance(m, rec));
@@ -102,23 +106,30 @@ TEST_CASE("fatigue: the limit, the life bookkeeping and the phase-II set, step b
       CHECK(st.life(e) == st.life(B.rev[e]));
       CHECK(st.life(e) <= life0[e]);  // life never increases
       if (!intact0[e]) continue;
-      if (eps[e] <= c.fatigue.eps_inf) CHECK(st.life(e) == life0[e]);  // below the limit: no loss
-      if (st.life(e) < life0[e]) {
-        CHECK(st.in_phase2(std::min(e, B.rev[e])));
-        ++lost;
+      const std::uint32_t i = B.nbr[B.rev[e]], j = B.nbr[e];
+      // The pairs that must lose life: in phase II before the step, between sheet points,
+      // carrying force, above the limit. Every other pair keeps its life exactly.
+      const bool loses = phase0[e] && m.is_free(i) && m.is_free(j) && (active0[e] || active0[B.rev[e]]) &&
+                         eps[e] > c.fatigue.eps_inf;
+      if (!loses) {
+        CHECK(st.life(e) == life0[e]);
+        CHECK(m.bs.intact[e]);
+        continue;
       }
+      ++lost;
       const double rate = c.fatigue.A * std::pow(eps[e] - c.fatigue.eps_inf, c.fatigue.B);
       if (!m.bs.intact[e]) {
         ++broke;
         CHECK(st.life(e) == 0.0);
         CHECK(life0[e] / rate <= rec.dN * (1 + 1e-12));  // breaks exactly when its life runs out
-      } else if (st.life(e) < life0[e]) {
+      } else {
+        CHECK(life0[e] / rate > rec.dN);
         CHECK(st.life(e) == doctest::Approx(life0[e] - rate * rec.dN).epsilon(1e-12));
         CHECK(st.life(e) > 0.0);
       }
     }
     CHECK(broke == 2 * rec.bonds_broken);
-    CHECK(lost >= broke);
+    CHECK(lost > broke);  // some pairs lose life without breaking
     check_phase2(m, st);  // the incremental set equals the brute-force one
     pdf::solve_equilibrium(m, m.cfg.solver, c.loading.lambda_bulk);
   }
@@ -133,6 +144,7 @@ TEST_CASE("fatigue: phase II of a hand-built damage pattern") {
   std::uint32_t p = 0;
   for (std::uint32_t i = 0; i < m.points(); ++i)
     if (std::abs(m.cloud.X[i].x() - 0.01) < 0.2e-3 && std::abs(m.cloud.X[i].y() - 0.002) < 0.2e-3) p = i;
+  REQUIRE(p != 0);
   for (std::uint32_t e = m.bonds.offset[p]; e < m.bonds.offset[p + 1]; ++e) pdf::break_bond(m, e);
   pdf::FatigueState st(m);
   std::size_t near = 0;
@@ -149,6 +161,7 @@ TEST_CASE("fatigue: cycles and crack length are monotone; results identical for 
   std::vector<std::uint8_t> i1, i2;
   const auto r1 = run(c, &i1);
   omp_set_num_threads(2);
+  REQUIRE(omp_get_max_threads() == 2);
   const auto r2 = run(c, &i2);
   CHECK(r1.stop_reason == "target_crack_extension");
   CHECK(r1.records.back().da >= c.fatigue.target_crack_extension);

@@ -5,9 +5,9 @@
 //
 // One fatigue step, from an equilibrium at lambda_bulk:
 //   1. every candidate pair - intact, both end points in the sheet (not grips), at least one
-//      direction carrying force (as in the crack-tip study) - that is in phase II and whose
-//      bond energy eps = mu/2 (l^2 + 2/l - 3) (l: current bond stretch, Sec. 5.2) exceeds
-//      eps_inf has the rate r = A (eps - eps_inf)^B and remaining cycles phi / r (Eq. 18);
+//      direction carrying force (as in the crack-tip study), stretched (l > 1) - that is in
+//      phase II and whose bond energy eps = mu/2 (l^2 + 2/l - 3) (l: current bond stretch,
+//      Sec. 5.2) exceeds eps_inf has the rate r = A (eps - eps_inf)^B and remaining cycles phi / r (Eq. 18);
 //   2. dN = the k-th smallest remaining cycles (k = fatigue.bonds_per_step; ties by bond
 //      index); N += dN; every pair with remaining cycles <= dN breaks (phi = 0; at least k
 //      pairs, more on exact ties), every other rate-carrying pair loses r dN of its life;
