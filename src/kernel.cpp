@@ -90,6 +90,15 @@ Mat2 bond_deformation_gradient(const Model& m, std::uint32_t b) {
   return deformation(B, m.bs, base, b, eta.data());
 }
 
+void point_deformation_gradients(const Model& m, std::size_t i, Mat2* F) {
+  const Bonds& B = m.bonds;
+  const std::uint32_t base = B.offset[i], end = B.offset[i + 1];
+  std::array<Vec2, kMaxFamily> eta;
+  for (std::uint32_t e = base; e < end; ++e) eta[e - base] = B.xi[e] + m.u[B.nbr[e]] - m.u[i];
+  for (std::uint32_t e = base; e < end; ++e)
+    F[e - base] = m.bs.active[e] ? deformation(B, m.bs, base, e, eta.data()) : Mat2(Mat2::Zero());
+}
+
 void point_stress_fields(const Model& m, std::vector<Mat2>& P, std::vector<double>& W) {
   const Bonds& B = m.bonds;
   const std::size_t n = m.points();

@@ -14,40 +14,47 @@
 #include "pdfatigue/run.hpp"
 #include "pdfatigue/version.hpp"
 
+namespace {
+// The options every scene command shares: the scene, --out (default out/<scene name><suffix>),
+// --set overrides and --quiet.
+template <class Opts>
+CLI::App* add_scene_command(CLI::App& app, const char* name, const char* help, Opts& o, const char* scene_help,
+                            const std::string& suffix, const char* quiet_help) {
+  auto* cmd = app.add_subcommand(name, help);
+  cmd->add_option("scene", o.scene, scene_help)->required();
+  cmd->add_option("--out", o.out, "output directory (default out/<scene name>" + suffix + ")");
+  cmd->add_option("--set", o.overrides, "override a key: section.key=value")->take_all();
+  cmd->add_flag("--quiet", o.quiet, quiet_help);
+  return cmd;
+}
+template <class Opts>
+void default_out(Opts& o, const std::string& suffix) {
+  if (o.out.empty()) o.out = std::filesystem::path("out") / (std::filesystem::path(o.scene).stem().string() + suffix);
+}
+}  // namespace
+
 int main(int argc, char** argv) {
   CLI::App app{"pdfatigue: bond-associated peridynamics of fatigue crack growth in hydrogel sheets"};
   app.set_version_flag("--version", std::string("pdfatigue ") + pdf::kVersion);
   app.require_subcommand(1);
 
   pdf::RunOptions run;
-  auto* cmd_run = app.add_subcommand("run", "solve a scene: equilibrium at loading.lambda_bulk, or the fatigue loop if fatigue.enabled");
-  cmd_run->add_option("scene", run.scene, "scene file (TOML)")->required();
-  cmd_run->add_option("--out", run.out, "output directory (default out/<scene name>)");
-  cmd_run->add_option("--set", run.overrides, "override a key: section.key=value")->take_all();
-  cmd_run->add_flag("--quiet", run.quiet, "no summary line on stdout");
+  auto* cmd_run = add_scene_command(app, "run", "solve a scene: equilibrium at loading.lambda_bulk, or the fatigue loop if fatigue.enabled",
+                                    run, "scene file (TOML)", "", "no summary line on stdout");
   cmd_run->add_flag("--resume", run.resume, "fatigue scenes: continue from DIR/checkpoint.bin (same scene; the stopping keys may change)");
 
   pdf::CalibrateOptions cal;
-  auto* cmd_cal = app.add_subcommand("calibrate", "crack-tip stretch study at the threshold load and calibration.loads: Table 1, eps_inf, B");
-  cmd_cal->add_option("scene", cal.scene, "scene file (TOML) with a notch")->required();
-  cmd_cal->add_option("--out", cal.out, "output directory (default out/<scene name>)");
-  cmd_cal->add_option("--set", cal.overrides, "override a key: section.key=value")->take_all();
-  cmd_cal->add_flag("--quiet", cal.quiet, "no table on stdout, no progress on stderr");
+  auto* cmd_cal = add_scene_command(app, "calibrate", "crack-tip stretch study at the threshold load and calibration.loads: Table 1, eps_inf, B",
+                                    cal, "scene file (TOML) with a notch", "", "no table on stdout, no progress on stderr");
 
   pdf::CalibrateAOptions cala;
-  auto* cmd_cala = app.add_subcommand("calibrate-A", "Eq. 15: run the fatigue scene with its A as the trial, fit da/dN, write the A that gives the experimental rate (Eq. 4)");
-  cmd_cala->add_option("scene", cala.scene, "fatigue scene file (TOML)")->required();
-  cmd_cala->add_option("--out", cala.out, "output directory (default out/<scene name>_calibrate_A)");
-  cmd_cala->add_option("--set", cala.overrides, "override a key: section.key=value")->take_all();
-  cmd_cala->add_flag("--quiet", cala.quiet, "no result on stdout, no progress on stderr");
+  auto* cmd_cala = add_scene_command(app, "calibrate-A", "Eq. 15: run the fatigue scene with its A as the trial, fit da/dN, write the A that gives the experimental rate (Eq. 4)",
+                                     cala, "fatigue scene file (TOML)", "_calibrate_A", "no result on stdout, no progress on stderr");
 
   pdf::BenchOptions ben;
-  auto* cmd_bench = app.add_subcommand("bench", "time the explicit step (F, P, forces, update) on a scene; writes DIR/bench.json");
-  cmd_bench->add_option("scene", ben.scene, "scene file (TOML)")->required();
+  auto* cmd_bench = add_scene_command(app, "bench", "time the explicit step (F, P, forces, update) on a scene; writes DIR/bench.json",
+                                      ben, "scene file (TOML)", "_bench", "no result line on stdout");
   cmd_bench->add_option("--steps", ben.steps, "timed steps (default 200)")->check(CLI::Range(1, 100000000));
-  cmd_bench->add_option("--out", ben.out, "output directory (default out/<scene name>_bench)");
-  cmd_bench->add_option("--set", ben.overrides, "override a key: section.key=value")->take_all();
-  cmd_bench->add_flag("--quiet", ben.quiet, "no result line on stdout");
 
   auto* cmd_keys = app.add_subcommand("keys", "print every scene key as a Markdown table");
 
@@ -58,19 +65,19 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (*cmd_cal) {
-      if (cal.out.empty()) cal.out = (std::filesystem::path("out") / std::filesystem::path(cal.scene).stem()).string();
+      default_out(cal, "");
       pdf::calibrate(cal);
     }
     if (*cmd_bench) {
-      if (ben.out.empty()) ben.out = std::filesystem::path("out") / (std::filesystem::path(ben.scene).stem().string() + "_bench");
+      default_out(ben, "_bench");
       pdf::bench(ben);
     }
     if (*cmd_cala) {
-      if (cala.out.empty()) cala.out = std::filesystem::path("out") / (std::filesystem::path(cala.scene).stem().string() + "_calibrate_A");
+      default_out(cala, "_calibrate_A");
       pdf::calibrate_A(cala);
     }
     if (*cmd_run) {
-      if (run.out.empty()) run.out = std::filesystem::path("out") / std::filesystem::path(run.scene).stem();
+      default_out(run, "");
       pdf::run_scene(run);
     }
   } catch (const pdf::InputError& e) {

@@ -74,11 +74,15 @@ std::vector<double> fictitious_density(Model& m, double safety) {
   const Bonds& B = m.bonds;
   const std::size_t nb = B.size(), n = m.points();
   std::vector<double> cs(nb, 0.0);  // C_b * S_b
-#pragma omp parallel for schedule(dynamic, 1024)
-  for (std::size_t e = 0; e < nb; ++e) {
-    if (!m.bs.active[e]) continue;
-    const Mat2 F = bond_deformation_gradient(m, static_cast<std::uint32_t>(e));
-    cs[e] = tangent_bound(m.mat, F, m.bs.z[e]) * m.bs.stiff[e];
+#pragma omp parallel
+  {
+    std::array<Mat2, kMaxFamily> F;  // one owner's bonds: its family's bond vectors built once
+#pragma omp for schedule(dynamic, 64)
+    for (std::size_t i = 0; i < n; ++i) {
+      point_deformation_gradients(m, i, F.data());
+      for (std::uint32_t e = B.offset[i]; e < B.offset[i + 1]; ++e)
+        if (m.bs.active[e]) cs[e] = tangent_bound(m.mat, F[e - B.offset[i]], m.bs.z[e]) * m.bs.stiff[e];
+    }
   }
   std::vector<double> rho(n, 0.0);
 #pragma omp parallel for schedule(static)

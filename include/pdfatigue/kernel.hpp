@@ -35,6 +35,10 @@ ForceStatus compute_forces(Model& m, ForceTiming* timing = nullptr);
 // F_xi of one bond at the current displacement (Eq. 7); zero if the bond is inactive.
 Mat2 bond_deformation_gradient(const Model& m, std::uint32_t b);
 
+// F_xi of every bond of point i (F[k] for bond offset[i] + k; zero if inactive), building the
+// owner's current bond vectors once. F must hold offset[i+1] - offset[i] entries.
+void point_deformation_gradients(const Model& m, std::size_t i, Mat2* F);
+
 // Point fields for output: the bond-averaged P (over active bonds) and the average of the
 // bonds' W(F_xi) [J/m^3]. Slow path (allocates); not for the step loop.
 void point_stress_fields(const Model& m, std::vector<Mat2>& P, std::vector<double>& W);
