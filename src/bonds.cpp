@@ -75,21 +75,30 @@ Bonds build_bonds(const std::vector<Eigen::Vector2d>& X, const std::vector<doubl
       b.rev[e] = static_cast<std::uint32_t>(it - b.nbr.begin());
     }
 
-  // Bond-associated families: first count, then fill (both deterministic per bond).
+  // Bond-associated families as runs: first count, then fill (both deterministic per bond).
   std::vector<std::uint32_t> count(nb, 0);
   const double r2 = r * r;
+  auto members = [&](std::size_t i, std::uint32_t e, auto&& on_run) {
+    const Eigen::Vector2d& Xj = X[b.nbr[e]];
+    std::uint32_t begin = 0;
+    bool open = false;
+    for (std::uint32_t m = b.offset[i]; m <= b.offset[i + 1]; ++m) {
+      const bool in = m < b.offset[i + 1] && (X[b.nbr[m]] - Xj).squaredNorm() <= r2;
+      if (in && !open) begin = m - b.offset[i];
+      if (!in && open) on_run(begin, m - b.offset[i]);
+      open = in;
+    }
+  };
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i)
     for (std::uint32_t e = b.offset[i]; e < b.offset[i + 1]; ++e) {
-      const Eigen::Vector2d& Xj = X[b.nbr[e]];
       std::uint32_t c = 0;
-      for (std::uint32_t m = b.offset[i]; m < b.offset[i + 1]; ++m)
-        c += (X[b.nbr[m]] - Xj).squaredNorm() <= r2;
+      members(i, e, [&](std::uint32_t, std::uint32_t) { ++c; });
       count[e] = c;
     }
   b.baf_offset.assign(nb + 1, 0);
   for (std::size_t e = 0; e < nb; ++e) b.baf_offset[e + 1] = b.baf_offset[e] + count[e];
-  b.baf_local.resize(b.baf_offset[nb]);
+  b.baf_run.resize(b.baf_offset[nb]);
   std::vector<double> hvol(n, 0.0);
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
@@ -105,16 +114,21 @@ Bonds build_bonds(const std::vector<Eigen::Vector2d>& X, const std::vector<doubl
       const Eigen::Vector2d& Xj = X[j];
       std::uint32_t w = b.baf_offset[e];
       double vol = 0.0;
-      for (std::uint32_t m = b.offset[i]; m < b.offset[i + 1]; ++m)
-        if ((X[b.nbr[m]] - Xj).squaredNorm() <= r2) {
-          b.baf_local[w++] = static_cast<std::uint16_t>(m - b.offset[i]);
-          vol += volume[b.nbr[m]];
-        }
+      members(i, e, [&](std::uint32_t begin, std::uint32_t end) {
+        b.baf_run[w++] = {static_cast<std::uint16_t>(begin), static_cast<std::uint16_t>(end)};
+        for (std::uint32_t k = begin; k < end; ++k) vol += volume[b.nbr[b.offset[i] + k]];
+      });
       const double phi_xi = vol / hvol[i];              // Eq. 10, first line
       const double phi = hvol[j] / (hvol[j] + hvol[i]);  // Eq. 10, second line
       b.phi_ratio[e] = phi_xi / phi;
     }
   return b;
+}
+
+std::size_t Bonds::baf_members() const {
+  std::size_t s = 0;
+  for (const Run& r : baf_run) s += r.end - r.begin;
+  return s;
 }
 
 std::vector<std::uint32_t> bond_owners(const Bonds& b) {

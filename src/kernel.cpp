@@ -8,22 +8,49 @@
 namespace pdf {
 
 namespace {
-// Deformation gradient of bond e from the owner's scratch of current bond vectors.
-inline Mat2 deformation(const Bonds& B, const BondState& bs, std::uint32_t base, std::uint32_t e,
-                        const Vec2* eta) {
-  double n00 = 0, n01 = 0, n10 = 0, n11 = 0;
-  for (std::uint32_t q = B.baf_offset[e]; q < B.baf_offset[e + 1]; ++q) {
-    const std::uint16_t k = B.baf_local[q];
-    const Vec2& y = eta[k];
-    const Vec2& g = bs.g[base + k];
-    n00 += y.x() * g.x();
-    n01 += y.x() * g.y();
-    n10 += y.y() * g.x();
-    n11 += y.y() * g.y();
+// Prefix sums over the owner's family of (u_k - u_i) (x) g_k, row by row: S[k] holds the sum over
+// family positions < k, S[0] = 0. With the bond-associated family stored as runs, the sum over
+// one bond's members is a difference of prefix sums per run, so the per-bond cost is a few
+// subtractions per run instead of a product per member.
+struct RowPair {
+  Vec2 r0 = Vec2::Zero(), r1 = Vec2::Zero();  // rows of the 2x2 sum: du.x g^T and du.y g^T
+};
+using Prefix = std::array<RowPair, kMaxFamily + 1>;
+
+inline void family_prefix(const Model& m, std::size_t i, Prefix& S) {
+  const Bonds& B = m.bonds;
+  const std::uint32_t base = B.offset[i], end = B.offset[i + 1];
+  const Vec2 ui = m.u[i];
+  S[0] = RowPair{};
+  for (std::uint32_t e = base; e < end; ++e) {
+    const Vec2 du = m.u[B.nbr[e]] - ui;
+    const Vec2& g = m.bs.g[e];
+    RowPair& s = S[e - base + 1];
+    s.r0 = S[e - base].r0 + du.x() * g;
+    s.r1 = S[e - base].r1 + du.y() * g;
   }
-  Mat2 N;
-  N << n00, n01, n10, n11;
-  return N * bs.kinv[e];
+}
+
+// F_xi of bond e (Eq. 7): sum_m (y_m - y_i) (x) g_m = K + sum_m (u_m - u_i) (x) g_m over the
+// intact members (g_m = 0 for broken ones), so F = I + [sum_m (u_m - u_i) (x) g_m] K^-1, which
+// keeps F - I accurate to round-off at small strain.
+inline Tensor2 deformation(const Bonds& B, const BondState& bs, std::uint32_t e, const Prefix& S) {
+  Vec2 d0 = Vec2::Zero(), d1 = Vec2::Zero();
+  for (std::uint32_t r = B.baf_offset[e]; r < B.baf_offset[e + 1]; ++r) {
+    const RowPair& hi = S[B.baf_run[r].end];
+    const RowPair& lo = S[B.baf_run[r].begin];
+    d0 += hi.r0 - lo.r0;
+    d1 += hi.r1 - lo.r1;
+  }
+  const Mat2& Ki = bs.kinv[e];
+  return {1.0 + d0.x() * Ki(0, 0) + d0.y() * Ki(1, 0), d0.x() * Ki(0, 1) + d0.y() * Ki(1, 1),
+          d1.x() * Ki(0, 0) + d1.y() * Ki(1, 0), 1.0 + d1.x() * Ki(0, 1) + d1.y() * Ki(1, 1)};
+}
+
+inline Mat2 to_mat(const Tensor2& T) {
+  Mat2 M;
+  M << T.xx, T.xy, T.yx, T.yy;
+  return M;
 }
 }  // namespace
 
@@ -38,17 +65,16 @@ ForceStatus compute_forces(Model& m, ForceTiming* timing) {
 
 #pragma omp parallel
   {
-    std::array<Vec2, kMaxFamily> eta;
+    Prefix S;
 #pragma omp for schedule(static) reduction(min : bad)
     for (std::size_t i = 0; i < n; ++i) {
       const std::uint32_t base = B.offset[i], end = B.offset[i + 1];
-      const Vec2 ui = m.u[i];
-      for (std::uint32_t e = base; e < end; ++e) eta[e - base] = B.xi[e] + m.u[B.nbr[e]] - ui;
+      family_prefix(m, i, S);
       for (std::uint32_t e = base; e < end; ++e) {
         if (!bs.active[e]) continue;
-        const Mat2 F = deformation(B, bs, base, e, eta.data());
-        const double J = F.determinant();
-        const PlaneStressState st = solve_plane_stress(mat, J, F.squaredNorm(), bs.z[e]);
+        const Tensor2 F = deformation(B, bs, e, S);
+        const double J = F.det();
+        const PlaneStressState st = solve_plane_stress(mat, J, F.squared_norm(), bs.z[e]);
         if (st.status != MaterialStatus::ok) {
           bs.t[e].setZero();
           bad = std::min(bad, e);
@@ -83,20 +109,18 @@ ForceStatus compute_forces(Model& m, ForceTiming* timing) {
 Mat2 bond_deformation_gradient(const Model& m, std::uint32_t b) {
   if (!m.bs.active[b]) return Mat2::Zero();
   const Bonds& B = m.bonds;
-  const std::uint32_t i = B.nbr[B.rev[b]];
-  const std::uint32_t base = B.offset[i];
-  std::array<Vec2, kMaxFamily> eta;
-  for (std::uint32_t e = base; e < B.offset[i + 1]; ++e) eta[e - base] = B.xi[e] + m.u[B.nbr[e]] - m.u[i];
-  return deformation(B, m.bs, base, b, eta.data());
+  Prefix S;
+  family_prefix(m, B.nbr[B.rev[b]], S);
+  return to_mat(deformation(B, m.bs, b, S));
 }
 
 void point_deformation_gradients(const Model& m, std::size_t i, Mat2* F) {
   const Bonds& B = m.bonds;
   const std::uint32_t base = B.offset[i], end = B.offset[i + 1];
-  std::array<Vec2, kMaxFamily> eta;
-  for (std::uint32_t e = base; e < end; ++e) eta[e - base] = B.xi[e] + m.u[B.nbr[e]] - m.u[i];
+  Prefix S;
+  family_prefix(m, i, S);
   for (std::uint32_t e = base; e < end; ++e)
-    F[e - base] = m.bs.active[e] ? deformation(B, m.bs, base, e, eta.data()) : Mat2(Mat2::Zero());
+    F[e - base] = m.bs.active[e] ? to_mat(deformation(B, m.bs, e, S)) : Mat2(Mat2::Zero());
 }
 
 void point_stress_fields(const Model& m, std::vector<Mat2>& P, std::vector<double>& W) {
@@ -106,15 +130,15 @@ void point_stress_fields(const Model& m, std::vector<Mat2>& P, std::vector<doubl
   W.assign(n, 0.0);
 #pragma omp parallel
   {
-    std::array<Vec2, kMaxFamily> eta;
+    Prefix S;
 #pragma omp for schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
       const std::uint32_t base = B.offset[i], end = B.offset[i + 1];
-      for (std::uint32_t e = base; e < end; ++e) eta[e - base] = B.xi[e] + m.u[B.nbr[e]] - m.u[i];
+      family_prefix(m, i, S);
       int cnt = 0;
       for (std::uint32_t e = base; e < end; ++e) {
         if (!m.bs.active[e]) continue;
-        const Mat2 F = deformation(B, m.bs, base, e, eta.data());
+        const Mat2 F = to_mat(deformation(B, m.bs, e, S));
         double z = 1.0;
         Mat2 Pb;
         if (!pk1_stress(m.mat, F, Pb, &z)) continue;

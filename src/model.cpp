@@ -59,13 +59,13 @@ std::size_t refresh_shapes(Model& m) {
       ++count;
       Mat2 K = Mat2::Zero();
       double vol_all = 0.0, vol_intact = 0.0;
-      for (std::uint32_t q = B.baf_offset[e]; q < B.baf_offset[e + 1]; ++q) {
-        const std::uint32_t mb = base + B.baf_local[q];
+      B.for_each_member(e, [&](std::uint32_t k) {
+        const std::uint32_t mb = base + k;
         const double V = m.cloud.volume[B.nbr[mb]];
         vol_all += V;
         if (m.bs.intact[mb]) vol_intact += V;
         K += m.bs.g[mb] * B.xi[mb].transpose();  // Eq. 8: sum w V xi (x) xi over intact members
-      }
+      });
       const double tr = K.trace(), det = K.determinant();
       const double disc = std::sqrt(std::max(0.0, 0.25 * tr * tr - det));
       const double lmax = 0.5 * tr + disc, lmin = 0.5 * tr - disc;
@@ -83,8 +83,7 @@ std::size_t refresh_shapes(Model& m) {
       m.bs.kinv[e] = Ki;
       m.bs.a[e] = 0.5 * B.phi_ratio[e] * m.weight[e] * (Ki * B.xi[e]);  // Eq. 9 factors
       double sum = 0.0;
-      for (std::uint32_t q = B.baf_offset[e]; q < B.baf_offset[e + 1]; ++q)
-        sum += (Ki * m.bs.g[base + B.baf_local[q]]).norm();
+      B.for_each_member(e, [&](std::uint32_t k) { sum += (Ki * m.bs.g[base + k]).norm(); });
       m.bs.stiff[e] = m.bs.a[e].norm() * sum;
     }
     m.dirty[i] = 0;

@@ -19,27 +19,13 @@ double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-// |dP/dF| bound at F by central differences over the four entries (Frobenius norm of the
-// largest column of the 4x4 tangent). Falls back to 4 mu where F has no state.
-// `z0`: the bond's last plane-stress unknown z (material.hpp), a warm start for the eight perturbed plane-stress solves.
+// |dP/dF| bound at F: the largest column norm of the tangent (material.hpp), floored at mu;
+// 4 mu where F has no plane-stress state. `z0`: the bond's last plane-stress unknown z.
 double tangent_bound(const NeoHookean& mat, const Mat2& F, double z0) {
-  const double h = 1e-6;
-  double best = 0.0;
-  auto stress = [&](const Mat2& G, Mat2& P) {
-    const double J = G.determinant();
-    const PlaneStressState st = solve_plane_stress(mat, J, G.squaredNorm(), z0);
-    if (st.status != MaterialStatus::ok) return false;
-    P = pk1_stress(mat, G, J, st.z);
-    return true;
-  };
-  for (int k = 0; k < 4; ++k) {
-    Mat2 Fp = F, Fm = F, Pp, Pm;
-    Fp(k / 2, k % 2) += h;
-    Fm(k / 2, k % 2) -= h;
-    if (!stress(Fp, Pp) || !stress(Fm, Pm)) return 4.0 * mat.mu;
-    best = std::max(best, (Pp - Pm).norm() / (2 * h));
-  }
-  return std::max(best, mat.mu);
+  const double J = F.determinant();
+  const PlaneStressState st = solve_plane_stress(mat, J, F.squaredNorm(), z0);
+  if (st.status != MaterialStatus::ok) return 4.0 * mat.mu;
+  return std::max(pk1_tangent_bound(mat, Tensor2{F(0, 0), F(0, 1), F(1, 0), F(1, 1)}, J, st.z), mat.mu);
 }
 
 // Force scale of the convergence test: the grip reaction, floored at 1e-6 mu L (the reaction

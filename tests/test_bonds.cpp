@@ -43,8 +43,11 @@ TEST_CASE("families and bond-associated families equal brute force on a random c
           want.insert(k);
           vol += V[k];
         }
-      for (std::uint32_t q = b.baf_offset[e]; q < b.baf_offset[e + 1]; ++q)
-        have.insert(b.nbr[b.offset[i] + b.baf_local[q]]);
+      b.for_each_member(e, [&](std::uint32_t k) { have.insert(b.nbr[b.offset[i] + k]); });
+      for (std::uint32_t r = b.baf_offset[e]; r < b.baf_offset[e + 1]; ++r) {
+        CHECK(b.baf_run[r].begin < b.baf_run[r].end);  // runs are non-empty, ordered, apart
+        if (r > b.baf_offset[e]) CHECK(b.baf_run[r - 1].end < b.baf_run[r].begin);
+      }
       CHECK(have == want);
       CHECK(have.count(j) == 1);
       CHECK(have.count(static_cast<std::uint32_t>(i)) == 0);
@@ -56,7 +59,7 @@ TEST_CASE("families and bond-associated families equal brute force on a random c
       CHECK(b.phi_ratio[e] == doctest::Approx(phi_ratio).epsilon(1e-12));
     }
   }
-  CHECK(total_members == b.baf_local.size());
+  CHECK(total_members == b.baf_members());
   CHECK(b.size() > 10 * n);  // the cloud is dense enough to exercise the tree
 }
 

@@ -123,7 +123,9 @@ TEST_CASE("fatigue: the limit, the life bookkeeping and the phase-II set, step b
         CHECK(st.life(e) == 0.0);
         CHECK(life0[e] / rate <= rec.dN * (1 + 1e-12));  // breaks exactly when its life runs out
       } else {
-        CHECK(life0[e] / rate > rec.dN);
+        // Survives: its life outlasts dN (a mirror-image pair can tie with the breaking one to
+        // round-off, as the two sides' sums run in different orders).
+        CHECK(life0[e] / rate >= rec.dN * (1 - 1e-12));
         CHECK(st.life(e) == doctest::Approx(life0[e] - rate * rec.dN).epsilon(1e-12));
         CHECK(st.life(e) > 0.0);
       }

@@ -127,3 +127,51 @@ TEST_CASE("the plane-stress solve reports instead of returning garbage") {
   CHECK_FALSE(pdf::pk1_stress(m, F, P));
   CHECK(P(0, 0) == 7.0);
 }
+
+TEST_CASE("a warm start near the root ends on the cold solve's root (Halley finish)") {
+  // The kernel starts every solve from the bond's previous z; the Halley finish must land on the
+  // same root as a cold solve to round-off, from either side and at every distance.
+  std::mt19937 rng(7);
+  for (double kappa : {10.0, 50.0, 200.0}) {
+    const NeoHookean m{3060.0, kappa * 3060.0};
+    for (int s = 0; s < 200; ++s) {
+      const Mat2 F = random_F(rng);
+      const double J = F.determinant(), t = F.squaredNorm();
+      const auto cold = pdf::solve_plane_stress(m, J, t, -1.0);
+      REQUIRE(cold.status == pdf::MaterialStatus::ok);
+      for (double rel : {1e-9, 1e-7, 3e-6, 1e-5, 2e-5, 1e-3, 0.1}) {
+        for (double sign : {-1.0, 1.0}) {
+          const auto warm = pdf::solve_plane_stress(m, J, t, cold.z * (1.0 + sign * rel));
+          REQUIRE(warm.status == pdf::MaterialStatus::ok);
+          CHECK(std::abs(warm.z - cold.z) <= 1e-14 * cold.z);
+        }
+      }
+    }
+  }
+}
+
+TEST_CASE("the closed-form tangent bound matches central differences of P") {
+  std::mt19937 rng(11);
+  for (double kappa : {10.0, 50.0, 200.0}) {
+    const NeoHookean m{3060.0, kappa * 3060.0};
+    for (int s = 0; s < 300; ++s) {
+      Mat2 F = random_F(rng);
+      if (s % 3 == 0) F *= 2.5;  // crack-tip stretches
+      double z = 1.0;
+      Mat2 P;
+      REQUIRE(pdf::pk1_stress(m, F, P, &z));
+      const double h = 1e-7 * F.norm();
+      double fd = 0.0;
+      for (int k = 0; k < 4; ++k) {
+        Mat2 Fp = F, Fm = F, Pp, Pm;
+        Fp(k / 2, k % 2) += h;
+        Fm(k / 2, k % 2) -= h;
+        REQUIRE(pdf::pk1_stress(m, Fp, Pp));
+        REQUIRE(pdf::pk1_stress(m, Fm, Pm));
+        fd = std::max(fd, (Pp - Pm).norm() / (2 * h));
+      }
+      const pdf::Tensor2 T{F(0, 0), F(0, 1), F(1, 0), F(1, 1)};
+      CHECK(pdf::pk1_tangent_bound(m, T, F.determinant(), z) == doctest::Approx(fd).epsilon(1e-6));
+    }
+  }
+}

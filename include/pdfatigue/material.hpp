@@ -17,6 +17,7 @@
 // returned status instead of producing NaN.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 
 #include <Eigen/Dense>
@@ -63,11 +64,14 @@ inline PlaneStressState solve_plane_stress(const NeoHookean& m, double J, double
       st.iterations = it;
       return st;
     }
-    const double d = g / dg;
-    // Newton converges quadratically: once its step is below 1e-9 z, the iterate after it is
-    // accurate to round-off (the root may sit on a bracket end, so test before bracketing).
-    if (std::abs(d) <= 1e-9 * z) {
-      st.z = z - d;
+    const double idg = 1.0 / dg;
+    const double d = g * idg;
+    // Close to the root (the usual case: z0 is the bond's z of the previous force evaluation),
+    // finish with one Halley step, z - d (1 + d g'' / 2g'), whose error is O(d^3) ~ 1e-15 z for
+    // |d| <= 1e-5 z. The root may sit on a bracket end, so test before bracketing.
+    if (std::abs(d) <= 1e-5 * z) {
+      const double d2g = 2.0 * aJ - 2.0 * tc3 * iz3 + 6.0 * b * (z - 2.0 * iz3 * iz * iz);
+      st.z = z - d * (1.0 + 0.5 * d * d2g * idg);
       st.iterations = it;
       return st;
     }
@@ -86,15 +90,58 @@ inline PlaneStressState solve_plane_stress(const NeoHookean& m, double J, double
   return st;
 }
 
+// A 2x2 tensor as four named scalars, for the force kernel's hot loop: the compiler keeps it
+// in registers, where element-wise Eigen initialisers of a Mat2 go through the stack and stall
+// on store forwarding.
+struct Tensor2 {
+  double xx, xy, yx, yy;
+  double det() const { return xx * yy - xy * yx; }
+  double squared_norm() const { return xx * xx + xy * xy + yx * yx + yy * yy; }
+  Vec2 operator*(const Vec2& v) const { return Vec2(xx * v.x() + xy * v.y(), yx * v.x() + yy * v.y()); }
+};
+
 // First Piola-Kirchhoff stress (Eq. 12 corrected) at a solved state z, given J = det F:
 // P = (mu / z) (F - z^3 J^-2 F^-T), with F^-T = [[F11, -F10], [-F01, F00]] / J.
+// One division: with q = 1 / (z J^3), mu / z = mu J^3 q and C33 / J = z^3 / J^3 = z^4 q.
+inline Tensor2 pk1_stress(const NeoHookean& m, const Tensor2& F, double J, double z) {
+  const double J3 = J * J * J, z2 = z * z;
+  const double q = 1.0 / (z * J3);
+  const double a = m.mu * J3 * q, c = z2 * z2 * q;
+  return {a * (F.xx - c * F.yy), a * (F.xy + c * F.yx), a * (F.yx + c * F.xy), a * (F.yy - c * F.xx)};
+}
+
 inline Mat2 pk1_stress(const NeoHookean& m, const Mat2& F, double J, double z) {
-  const double c = z * z * z / (J * J * J);  // C33 / J
-  const double a = m.mu / z;
-  Mat2 P;
-  P << a * (F(0, 0) - c * F(1, 1)), a * (F(0, 1) + c * F(1, 0)),
-      a * (F(1, 0) + c * F(0, 1)), a * (F(1, 1) - c * F(0, 0));
-  return P;
+  const Tensor2 P = pk1_stress(m, Tensor2{F(0, 0), F(0, 1), F(1, 0), F(1, 1)}, J, z);
+  Mat2 out;
+  out << P.xx, P.xy, P.yx, P.yy;
+  return out;
+}
+
+// Largest Frobenius norm over the four columns of the tangent dP/dF at F (solved state z), in
+// closed form. P = alpha F - beta cof F with alpha = mu / z, beta = mu z^2 / J^3 and
+// cof F = J F^-T; z(F) follows from g(z; J, trC) = 0, so dz = -(g_J dJ + g_t dtrC) / g_z with
+// dJ = cof F : dF, dtrC = 2 F : dF. Used as the stiffness bound of the ADR fictitious density.
+inline double pk1_tangent_bound(const NeoHookean& m, const Tensor2& F, double J, double z) {
+  const double iJ = 1.0 / J, iz = 1.0 / z, z2 = z * z, iz3 = iz * iz * iz;
+  const double alpha = m.mu * iz, beta = m.mu * z2 * iJ * iJ * iJ;
+  const double trC = F.squared_norm();
+  const double gz = 4.0 / 3.0 * m.mu * z * iJ * iJ + m.mu * trC / 3.0 * iz * iz + 0.75 * m.K * (z2 + iz3 * iz);
+  const double gJ = -4.0 / 3.0 * m.mu * z2 * iJ * iJ * iJ, gt = -m.mu / 3.0 * iz;
+  const Tensor2 C{F.yy, -F.yx, -F.xy, F.xx};  // cof F
+  const double Fk[4] = {F.xx, F.xy, F.yx, F.yy}, Ck[4] = {C.xx, C.xy, C.yx, C.yy};
+  // d(cof F)/dF_k for k = xx, xy, yx, yy: cof F = [[F_yy, -F_yx], [-F_xy, F_xx]].
+  const Tensor2 dC[4] = {{0, 0, 0, 1}, {0, 0, -1, 0}, {0, -1, 0, 0}, {1, 0, 0, 0}};
+  double best = 0.0;
+  for (int k = 0; k < 4; ++k) {
+    const double dz = -(gJ * Ck[k] + gt * 2.0 * Fk[k]) / gz;
+    const double da = -m.mu * iz * iz * dz;
+    const double db = m.mu * (2.0 * z * iJ * iJ * iJ * dz - 3.0 * z2 * iJ * iJ * iJ * iJ * Ck[k]);
+    Tensor2 D{da * F.xx - db * C.xx - beta * dC[k].xx, da * F.xy - db * C.xy - beta * dC[k].xy,
+              da * F.yx - db * C.yx - beta * dC[k].yx, da * F.yy - db * C.yy - beta * dC[k].yy};
+    (k == 0 ? D.xx : k == 1 ? D.xy : k == 2 ? D.yx : D.yy) += alpha;  // alpha E_k
+    best = std::max(best, D.squared_norm());
+  }
+  return std::sqrt(best);
 }
 
 // Reduced strain energy density W(F) = W3(F, C33(F)) (Eq. 11) at a solved state z [J/m^3].
