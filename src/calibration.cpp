@@ -29,10 +29,7 @@ StudyResult tip_stretch_study(Model& m, const CalibrationConfig& opt,
   const auto t0 = Clock::now();
   StudyResult out;
   const double lambda = m.cfg.loading.lambda_bulk;
-  const int ramp = m.cfg.loading.ramp_iterations;
-  apply_grips(m, ramp > 0 ? 1.0 : lambda, true);  // as solve_initial
-  int retries0 = 0;
-  SolveResult s0 = solve_with_recovery(m, std::vector<Vec2>(m.u), lambda, ramp, retries0);
+  SolveResult s0 = solve_initial(m);
   out.initial_solver_iterations = s0.iterations;
   out.bond_steps += s0.bond_steps;
   out.kernel_s += s0.kernel_s;

@@ -269,9 +269,10 @@ std::vector<KeySpec> schema(Config& c) {
       num("solver", "damping_factor", &s.damping_factor, 0, 100, true, "-",
           "damped_explicit: c = damping_factor * mu / dx^2 with the unit time step"),
       num("solver", "density_safety", &s.density_safety, 0.01, 1000, false, "-",
-          "multiplies the fictitious density bound (larger = more stable, slower; below 1 the "
-          "unit step may exceed the stability limit: a divergence is then detected, and the "
-          "fatigue and crack-tip loops restart with twice the density, up to 3 times)"),
+          "multiplies the Gershgorin fictitious density bound (larger = more stable, slower: "
+          "iterations scale as its square root; 0.5 is stable on the paper's scenes, 0.2 is "
+          "not; a divergence is detected, and every solve restarts from its last equilibrium "
+          "with twice the density, up to 3 times)"),
       num("solver", "divergence_factor", &s.divergence_factor, 10, 1e12, false, "-",
           "a residual this many times above its best value is a divergence"),
       flag("output", "vtu", &o.vtu, "write VTU snapshots and a .pvd collection"),

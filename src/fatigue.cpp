@@ -428,10 +428,8 @@ FatigueRun run_fatigue(Model& m, const FatigueOutput& out) {
     if (files) write_file_atomic(out.dir / "crack_growth.csv", csv);
     if (vtu) pvd.write();  // drops snapshots written after the checkpoint; they are redone
   } else {
-    const int ramp = m.cfg.loading.ramp_iterations;
-    apply_grips(m, ramp > 0 ? 1.0 : lambda, true);
     FatigueRecord r0;
-    const SolveResult s = solve_with_recovery(m, std::vector<Vec2>(m.u), lambda, ramp, r0.restarts);
+    const SolveResult s = solve_initial(m, &r0.restarts);
     r0.solver_iterations = run.initial_solver_iterations = s.iterations;
     r0.residual = s.residual;
     run.kernel_s += s.kernel_s;

@@ -111,10 +111,13 @@ SolveResult solve_with_recovery(Model& m, const std::vector<Vec2> u_eq, double l
   }
 }
 
-SolveResult solve_initial(Model& m) {
+SolveResult solve_initial(Model& m, int* restarts) {
   const int ramp = m.cfg.loading.ramp_iterations;
   apply_grips(m, ramp > 0 ? 1.0 : m.cfg.loading.lambda_bulk, true);
-  return solve_equilibrium(m, m.cfg.solver, m.cfg.loading.lambda_bulk, ramp);
+  int r = 0;
+  const SolveResult s = solve_with_recovery(m, m.u, m.cfg.loading.lambda_bulk, ramp, r);
+  if (restarts) *restarts = r;
+  return s;
 }
 
 SolveResult solve_equilibrium(Model& m, const SolverConfig& opt, double lambda, int ramp) {

@@ -51,7 +51,7 @@ struct SolverConfig {
   double tolerance = 1e-4;       // |net force on free points| <= tol * |grip reaction|
   int max_iterations = 200000;   // per solve
   double damping_factor = 0.18;  // damped_explicit: c = damping_factor * mu / dx^2 (dt = 1 s)
-  double density_safety = 1.0;   // multiplies the Gershgorin fictitious density
+  double density_safety = 0.5;   // multiplies the Gershgorin fictitious density (solver.hpp)
   double divergence_factor = 1e4;  // residual above this x its best value -> diverged
   SolverMethod method_kind = SolverMethod::adr;  // derived from `method`
 };

@@ -10,8 +10,10 @@
 //     i.e. c_i = that / rho_i in the update above.
 // Fictitious density (stability of the unit step, Gershgorin bound on the tangent of the
 // kernel): rho_i = safety * 1/4 * sum_j |K_ij| <= safety * 1/2 * sum_b V_j (C_b S_b + C_rev S_rev)
-// with S_b = |a_b| sum_m |K_b^-1 g_m| (model.hpp) and C_b a finite-difference bound on the
-// material tangent at the bond's F at the start of the solve.
+// with S_b = |a_b| sum_m |K_b^-1 g_m| (model.hpp) and C_b the largest column norm of the
+// material tangent dP/dF (closed form, material.hpp) at the bond's F at the start of the solve.
+// The bound is conservative: the default safety 0.5 (config.hpp) halves it, measured stable on
+// the paper's scenes (perf/stress.sh); a divergence restarts with twice the density.
 //
 // Convergence: |net force on free points| <= tolerance * max(|grip reaction|, 1e-6 mu L), both
 // as 2-norms of point forces f_i V_i (the floor lets an unloaded sheet converge). A solve whose state turns NaN/Inf, whose residual exceeds
@@ -38,8 +40,9 @@ struct SolveResult {
 // `ramp_iterations` > 0: the grips move linearly from their current stretch to `lambda` over
 // that many iterations (convergence is tested only afterwards); 0: grips are set to `lambda`.
 SolveResult solve_equilibrium(Model& m, const SolverConfig& opt, double lambda, int ramp_iterations = 0);
-// Convenience: the first solve of a scene at cfg.loading (affine start or ramp from rest).
-SolveResult solve_initial(Model& m);
+// The first solve of a scene at cfg.loading (affine start, or a ramp from rest), with the
+// recovery of solve_with_recovery from that start; `restarts` (if given) returns its restarts.
+SolveResult solve_initial(Model& m, int* restarts = nullptr);
 
 // solve_equilibrium from the state in m.u; on divergence, restores `u_eq` (the last
 // equilibrium, or the initial guess; taken by value, so passing m.u is safe), and retries with twice the fictitious density, up to
