@@ -55,6 +55,7 @@ nlohmann::json bench(const BenchOptions& opt) {
   r["bonds"] = m.bonds.size();
   r["active_bonds"] = active;
   r["bonds_per_point"] = static_cast<double>(m.bonds.size()) / n;
+  r["baf_patterns"] = m.bonds.patterns();
   r["threads"] = omp_get_max_threads();
   r["steps"] = opt.steps;
   r["wall_s"] = total;

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <stdexcept>
+#include <string>
+#include <unordered_map>
 
 #include <fmt/format.h>
 #include <nanoflann.hpp>
@@ -96,9 +98,9 @@ Bonds build_bonds(const std::vector<Eigen::Vector2d>& X, const std::vector<doubl
       members(i, e, [&](std::uint32_t, std::uint32_t) { ++c; });
       count[e] = c;
     }
-  b.baf_offset.assign(nb + 1, 0);
-  for (std::size_t e = 0; e < nb; ++e) b.baf_offset[e + 1] = b.baf_offset[e] + count[e];
-  b.baf_run.resize(b.baf_offset[nb]);
+  std::vector<std::uint32_t> run_offset(nb + 1, 0);
+  for (std::size_t e = 0; e < nb; ++e) run_offset[e + 1] = run_offset[e] + count[e];
+  std::vector<Bonds::Run> runs(run_offset[nb]);
   std::vector<double> hvol(n, 0.0);
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
@@ -112,22 +114,38 @@ Bonds build_bonds(const std::vector<Eigen::Vector2d>& X, const std::vector<doubl
     for (std::uint32_t e = b.offset[i]; e < b.offset[i + 1]; ++e) {
       const std::uint32_t j = b.nbr[e];
       const Eigen::Vector2d& Xj = X[j];
-      std::uint32_t w = b.baf_offset[e];
+      std::uint32_t w = run_offset[e];
       double vol = 0.0;
       members(i, e, [&](std::uint32_t begin, std::uint32_t end) {
-        b.baf_run[w++] = {static_cast<std::uint16_t>(begin), static_cast<std::uint16_t>(end)};
+        runs[w++] = {static_cast<std::uint16_t>(begin), static_cast<std::uint16_t>(end)};
         for (std::uint32_t k = begin; k < end; ++k) vol += volume[b.nbr[b.offset[i] + k]];
       });
       const double phi_xi = vol / hvol[i];              // Eq. 10, first line
       const double phi = hvol[j] / (hvol[j] + hvol[i]);  // Eq. 10, second line
       b.phi_ratio[e] = phi_xi / phi;
     }
+
+  // Distinct run lists, numbered in bond order (deterministic).
+  std::unordered_map<std::string, std::uint32_t> ids;
+  b.baf_pattern.resize(nb);
+  b.pattern_offset.assign(1, 0);
+  for (std::size_t e = 0; e < nb; ++e) {
+    const char* p = reinterpret_cast<const char*>(runs.data() + run_offset[e]);
+    std::string key(p, p + sizeof(Bonds::Run) * count[e]);
+    const auto [it, fresh] = ids.try_emplace(std::move(key), static_cast<std::uint32_t>(ids.size()));
+    if (fresh) {
+      b.pattern_run.insert(b.pattern_run.end(), runs.begin() + run_offset[e], runs.begin() + run_offset[e + 1]);
+      b.pattern_offset.push_back(static_cast<std::uint32_t>(b.pattern_run.size()));
+    }
+    b.baf_pattern[e] = it->second;
+  }
   return b;
 }
 
 std::size_t Bonds::baf_members() const {
   std::size_t s = 0;
-  for (const Run& r : baf_run) s += r.end - r.begin;
+  for (std::uint32_t e = 0; e < size(); ++e)
+    for (const Run* r = runs_begin(e); r != runs_end(e); ++r) s += r->end - r->begin;
   return s;
 }
 

@@ -36,15 +36,15 @@ inline void family_prefix(const Model& m, std::size_t i, Prefix& S) {
 // keeps F - I accurate to round-off at small strain.
 inline Tensor2 deformation(const Bonds& B, const BondState& bs, std::uint32_t e, const Prefix& S) {
   Vec2 d0 = Vec2::Zero(), d1 = Vec2::Zero();
-  for (std::uint32_t r = B.baf_offset[e]; r < B.baf_offset[e + 1]; ++r) {
-    const RowPair& hi = S[B.baf_run[r].end];
-    const RowPair& lo = S[B.baf_run[r].begin];
+  for (const Bonds::Run* r = B.runs_begin(e), *end = B.runs_end(e); r != end; ++r) {
+    const RowPair& hi = S[r->end];
+    const RowPair& lo = S[r->begin];
     d0 += hi.r0 - lo.r0;
     d1 += hi.r1 - lo.r1;
   }
-  const Mat2& Ki = bs.kinv[e];
-  return {1.0 + d0.x() * Ki(0, 0) + d0.y() * Ki(1, 0), d0.x() * Ki(0, 1) + d0.y() * Ki(1, 1),
-          d1.x() * Ki(0, 0) + d1.y() * Ki(1, 0), 1.0 + d1.x() * Ki(0, 1) + d1.y() * Ki(1, 1)};
+  const Sym2& Ki = bs.kinv[e];
+  return {1.0 + d0.x() * Ki.xx + d0.y() * Ki.xy, d0.x() * Ki.xy + d0.y() * Ki.yy,
+          d1.x() * Ki.xx + d1.y() * Ki.xy, 1.0 + d1.x() * Ki.xy + d1.y() * Ki.yy};
 }
 
 inline Mat2 to_mat(const Tensor2& T) {

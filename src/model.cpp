@@ -19,7 +19,7 @@ Model build_model(const Config& cfg) {
   m.bs.intact.assign(nb, 1);
   m.bs.active.assign(nb, 0);
   m.bs.g.resize(nb);
-  m.bs.kinv.assign(nb, Mat2::Zero());
+  m.bs.kinv.assign(nb, Sym2{});
   m.bs.a.assign(nb, Vec2::Zero());
   m.bs.stiff.assign(nb, 0.0);
   m.bs.z.assign(nb, 1.0);
@@ -73,14 +73,15 @@ std::size_t refresh_shapes(Model& m) {
                       lmax > 0.0 && lmin > P.min_shape_rcond * lmax;
       m.bs.active[e] = ok;
       if (!ok) {
-        m.bs.kinv[e].setZero();
+        m.bs.kinv[e] = Sym2{};
         m.bs.a[e].setZero();
         m.bs.stiff[e] = 0.0;
         m.bs.t[e].setZero();
         continue;
       }
+      // K is symmetric to the bit (w V xi_x xi_y either way), and so is this inverse.
       const Mat2 Ki = K.inverse();
-      m.bs.kinv[e] = Ki;
+      m.bs.kinv[e] = Sym2{Ki(0, 0), Ki(0, 1), Ki(1, 1)};
       m.bs.a[e] = 0.5 * B.phi_ratio[e] * m.weight[e] * (Ki * B.xi[e]);  // Eq. 9 factors
       double sum = 0.0;
       B.for_each_member(e, [&](std::uint32_t k) { sum += (Ki * m.bs.g[base + k]).norm(); });

@@ -44,9 +44,9 @@ TEST_CASE("families and bond-associated families equal brute force on a random c
           vol += V[k];
         }
       b.for_each_member(e, [&](std::uint32_t k) { have.insert(b.nbr[b.offset[i] + k]); });
-      for (std::uint32_t r = b.baf_offset[e]; r < b.baf_offset[e + 1]; ++r) {
-        CHECK(b.baf_run[r].begin < b.baf_run[r].end);  // runs are non-empty, ordered, apart
-        if (r > b.baf_offset[e]) CHECK(b.baf_run[r - 1].end < b.baf_run[r].begin);
+      for (const auto* r = b.runs_begin(e); r != b.runs_end(e); ++r) {
+        CHECK(r->begin < r->end);  // runs are non-empty, ordered, apart
+        if (r != b.runs_begin(e)) CHECK((r - 1)->end < r->begin);
       }
       CHECK(have == want);
       CHECK(have.count(j) == 1);

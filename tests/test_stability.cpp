@@ -40,7 +40,7 @@ void check_guard(const pdf::Model& m) {
   int bad = 0;
   for (std::size_t e = 0; e < m.bonds.size(); ++e) {
     if (!m.bs.active[e]) continue;
-    const pdf::Mat2& Ki = m.bs.kinv[e];
+    const pdf::Mat2 Ki = m.bs.kinv[e].full();
     const double tr = Ki.trace(), det = Ki.determinant();
     const double disc = std::sqrt(std::max(0.0, 0.25 * tr * tr - det));
     const double lmax = 0.5 * tr + disc, lmin = 0.5 * tr - disc;

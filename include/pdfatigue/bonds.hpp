@@ -11,7 +11,10 @@
 // runs of consecutive positions within i's family (baf_run, half-open [begin, end)), so a kernel
 // can index a per-point scratch array, or difference a prefix sum over the family: the members
 // of a family row that lie in a disc are consecutive, so a bond has about one run per row of
-// its family (on the paper's grid 5-7 runs for ~17 members).
+// its family (on the paper's grid 5-7 runs for ~17 members). Run lists are stored once per
+// distinct pattern (baf_pattern per bond): on a grid, interior bonds with the same offset j - i
+// share one, so the table is small and stays in cache (on the paper's sheet a few hundred
+// patterns for 145k bonds); an irregular cloud just gets more patterns.
 // Reference quantities of Eq. 10 are precomputed: phi_xi (volume of the bond-associated family
 // over the volume of i's family) and phi(x, x') = V_Hx' / (V_Hx' + V_Hx).
 //
@@ -34,8 +37,9 @@ struct Bonds {
   struct Run {
     std::uint16_t begin, end;  // positions within the owner's family, half-open
   };
-  std::vector<std::uint32_t> baf_offset;  // nb + 1: bond b's runs are [baf_offset[b], baf_offset[b+1])
-  std::vector<Run> baf_run;
+  std::vector<std::uint32_t> baf_pattern;     // nb: run pattern of bond b
+  std::vector<std::uint32_t> pattern_offset;  // patterns + 1: pattern p is [pattern_offset[p], pattern_offset[p+1])
+  std::vector<Run> pattern_run;
   std::vector<double> phi_ratio;       // nb: phi_xi / phi (Eq. 9-10), reference volumes
   int max_family = 0;
   double delta = 0.0;
@@ -49,9 +53,12 @@ struct Bonds {
   // family (bond offset[owner] + k), in increasing order.
   template <class Fn>
   void for_each_member(std::uint32_t b, Fn&& fn) const {
-    for (std::uint32_t r = baf_offset[b]; r < baf_offset[b + 1]; ++r)
-      for (std::uint32_t k = baf_run[r].begin; k < baf_run[r].end; ++k) fn(k);
+    for (const Run* r = runs_begin(b); r != runs_end(b); ++r)
+      for (std::uint32_t k = r->begin; k < r->end; ++k) fn(k);
   }
+  const Run* runs_begin(std::uint32_t b) const { return pattern_run.data() + pattern_offset[baf_pattern[b]]; }
+  const Run* runs_end(std::uint32_t b) const { return pattern_run.data() + pattern_offset[baf_pattern[b] + 1]; }
+  std::size_t patterns() const { return pattern_offset.size() - 1; }
   // Members over all bonds.
   std::size_t baf_members() const;
 };

@@ -26,11 +26,21 @@
 
 namespace pdf {
 
+// A symmetric 2x2 tensor (K_xi and its inverse are symmetric: 24 bytes instead of 32).
+struct Sym2 {
+  double xx = 0.0, xy = 0.0, yy = 0.0;
+  Mat2 full() const {
+    Mat2 M;
+    M << xx, xy, xy, yy;
+    return M;
+  }
+};
+
 struct BondState {
   std::vector<std::uint8_t> intact;  // gamma of Eq. 16 (1 until broken)
   std::vector<std::uint8_t> active;  // carries force (see above)
   std::vector<Vec2> g;               // w V_j xi if intact, else 0: the bond as a family member
-  std::vector<Mat2> kinv;            // K_xi^-1 over intact members (Eq. 8)
+  std::vector<Sym2> kinv;            // K_xi^-1 over intact members (Eq. 8), zero if inactive
   std::vector<Vec2> a;               // 1/2 (phi_xi/phi) w K_xi^-1 xi (Eq. 9), 0 if inactive
   std::vector<double> stiff;         // |a| * sum_m |K^-1 g_m|: kernel stiffness per unit modulus
   std::vector<double> z;             // plane-stress unknown of the last force evaluation (warm start)
