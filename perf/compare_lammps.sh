@@ -20,8 +20,8 @@
 #   71955 points); geometry.length = nx dx, height = ny dx, notch_length = 0.4 length, so dx stays
 #   1/3 mm as in the paper.
 #
-# Full size (defaults, 300 steps, both sizes): about 1-2 minutes on one core (72k points:
-#   ~25-30 s each for pdfatigue and LAMMPS at ~45 ns/bond-step; setup adds a few seconds).
+# Full size (defaults, 300 steps, both sizes, 3 repeats): about 3-4 minutes on one core (72k
+#   points: ~20-30 s per run of each code; setup adds a few seconds).
 #
 # Options (env vars):
 #   PDFATIGUE=build/pdfatigue     binary, relative to the repo root (built with `make build` if missing)
@@ -29,6 +29,7 @@
 #                                 PATH; if none, `apt-get install -y lammps` is tried, Debian's
 #                                 package installs /usr/bin/lmp)
 #   COMPARE_STEPS=300             timed steps for both codes
+#   COMPARE_REPEATS=3             runs of each code, alternating; the table keeps each one's fastest
 #   COMPARE_POINTS="4500 72000"   target point counts (total, grips included)
 #   COMPARE_GRIDS="135x27 ..."    explicit nx x ny grids instead of COMPARE_POINTS
 #   COMPARE_OUT=perf/results      where compare_lammps.csv / .md and the run folders go
@@ -40,6 +41,7 @@ cd "$(dirname "$0")/.."
 
 PDFATIGUE=${PDFATIGUE:-build/pdfatigue}
 STEPS=${COMPARE_STEPS:-300}
+REPEATS=${COMPARE_REPEATS:-3}
 POINTS=${COMPARE_POINTS:-"4500 72000"}
 OUTROOT=${COMPARE_OUT:-perf/results}
 RUNS=$OUTROOT/compare_lammps
@@ -146,28 +148,39 @@ for g in $GRIDS; do
   d=$RUNS/$g
   mkdir -p "$d"
   geo=$(awk -v nx="$nx" -v ny="$ny" -v dx="$DX" 'BEGIN{printf "--set geometry.nx=%d --set geometry.ny=%d --set geometry.length=%.17g --set geometry.height=%.17g --set geometry.notch_length=%.17g", nx, ny, nx*dx, ny*dx, 0.4*nx*dx}')
-  echo "[$g] pdfatigue bench ($((nx * nyt)) points, $STEPS steps) ..." >&2
-  # shellcheck disable=SC2086
-  nice -n 19 "$PDFATIGUE" bench input/pure_shear_notched.toml --steps "$STEPS" --out "$d" --quiet \
-    --set output.vtu=false $geo 2> "$d/pdfatigue.err" \
-    || { echo "error: pdfatigue bench failed on $g (exit $?):" >&2; cat "$d/pdfatigue.err" >&2; exit 3; }
+  # Alternate the two codes COMPARE_REPEATS times and keep each one's fastest run: on a shared
+  # machine the minimum is the least disturbed estimate of what the code costs.
+  write_lammps_input "$d/in.sheet"
+  p_wall=""; l_loop=""
+  for rep in $(seq "$REPEATS"); do
+    echo "[$g] run $rep/$REPEATS: pdfatigue bench ($((nx * nyt)) points, $STEPS steps) ..." >&2
+    # shellcheck disable=SC2086
+    nice -n 19 "$PDFATIGUE" bench input/pure_shear_notched.toml --steps "$STEPS" --out "$d/rep$rep" --quiet \
+      --set output.vtu=false $geo 2> "$d/pdfatigue.err" \
+      || { echo "error: pdfatigue bench failed on $g (exit $?):" >&2; cat "$d/pdfatigue.err" >&2; exit 3; }
+    w=$(json "$d/rep$rep/bench.json" 'd["results"]["wall_s"]')
+    if [ -z "$p_wall" ] || awk -v a="$w" -v b="$p_wall" 'BEGIN{exit !(a < b)}'; then
+      p_wall=$w; cp "$d/rep$rep/bench.json" "$d/bench.json"
+    fi
+    echo "[$g] run $rep/$REPEATS: LAMMPS peri/lps ($((nx * nyt)) atoms, $STEPS steps) ..." >&2
+    ( cd "$d" && nice -n 19 "$LMP" -in in.sheet -log "log.lammps.$rep" -screen none \
+        -var nx "$nx" -var nyt "$nyt" -var dx "$DX" -var steps "$STEPS" ) \
+      || { echo "error: LAMMPS failed on $g; see $d/log.lammps.$rep" >&2; tail -5 "$d/log.lammps.$rep" >&2; exit 3; }
+    # the timed run is the second "Loop time" (the first and third are the 0-step runs)
+    w=$(grep '^Loop time of' "$d/log.lammps.$rep" | sed -n 2p | awk '{print $4}')
+    if [ -z "$l_loop" ] || awk -v a="$w" -v b="$l_loop" 'BEGIN{exit !(a < b)}'; then
+      l_loop=$w; cp "$d/log.lammps.$rep" "$d/log.lammps"
+    fi
+    rm -rf "$d/rep$rep" "$d/log.lammps.$rep"
+  done
   b=$d/bench.json
   p_pts=$(json "$b" 'd["results"]["points"]')
   p_bonds=$(json "$b" 'd["results"]["bonds"]')
   p_bpp=$(json "$b" 'd["results"]["bonds_per_point"]')
-  p_wall=$(json "$b" 'd["results"]["wall_s"]')
   p_steps=$(json "$b" 'd["results"]["steps"]')
   p_thr=$(json "$b" 'd["results"]["threads"]')
-
-  echo "[$g] LAMMPS peri/lps ($((nx * nyt)) atoms, $STEPS steps) ..." >&2
-  write_lammps_input "$d/in.sheet"
-  ( cd "$d" && nice -n 19 "$LMP" -in in.sheet -log log.lammps -screen none \
-      -var nx "$nx" -var nyt "$nyt" -var dx "$DX" -var steps "$STEPS" ) \
-    || { echo "error: LAMMPS failed on $g; see $d/log.lammps" >&2; tail -5 "$d/log.lammps" >&2; exit 3; }
   log=$d/log.lammps
-  # the timed run is the second "Loop time" (the first and third are the 0-step runs)
   l_line=$(grep '^Loop time of' "$log" | sed -n 2p)
-  l_loop=$(echo "$l_line" | awk '{print $4}')
   l_steps=$(echo "$l_line" | awk '{print $9}')
   l_atoms=$(echo "$l_line" | awk '{print $12}')
   l_bonds=$(sed -n 's/^ *total # of bonds = *//p' "$log" | head -1)
