@@ -8,7 +8,7 @@
 namespace pdf {
 
 namespace {
-// Prefix sums over the owner's family of (u_k - u_i) (x) g_k, row by row: S[k] holds the sum over
+// Prefix sums over the owner's family of (u_k - u_i) (x) g_k: S[k] holds the sum over the
 // family positions < k, S[0] = 0. With the bond-associated family stored as runs, the sum over
 // one bond's members is a difference of prefix sums per run, so the per-bond cost is a few
 // subtractions per run instead of a product per member.

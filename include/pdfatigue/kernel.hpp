@@ -5,6 +5,10 @@
 //   t_xi = 1/2 (phi_xi/phi) w P(F_xi) K_xi^-1 xi  = P(F_xi) a_xi                    (Eq. 9)
 //   f_i  = sum_j (t_ij - t_ji) V_j                                                   (Eq. 6)
 //
+// Per owner, one prefix sum of (u_m - u_i) (x) g_m over its family; a bond's sum over its
+// bond-associated family is then a difference of prefix sums per run (bonds.hpp), and
+// F = I + (that sum) K^-1, since the same sum over y - y_i = xi + u - u_i gives K + it.
+//
 // Owner computes: point i writes only its own bonds' t (pass 1) and its own f (pass 2), so the
 // loops need no atomics and every sum runs in a fixed order: results are bitwise identical for
 // any OMP_NUM_THREADS. No allocation. Call from outside any parallel region.
