@@ -275,6 +275,10 @@ std::vector<KeySpec> schema(Config& c) {
           "with twice the density, up to 3 times)"),
       num("solver", "divergence_factor", &s.divergence_factor, 10, 1e12, false, "-",
           "a residual this many times above its best value is a divergence"),
+      inum("solver", "stall_iterations", &s.stall_iterations, 10, 100000000,
+           "a solve whose best residual has not dropped by 1 % in this many iterations has "
+           "stalled (a neutral oscillation of a step at the stability limit) and is treated as "
+           "a divergence"),
       flag("output", "vtu", &o.vtu, "write VTU snapshots and a .pvd collection"),
       inum("output", "every", &o.every, 1, 1000000, "a VTU every k fatigue steps"),
       flag("output", "stress", &o.stress,

@@ -164,6 +164,8 @@ SolveResult solve_equilibrium(Model& m, const SolverConfig& opt, double lambda, 
   const char* trace_env = std::getenv("PDF_TRACE");
   const int trace = trace_env ? std::max(1, std::atoi(trace_env)) : 0;
   double best = HUGE_VAL;
+  double stall_ref = HUGE_VAL;  // best residual at the last 1 % gain, and its iteration
+  int stall_it = ramp;
   double c_adr = 0.0;
   for (int it = 1;; ++it) {
     const Totals t = totals(m, sum);
@@ -189,6 +191,16 @@ SolveResult solve_equilibrium(Model& m, const SolverConfig& opt, double lambda, 
     } else {
       if (res <= opt.tolerance) break;
       best = std::min(best, res);
+      if (res < 0.99 * stall_ref) {
+        stall_ref = res;
+        stall_it = it;
+      }
+      if (it - stall_it > opt.stall_iterations)
+        throw SolverError(fmt::format(
+            "solver stalled at iteration {}: the residual has not dropped by 1 % in "
+            "solver.stall_iterations = {} iterations (best {:.3g}; a step at the stability limit "
+            "oscillates without converging; try a larger solver.density_safety)",
+            it - 1, opt.stall_iterations, best));
     }
     if (res > opt.divergence_factor * best)
       throw SolverError(fmt::format(

@@ -136,3 +136,28 @@ TEST_CASE("stability: an inverted deformation is reported by the kernel, never N
   }
   CHECK(msg.find("det F") != std::string::npos);
 }
+
+TEST_CASE("stability: a step that oscillates at the limit is reported as stalled; the recovery converges") {
+  // lambda 3 from the affine field at 0.5 x the density bound: the notch mouth settles into a
+  // neutral oscillation (residual constant at 3.5e-2, ADR damping at its cap), neither
+  // converging nor diverging.
+  pdf::Config c = small_notched_sheet();
+  c.loading.lambda_bulk = 3.0;
+  c.solver.density_safety = 0.5;
+  c.solver.stall_iterations = 2000;
+  pdf::Model m = pdf::build_model(c);
+  pdf::apply_grips(m, c.loading.lambda_bulk, true);
+  std::string msg;
+  try {
+    pdf::solve_equilibrium(m, m.cfg.solver, c.loading.lambda_bulk);
+  } catch (const pdf::SolverError& e) {
+    msg = e.what();
+  }
+  CHECK(msg.find("stalled") != std::string::npos);
+  pdf::Model m2 = pdf::build_model(c);
+  int restarts = 0;
+  const auto s = pdf::solve_initial(m2, &restarts);
+  CHECK(restarts >= 1);
+  CHECK(s.residual <= c.solver.tolerance);
+  CHECK(finite_state(m2));
+}

@@ -53,6 +53,7 @@ struct SolverConfig {
   double damping_factor = 0.18;  // damped_explicit: c = damping_factor * mu / dx^2 (dt = 1 s)
   double density_safety = 0.5;   // multiplies the Gershgorin fictitious density (solver.hpp)
   double divergence_factor = 1e4;  // residual above this x its best value -> diverged
+  int stall_iterations = 5000;   // no 1 % gain on the best residual in this many -> stalled
   SolverMethod method_kind = SolverMethod::adr;  // derived from `method`
 };
 
