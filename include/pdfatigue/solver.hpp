@@ -17,8 +17,8 @@
 //
 // Convergence: |net force on free points| <= tolerance * max(|grip reaction|, 1e-6 mu L), both
 // as 2-norms of point forces f_i V_i (the floor lets an unloaded sheet converge). A solve whose state turns NaN/Inf, whose residual exceeds
-// divergence_factor times its best value, whose material has no state, or which reaches
-// max_iterations throws SolverError; the model is then left as it was at the failure (callers
+// divergence_factor times its best value, whose best residual has not dropped 1 % in
+// stall_iterations, whose material has no state, or which reaches max_iterations throws SolverError; the model is then left as it was at the failure (callers
 // restore their last equilibrium). Call from outside any parallel region.
 #pragma once
 
