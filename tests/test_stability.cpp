@@ -35,6 +35,18 @@ std::string solve_or_report(pdf::Model& m) {
   }
 }
 
+// One solve from the affine field, no recovery: the SolverError message ("" if it converged).
+std::string single_solve_message(const pdf::Config& c) {
+  pdf::Model m = pdf::build_model(c);
+  pdf::apply_grips(m, c.loading.lambda_bulk, true);
+  try {
+    pdf::solve_equilibrium(m, m.cfg.solver, c.loading.lambda_bulk);
+  } catch (const pdf::SolverError& e) {
+    return e.what();
+  }
+  return "";
+}
+
 // Every active bond's shape tensor passes the conditioning guard (model.hpp).
 void check_guard(const pdf::Model& m) {
   int bad = 0;
@@ -53,14 +65,7 @@ void check_guard(const pdf::Model& m) {
 TEST_CASE("stability: a step beyond the limit is detected, and the recovery restarts with more density") {
   pdf::Config c = small_notched_sheet();
   c.solver.density_safety = 0.05;  // a unit step far beyond the explicit stability limit
-  pdf::Model m = pdf::build_model(c);
-  pdf::apply_grips(m, c.loading.lambda_bulk, true);
-  std::string msg;
-  try {
-    pdf::solve_equilibrium(m, m.cfg.solver, c.loading.lambda_bulk);
-  } catch (const pdf::SolverError& e) {
-    msg = e.what();
-  }
+  const std::string msg = single_solve_message(c);
   CHECK(msg.find("diverged") != std::string::npos);
   // 0.3 x the bound: diverges at first, converges after restarts with 0.6 / 1.2 x.
   c.solver.density_safety = 0.3;
@@ -145,14 +150,7 @@ TEST_CASE("stability: a step that oscillates at the limit is reported as stalled
   c.loading.lambda_bulk = 3.0;
   c.solver.density_safety = 0.5;
   c.solver.stall_iterations = 2000;
-  pdf::Model m = pdf::build_model(c);
-  pdf::apply_grips(m, c.loading.lambda_bulk, true);
-  std::string msg;
-  try {
-    pdf::solve_equilibrium(m, m.cfg.solver, c.loading.lambda_bulk);
-  } catch (const pdf::SolverError& e) {
-    msg = e.what();
-  }
+  const std::string msg = single_solve_message(c);
   CHECK(msg.find("stalled") != std::string::npos);
   pdf::Model m2 = pdf::build_model(c);
   int restarts = 0;
