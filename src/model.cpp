@@ -79,7 +79,9 @@ std::size_t refresh_shapes(Model& m) {
         m.bs.t[e].setZero();
         continue;
       }
-      // K is symmetric to the bit (w V xi_x xi_y either way), and so is this inverse.
+      // K is symmetric up to round-off ((w V xi_x) xi_y and (w V xi_y) xi_x round differently):
+      // symmetrise it, so that its inverse is symmetric to the bit and stored as such.
+      K(0, 1) = K(1, 0) = 0.5 * (K(0, 1) + K(1, 0));
       const Mat2 Ki = K.inverse();
       m.bs.kinv[e] = Sym2{Ki(0, 0), Ki(0, 1), Ki(1, 1)};
       m.bs.a[e] = 0.5 * B.phi_ratio[e] * m.weight[e] * (Ki * B.xi[e]);  // Eq. 9 factors

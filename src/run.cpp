@@ -51,8 +51,10 @@ nlohmann::json run_scene(const RunOptions& opt) {
     throw InputError(fmt::format("{}: --resume continues fatigue runs only (fatigue.enabled = false)", cfg.source));
   Model m = build_model(cfg);
   if (cfg.fatigue.enabled) return run_fatigue_scene(m, opt, t0);
-  const SolveResult s = solve_initial(m);
+  int restarts = 0;
+  const SolveResult s = solve_initial(m, &restarts);
   nlohmann::json res = equilibrium_results(m, s);
+  res["restarts"] = restarts;  // iterations and bond steps are those of the last attempt
   if (cfg.output.vtu) {
     SnapshotInfo info;
     info.time = 0.0;

@@ -164,7 +164,7 @@ SolveResult solve_equilibrium(Model& m, const SolverConfig& opt, double lambda, 
   const char* trace_env = std::getenv("PDF_TRACE");
   const int trace = trace_env ? std::max(1, std::atoi(trace_env)) : 0;
   double best = HUGE_VAL;
-  double stall_ref = HUGE_VAL;  // best residual at the last 1 % gain, and its iteration
+  double stall_ref = HUGE_VAL;  // residual at the last 1 % gain on it, and that iteration
   int stall_it = ramp;
   double c_adr = 0.0;
   for (int it = 1;; ++it) {
@@ -195,12 +195,13 @@ SolveResult solve_equilibrium(Model& m, const SolverConfig& opt, double lambda, 
         stall_ref = res;
         stall_it = it;
       }
-      if (it - stall_it > opt.stall_iterations)
+      if (it - stall_it >= opt.stall_iterations)
         throw SolverError(fmt::format(
             "solver stalled at iteration {}: the residual has not dropped by 1 % in "
             "solver.stall_iterations = {} iterations (best {:.3g}; a step at the stability limit "
-            "oscillates without converging; try a larger solver.density_safety)",
-            it - 1, opt.stall_iterations, best));
+            "oscillates without converging: try a larger solver.density_safety; or "
+            "solver.tolerance {:g} is below what round-off allows)",
+            it - 1, opt.stall_iterations, best, opt.tolerance));
     }
     if (res > opt.divergence_factor * best)
       throw SolverError(fmt::format(

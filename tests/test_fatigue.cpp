@@ -95,7 +95,8 @@ TEST_CASE("fatigue: the limit, the life bookkeeping and the phase-II set, step b
     std::vector<std::uint8_t> intact0 = m.bs.intact, phase0(B.size()), active0 = m.bs.active;
     for (std::uint32_t e = 0; e < B.size(); ++e) {
       life0[e] = st.life(e);
-      eps[e] = pdf::bond_energy_density(m.mat.mu, pdf::bond_stretch(m, e));
+      // The pair's energy, from its representative direction as in FatigueState::advance.
+      eps[e] = pdf::bond_energy_density(m.mat.mu, pdf::bond_stretch(m, std::min(e, B.rev[e])));
       phase0[e] = st.in_phase2(std::min(e, B.rev[e]));
     }
     pdf::FatigueRecord rec;
@@ -123,9 +124,7 @@ TEST_CASE("fatigue: the limit, the life bookkeeping and the phase-II set, step b
         CHECK(st.life(e) == 0.0);
         CHECK(life0[e] / rate <= rec.dN * (1 + 1e-12));  // breaks exactly when its life runs out
       } else {
-        // Survives: its life outlasts dN (a mirror-image pair can tie with the breaking one to
-        // round-off, as the two sides' sums run in different orders).
-        CHECK(life0[e] / rate >= rec.dN * (1 - 1e-12));
+        CHECK(life0[e] / rate > rec.dN);
         CHECK(st.life(e) == doctest::Approx(life0[e] - rate * rec.dN).epsilon(1e-12));
         CHECK(st.life(e) > 0.0);
       }
