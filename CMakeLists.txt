@@ -41,6 +41,7 @@ add_library(pdfcore
   src/model.cpp
   src/kernel.cpp
   src/solver.cpp
+  src/tangent.cpp
   src/vtu_writer.cpp
   src/summary.cpp
   src/run.cpp
@@ -67,7 +68,8 @@ add_executable(pdftests
   tests/test_sheet.cpp
   tests/test_calibration.cpp
   tests/test_fatigue.cpp
-  tests/test_stability.cpp)
+  tests/test_stability.cpp
+  tests/test_tangent.cpp)
 target_link_libraries(pdftests PRIVATE pdfcore doctest::doctest VTK::IOXML VTK::CommonCore VTK::CommonDataModel)
 vtk_module_autoinit(TARGETS pdftests MODULES VTK::IOXML VTK::CommonCore VTK::CommonDataModel)
 target_compile_definitions(pdftests PRIVATE PDF_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

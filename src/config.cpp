@@ -135,8 +135,9 @@ void derive_and_check(Config& c, const std::string& where) {
   p.weight_kind = p.weight == "constant"   ? WeightKind::constant
                   : p.weight == "gaussian" ? WeightKind::gaussian
                                            : WeightKind::inverse_distance;
-  c.solver.method_kind =
-      c.solver.method == "damped_explicit" ? SolverMethod::damped_explicit : SolverMethod::adr;
+  c.solver.method_kind = c.solver.method == "damped_explicit" ? SolverMethod::damped_explicit
+                         : c.solver.method == "newton"        ? SolverMethod::newton
+                                                              : SolverMethod::adr;
   const auto& g = c.geometry;
   const double dx = g.length / g.nx, dy = g.height / g.ny;
   if (std::abs(dx - dy) > 1e-9 * dx)
@@ -148,6 +149,11 @@ void derive_and_check(Config& c, const std::string& where) {
     throw InputError(fmt::format(
         "{}: key geometry.notch_length = {:g} reaches past the sheet; accepted: [0, {:g}) "
         "(geometry.length)", where, g.notch_length, g.length));
+  if (c.solver.method_kind == SolverMethod::newton && c.loading.ramp_iterations > 0)
+    throw InputError(fmt::format(
+        "{}: key loading.ramp_iterations = {} is a ramp of relaxation iterations, which "
+        "solver.method = newton does not take; accepted with newton: 0 (start from the affine field)",
+        where, c.loading.ramp_iterations));
   const auto& f = c.fatigue;
   if (f.enabled && f.target_crack_extension > g.length - g.notch_length)
     throw InputError(fmt::format(
@@ -259,9 +265,11 @@ std::vector<KeySpec> schema(Config& c) {
       inum("loading", "ramp_iterations", &c.loading.ramp_iterations, 0, 10000000,
            "first solve: 0 starts from the affine pure-shear field at lambda_bulk; n > 0 starts "
            "from the reference state and raises the grips linearly over n iterations"),
-      choice("solver", "method", &s.method, {"adr", "damped_explicit"},
-             "quasi-static solver: adaptive dynamic relaxation or the paper's damped explicit "
-             "dynamics (Eq. 6)"),
+      choice("solver", "method", &s.method, {"adr", "damped_explicit", "newton"},
+             "quasi-static solver: adaptive dynamic relaxation, the paper's damped explicit "
+             "dynamics (Eq. 6), or Newton's method with the assembled tangent and a sparse LU "
+             "(quadratic convergence, for tight tolerances on small sheets: a factorisation "
+             "costs hundreds of relaxation steps, README)"),
       num("solver", "tolerance", &s.tolerance, 0, 1, true, "-",
           "stop when |net force on free points| <= tolerance * |grip reaction|"),
       inum("solver", "max_iterations", &s.max_iterations, 1, 100000000,
@@ -279,6 +287,10 @@ std::vector<KeySpec> schema(Config& c) {
            "a solve whose best residual has not dropped by 1 % in this many iterations has "
            "stalled (a neutral oscillation of a step at the stability limit) and is treated as "
            "a divergence"),
+      inum("solver", "continuation_steps", &s.continuation_steps, 0, 1000,
+           "fatigue: when a re-solve fails even after the density restarts, fade the step's "
+           "broken bonds out in this many cuts from the last equilibrium (each cut solved, a "
+           "failing cut halved); the end state is the same, only the path differs; 0: off"),
       flag("output", "vtu", &o.vtu, "write VTU snapshots and a .pvd collection"),
       inum("output", "every", &o.every, 1, 1000000, "a VTU every k fatigue steps"),
       flag("output", "stress", &o.stress,

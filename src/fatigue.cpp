@@ -171,7 +171,8 @@ bool FatigueState::advance(Model& m, FatigueRecord& rec) {
   cycles_ += dN;
   rec.cycles = cycles_;
   // Break in bond order so the damage bookkeeping (and thus phase II) is order independent.
-  std::vector<std::uint32_t> broken;
+  std::vector<std::uint32_t>& broken = broken_;
+  broken.clear();
   for (const Candidate& c : cand_) {
     const double left = c.remaining <= dN ? 0.0 : life_[c.bond] - c.rate * dN;
     if (left > 0.0) {
@@ -285,12 +286,13 @@ double experimental_rate(const Config& c, double lam) {
 
 namespace {
 std::string csv_header() {
-  return "step,cycles,dN,da_mm,bonds_broken,mean_stretch,solver_iterations,restarts,residual,wall_s\n";
+  return "step,cycles,dN,da_mm,bonds_broken,mean_stretch,solver_iterations,restarts,residual,wall_s,"
+         "continuation_cuts\n";
 }
 std::string csv_row(const FatigueRecord& r) {
-  return fmt::format("{},{:.10g},{:.10g},{:.10g},{},{:.8g},{},{},{:.4e},{:.4f}\n", r.step, r.cycles, r.dN,
+  return fmt::format("{},{:.10g},{:.10g},{:.10g},{},{:.8g},{},{},{:.4e},{:.4f},{}\n", r.step, r.cycles, r.dN,
                      1e3 * r.da, r.bonds_broken, r.mean_stretch, r.solver_iterations, r.restarts, r.residual,
-                     r.wall_s);
+                     r.wall_s, r.continuation_cuts);
 }
 }  // namespace
 
@@ -462,7 +464,21 @@ FatigueRun run_fatigue(Model& m, const FatigueOutput& out) {
       run.stop_reason = "arrested";
       break;
     }
-    const SolveResult s = solve_with_recovery(m, u_eq, lambda, 0, r.restarts);
+    SolveResult s;
+    try {
+      s = solve_with_recovery(m, u_eq, lambda, 0, r.restarts);
+    } catch (const SolverError& e) {
+      if (m.cfg.solver.continuation_steps <= 0) throw;
+      // Fade this step's bonds out from the last equilibrium instead (solver.hpp).
+      int more = 0;
+      try {
+        s = solve_by_continuation(m, u_eq, lambda, st.last_broken(), more);
+      } catch (const SolverError& c) {
+        throw SolverError(fmt::format("fatigue step {}: {}; then: {}", step, e.what(), c.what()));
+      }
+      r.restarts += more;
+      r.continuation_cuts = s.cuts;
+    }
     u_eq = m.u;
     r.solver_iterations = s.iterations;
     r.residual = s.residual;
@@ -515,13 +531,14 @@ nlohmann::json fatigue_results(const Model& m, const FatigueRun& run) {
   res["final_crack_extension_mm"] = 1e3 * r.back().da;
   res["stop_reason"] = run.stop_reason;
   res["steps"] = static_cast<int>(r.size()) - 1;
-  int broken = 0, iters = 0, restarts = 0;
+  int broken = 0, iters = 0, restarts = 0, continued = 0;
   double stretch = 0.0;
   int nst = 0;
   for (const auto& x : r) {
     broken += x.bonds_broken;
     iters += x.solver_iterations;
     restarts += x.restarts;
+    continued += x.continuation_cuts > 0;
     if (x.step > 0 && x.da >= fc.fit_from) {  // bond-weighted, over the fitted (steady) part
       stretch += x.mean_stretch * x.bonds_broken;
       nst += x.bonds_broken;
@@ -531,6 +548,7 @@ nlohmann::json fatigue_results(const Model& m, const FatigueRun& run) {
   res["solver_iterations_total"] = iters;
   res["initial_solver_iterations"] = run.initial_solver_iterations;
   res["solver_restarts"] = restarts;
+  res["steps_solved_by_continuation"] = continued;
   res["mean_stretch_of_broken_bonds"] = num(nst ? stretch / nst : NAN);
   res["A_per_kJ_per_m3"] = fc.A * std::pow(1e3, fc.B);
   res["paper_A_per_kJ_per_m3"] = 1.74e-3;

@@ -10,6 +10,9 @@
 #include "pdfatigue/errors.hpp"
 #include "pdfatigue/kernel.hpp"
 #include "pdfatigue/reduce.hpp"
+#include "pdfatigue/tangent.hpp"
+
+#include <Eigen/SparseLU>
 
 namespace pdf {
 
@@ -111,6 +114,63 @@ SolveResult solve_with_recovery(Model& m, const std::vector<Vec2> u_eq, double l
   }
 }
 
+SolveResult solve_by_continuation(Model& m, std::vector<Vec2> u_eq, double lambda,
+                                  const std::vector<std::uint32_t>& bonds, int& restarts) {
+  const int cuts = m.cfg.solver.continuation_steps;
+  if (cuts <= 0 || bonds.empty())
+    throw SolverError("solve_by_continuation: solver.continuation_steps = 0 or no bonds");
+  SolveResult total;
+  restarts = 0;
+  m.u = u_eq;
+  for (auto& v : m.v) v.setZero();
+  // The bonds that breaking `bonds` deactivates (their family drops below min_family_fraction)
+  // lose their force gradually as well.
+  for (const std::uint32_t b : bonds) fade_bond(m, b, 1.0);
+  refresh_shapes(m);
+  const std::vector<std::uint8_t> before = m.bs.active;
+  for (const std::uint32_t b : bonds) fade_bond(m, b, 0.0);
+  refresh_shapes(m);
+  std::vector<std::uint32_t> lost;
+  for (std::uint32_t e = 0; e < m.bonds.size(); ++e)
+    if (before[e] && !m.bs.active[e] && m.bs.intact[e]) lost.push_back(e);
+  auto set_share = [&](double s) {
+    for (const std::uint32_t b : bonds) fade_bond(m, b, s);
+    for (const std::uint32_t e : lost) fade_force(m, e, s);
+  };
+
+  const double ds0 = 1.0 / cuts, ds_min = ds0 / 64.0;
+  double s = 1.0, ds = ds0;
+  while (s > 0.0) {
+    const double next = ds >= s - 1e-12 ? 0.0 : s - ds;
+    set_share(next);
+    try {
+      int r = 0;
+      const SolveResult part = solve_with_recovery(m, u_eq, lambda, 0, r, 1);
+      restarts += r;
+      total.iterations += part.iterations;
+      total.kernel_s += part.kernel_s;
+      total.bond_steps += part.bond_steps;
+      total.wall_s += part.wall_s;
+      total.residual = part.residual;
+      total.reaction_force = part.reaction_force;
+      ++total.cuts;
+      u_eq = m.u;
+      s = next;
+    } catch (const SolverError& e) {
+      ++restarts;
+      set_share(s);  // back to the last equilibrium
+      if (ds * 0.5 < ds_min) {
+        set_share(0.0);
+        throw SolverError(fmt::format("{}; continuation (solver.continuation_steps = {}, {} bonds deactivated "
+                                      "with them) found no equilibrium between bond share {:.4g} and {:.4g}",
+                                      e.what(), cuts, lost.size(), s, next));
+      }
+      ds *= 0.5;
+    }
+  }
+  return total;
+}
+
 SolveResult solve_initial(Model& m, int* restarts) {
   const int ramp = m.cfg.loading.ramp_iterations;
   apply_grips(m, ramp > 0 ? 1.0 : m.cfg.loading.lambda_bulk, true);
@@ -120,7 +180,95 @@ SolveResult solve_initial(Model& m, int* restarts) {
   return s;
 }
 
+namespace {
+// Newton's method on f(u) = 0 with the assembled stiffness K = -df/du (tangent.hpp) and
+// Eigen's sparse LU (COLAMD ordering); each step du = K^-1 f is halved until the residual
+// drops (up to 10 times). At most min(max_iterations, 100) steps. PDF_TRACE prints the
+// residual per step and the time split (assembly, factorisation, solve, kernel).
+SolveResult solve_newton(Model& m, const SolverConfig& opt, double lambda) {
+  const auto t0 = Clock::now();
+  apply_grips(m, lambda, false);
+  refresh_shapes(m);
+  const std::size_t n = m.points();
+  BlockSum<4> sum(n);
+  std::size_t active = 0;
+  for (auto a : m.bs.active) active += a;
+  SolveResult r;
+  const char* trace_env = std::getenv("PDF_TRACE");
+  auto evaluate = [&]() -> double {
+    const auto tk = Clock::now();
+    const ForceStatus fs = compute_forces(m);
+    r.kernel_s += seconds_since(tk);
+    r.bond_steps += active;
+    if (!fs.ok) return NAN;
+    const Totals t = totals(m, sum);
+    r.reaction_force = t.reaction_y;
+    return std::sqrt(t.residual2) / force_scale(m, std::sqrt(t.reaction2));
+  };
+  double res = evaluate();
+  if (!std::isfinite(res))
+    throw SolverError("solver (newton): a bond has no plane-stress state at the start (det F <= 0)");
+  Stiffness S(m);
+  Eigen::SparseLU<Eigen::SparseMatrix<double>, Eigen::COLAMDOrdering<int>> lu;
+  bool analysed = false;
+  Eigen::VectorXd rhs(S.size()), du;
+  std::vector<Vec2> u0;
+  double t_asm = 0, t_fact = 0, t_solve = 0;
+  for (int it = 0;; ++it) {
+    r.iterations = it;
+    r.residual = res;
+    if (trace_env) fmt::print(stderr, "  newton {:3d}  residual {:.3e}\n", it, res);
+    if (res <= opt.tolerance) break;
+    if (it >= std::min(opt.max_iterations, 100))
+      throw SolverError(fmt::format("solver (newton) did not converge in {} steps: residual {:.3g} > "
+                                    "solver.tolerance {:g}", it, res, opt.tolerance));
+    auto ta = Clock::now();
+    std::uint32_t bad = 0;
+    if (!S.assemble(m, &bad))
+      throw SolverError(fmt::format("solver (newton): bond {} has no plane-stress state (det F <= 0)", bad));
+    t_asm += seconds_since(ta);
+    ta = Clock::now();
+    if (!analysed) {
+      lu.analyzePattern(S.matrix());
+      analysed = true;
+    }
+    lu.factorize(S.matrix());
+    if (lu.info() != Eigen::Success)
+      throw SolverError(fmt::format("solver (newton): the stiffness matrix is singular at step {} ({})", it,
+                                    lu.lastErrorMessage()));
+    t_fact += seconds_since(ta);
+    for (std::size_t i = 0; i < n; ++i)
+      if (S.dof(i) >= 0) rhs.segment<2>(S.dof(i)) = m.f[i];
+    ta = Clock::now();
+    du = lu.solve(rhs);
+    t_solve += seconds_since(ta);
+    u0 = m.u;
+    double alpha = 1.0, res_new = NAN;
+    for (int half = 0; half <= 10; ++half, alpha *= 0.5) {
+      for (std::size_t i = 0; i < n; ++i)
+        if (S.dof(i) >= 0) m.u[i] = u0[i] + alpha * du.segment<2>(S.dof(i));
+      res_new = evaluate();
+      if (std::isfinite(res_new) && res_new < res) break;
+    }
+    if (!(std::isfinite(res_new) && res_new < res)) {
+      m.u = u0;
+      evaluate();
+      throw SolverError(fmt::format("solver (newton): no step along the Newton direction (down to 1/1024 "
+                                    "of it) lowers the residual {:.3g}", res));
+    }
+    res = res_new;
+  }
+  if (trace_env)
+    fmt::print(stderr, "  newton: {} dofs, {} non-zeros, assemble {:.3f} s, factorize {:.3f} s, solve {:.3f} s, kernel {:.3f} s\n",
+               S.size(), S.nonzeros(), t_asm, t_fact, t_solve, r.kernel_s);
+  for (auto& x : m.v) x.setZero();
+  r.wall_s = seconds_since(t0);
+  return r;
+}
+}  // namespace
+
 SolveResult solve_equilibrium(Model& m, const SolverConfig& opt, double lambda, int ramp) {
+  if (opt.method_kind == SolverMethod::newton) return solve_newton(m, opt, lambda);
   const auto t0 = Clock::now();
   // Grip stretch at the start, read back from a top grip point.
   double lambda0 = lambda;

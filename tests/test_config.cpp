@@ -95,6 +95,8 @@ TEST_CASE("bad input: sizes, moduli, horizon, fatigue keys") {
   CHECK(has(error_of("[fatigue]\nD0 = 1.5\n"), "fatigue.D0"));
   CHECK(has(error_of("[fatigue]\nenabled = 1\n"), "not a boolean"));
   CHECK(has(error_of("[fatigue]\nA = nan\n"), "fatigue.A"));
+  CHECK(has(error_of("[solver]\nmethod = \"newton\"\n[loading]\nramp_iterations = 100\n"), "loading.ramp_iterations"));
+  CHECK(has(error_of("[solver]\ncontinuation_steps = -1\n"), "solver.continuation_steps"));
   // Integers beyond 2^53 (found by fuzzing: they used to slip through unconverted).
   CHECK(has(error_of("[material]\nshear_modulus = 10000000000000000\n"), "out of range"));
   CHECK(has(error_of("[calibration]\nloads = [1.5, 9007199254740993]\n"), "calibration.loads"));

@@ -3,6 +3,7 @@
 // state or stops with a SolverError that names what it hit; none produces NaN silently.
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <string>
@@ -158,4 +159,71 @@ TEST_CASE("stability: a step that oscillates at the limit is reported as stalled
   CHECK(restarts >= 1);
   CHECK(s.residual <= c.solver.tolerance);
   CHECK(finite_state(m2));
+}
+
+TEST_CASE("continuation: fading bonds out ends where breaking them at once does; share 1 restores a bond bit for bit") {
+  pdf::Config c = small_notched_sheet();
+  c.loading.lambda_bulk = 1.5;
+  c.solver.tolerance = 1e-7;
+  pdf::Model m = pdf::build_model(c);
+  pdf::solve_initial(m);
+  const std::vector<pdf::Vec2> u_eq = m.u;
+
+  // The three most stretched intact pairs (ahead of the notch tip).
+  std::vector<std::pair<double, std::uint32_t>> by_stretch;
+  for (std::uint32_t e = 0; e < m.bonds.size(); ++e)
+    if (m.bs.intact[e] && e < m.bonds.rev[e]) by_stretch.emplace_back(-pdf::bond_stretch(m, e), e);
+  std::sort(by_stretch.begin(), by_stretch.end());
+  const std::vector<std::uint32_t> bonds = {by_stretch[0].second, by_stretch[1].second, by_stretch[2].second};
+
+  SUBCASE("share 1 after a break is the intact bond again") {
+    pdf::Model r = m;
+    for (auto b : bonds) pdf::break_bond(r, b);
+    pdf::refresh_shapes(r);
+    for (auto b : bonds) pdf::fade_bond(r, b, 1.0);
+    pdf::refresh_shapes(r);
+    CHECK(r.fading.empty());
+    CHECK(r.bs.intact == m.bs.intact);
+    CHECK(r.bs.active == m.bs.active);
+    bool same = true;
+    for (std::size_t e = 0; e < m.bonds.size(); ++e)
+      same = same && r.bs.g[e] == m.bs.g[e] && r.bs.a[e] == m.bs.a[e] && r.bs.stiff[e] == m.bs.stiff[e] &&
+             r.bs.kinv[e].xx == m.bs.kinv[e].xx && r.bs.kinv[e].xy == m.bs.kinv[e].xy && r.bs.kinv[e].yy == m.bs.kinv[e].yy;
+    CHECK(same);
+    // Share 1/2: half the weight as a member, about half the force (K loses part of itself too).
+    for (auto b : bonds) pdf::fade_bond(r, b, 0.5);
+    pdf::refresh_shapes(r);
+    CHECK(r.fading.size() == 2 * bonds.size());
+    for (auto b : bonds) {
+      CHECK(r.bs.intact[b] == 1);
+      CHECK((r.bs.g[b] - 0.5 * m.bs.g[b]).norm() <= 1e-15 * m.bs.g[b].norm());
+      const double ratio = r.bs.a[b].norm() / m.bs.a[b].norm();
+      CHECK(ratio > 0.4);
+      CHECK(ratio < 0.6);
+    }
+  }
+
+  SUBCASE("the continuation and the single re-solve reach the same equilibrium") {
+    pdf::Model d = m;
+    for (auto b : bonds) pdf::break_bond(d, b);
+    pdf::solve_equilibrium(d, d.cfg.solver, c.loading.lambda_bulk);
+
+    pdf::Model k = m;
+    for (auto b : bonds) pdf::break_bond(k, b);
+    int restarts = -1;
+    const pdf::SolveResult s = pdf::solve_by_continuation(k, u_eq, c.loading.lambda_bulk, bonds, restarts);
+    CHECK(s.cuts == c.solver.continuation_steps);
+    CHECK(restarts == 0);
+    CHECK(s.residual <= c.solver.tolerance);
+    CHECK(k.fading.empty());
+    CHECK(k.bs.intact == d.bs.intact);
+    CHECK(k.bs.active == d.bs.active);
+    double du = 0.0, umax = 0.0;
+    for (std::size_t i = 0; i < k.points(); ++i) {
+      du = std::max(du, (k.u[i] - d.u[i]).norm());
+      umax = std::max(umax, (d.u[i] - u_eq[i]).norm());  // what the breaking moved
+    }
+    CHECK(umax > 0.0);
+    CHECK(du <= 1e-3 * umax);
+  }
 }

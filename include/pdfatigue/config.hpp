@@ -16,7 +16,7 @@
 
 namespace pdf {
 
-enum class SolverMethod { adr, damped_explicit };
+enum class SolverMethod { adr, damped_explicit, newton };
 
 struct GeometryConfig {
   double length = 0.050;        // sheet length along x [m]
@@ -54,6 +54,7 @@ struct SolverConfig {
   double density_safety = 0.5;   // multiplies the Gershgorin fictitious density (solver.hpp)
   double divergence_factor = 1e4;  // residual above this x its best value -> diverged
   int stall_iterations = 5000;   // no 1 % gain on the best residual in this many -> stalled
+  int continuation_steps = 8;    // fatigue re-solve fallback: fade the step's bonds out in k cuts (0: off)
   SolverMethod method_kind = SolverMethod::adr;  // derived from `method`
 };
 

@@ -46,8 +46,10 @@ struct FatigueRecord {  // no padding: checkpoints store it as raw bytes
   double mean_stretch = 0.0; // mean stretch of the pairs broken (before breaking)
   double residual = 0.0;     // of the re-solve
   double wall_s = 0.0;       // since the start of the run
+  int continuation_cuts = 0; // cuts of the continuation fallback (solver.hpp), 0 if not needed
+  int unused_ = 0;           // keeps the struct free of padding
 };
-static_assert(sizeof(FatigueRecord) == 4 * sizeof(int) + 6 * sizeof(double));
+static_assert(sizeof(FatigueRecord) == 6 * sizeof(int) + 6 * sizeof(double));
 
 class FatigueState {
  public:
@@ -63,6 +65,7 @@ class FatigueState {
   double life(std::uint32_t bond) const { return life_[bond]; }
   bool in_phase2(std::uint32_t bond) const { return phase2_flag_[bond] != 0; }
   const std::vector<std::uint8_t>& near() const { return near_; }
+  const std::vector<std::uint32_t>& last_broken() const { return broken_; }  // by the last advance()
   std::size_t phase2_pairs() const { return phase2_.size(); }
 
   // Per point: smallest life over its intact bonds (0 if it has none); largest bond energy
@@ -87,6 +90,7 @@ class FatigueState {
   std::vector<std::uint8_t> over_;         // point has D >= D0
   double cycles_ = 0.0;
   int step_ = 0;
+  std::vector<std::uint32_t> broken_;      // bonds (one per pair) broken by the last advance()
   // Scratch, reused every step.
   struct Candidate {
     double remaining, rate;

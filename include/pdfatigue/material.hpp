@@ -117,11 +117,11 @@ inline Mat2 pk1_stress(const NeoHookean& m, const Mat2& F, double J, double z) {
   return out;
 }
 
-// Largest Frobenius norm over the four columns of the tangent dP/dF at F (solved state z), in
-// closed form. P = alpha F - beta cof F with alpha = mu / z, beta = mu z^2 / J^3 and
+// The tangent dP/dF at F (solved state z), in closed form: D[k] = dP/dF_k for the components
+// k = xx, xy, yx, yy of F. P = alpha F - beta cof F with alpha = mu / z, beta = mu z^2 / J^3 and
 // cof F = J F^-T; z(F) follows from g(z; J, trC) = 0, so dz = -(g_J dJ + g_t dtrC) / g_z with
-// dJ = cof F : dF, dtrC = 2 F : dF. Used as the stiffness bound of the ADR fictitious density.
-inline double pk1_tangent_bound(const NeoHookean& m, const Tensor2& F, double J, double z) {
+// dJ = cof F : dF, dtrC = 2 F : dF.
+inline void pk1_tangent(const NeoHookean& m, const Tensor2& F, double J, double z, Tensor2 D[4]) {
   const double iJ = 1.0 / J, iz = 1.0 / z, z2 = z * z, iz3 = iz * iz * iz;
   const double alpha = m.mu * iz, beta = m.mu * z2 * iJ * iJ * iJ;
   const double trC = F.squared_norm();
@@ -131,16 +131,24 @@ inline double pk1_tangent_bound(const NeoHookean& m, const Tensor2& F, double J,
   const double Fk[4] = {F.xx, F.xy, F.yx, F.yy}, Ck[4] = {C.xx, C.xy, C.yx, C.yy};
   // d(cof F)/dF_k for k = xx, xy, yx, yy: cof F = [[F_yy, -F_yx], [-F_xy, F_xx]].
   const Tensor2 dC[4] = {{0, 0, 0, 1}, {0, 0, -1, 0}, {0, -1, 0, 0}, {1, 0, 0, 0}};
-  double best = 0.0;
   for (int k = 0; k < 4; ++k) {
     const double dz = -(gJ * Ck[k] + gt * 2.0 * Fk[k]) / gz;
     const double da = -m.mu * iz * iz * dz;
     const double db = m.mu * (2.0 * z * iJ * iJ * iJ * dz - 3.0 * z2 * iJ * iJ * iJ * iJ * Ck[k]);
-    Tensor2 D{da * F.xx - db * C.xx - beta * dC[k].xx, da * F.xy - db * C.xy - beta * dC[k].xy,
-              da * F.yx - db * C.yx - beta * dC[k].yx, da * F.yy - db * C.yy - beta * dC[k].yy};
-    (k == 0 ? D.xx : k == 1 ? D.xy : k == 2 ? D.yx : D.yy) += alpha;  // alpha E_k
-    best = std::max(best, D.squared_norm());
+    Tensor2& Dk = D[k];
+    Dk = {da * F.xx - db * C.xx - beta * dC[k].xx, da * F.xy - db * C.xy - beta * dC[k].xy,
+          da * F.yx - db * C.yx - beta * dC[k].yx, da * F.yy - db * C.yy - beta * dC[k].yy};
+    (k == 0 ? Dk.xx : k == 1 ? Dk.xy : k == 2 ? Dk.yx : Dk.yy) += alpha;  // alpha E_k
   }
+}
+
+// Largest Frobenius norm over the four columns of the tangent dP/dF (pk1_tangent) at F: the
+// stiffness bound of the ADR fictitious density.
+inline double pk1_tangent_bound(const NeoHookean& m, const Tensor2& F, double J, double z) {
+  Tensor2 D[4];
+  pk1_tangent(m, F, J, z, D);
+  double best = 0.0;
+  for (int k = 0; k < 4; ++k) best = std::max(best, D[k].squared_norm());
   return std::sqrt(best);
 }
 

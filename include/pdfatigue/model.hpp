@@ -4,6 +4,8 @@
 //   - build_model() creates everything once (grid, families, bond-associated families, notch);
 //   - break_bond() is the only way a bond dies (both directions at once, never revived) and
 //     marks both end points so refresh_shapes() recomputes K_xi only where a family changed;
+//     fade_bond() lets a bond that is about to break carry a fraction of itself first (the
+//     solver's continuation fallback, solver.hpp) and ends in break_bond();
 //   - the kernel (kernel.hpp) reads the bond state and writes per-bond force densities t and
 //     per-point forces f; the solvers (solver.hpp) move u and v of free points only.
 //
@@ -15,6 +17,7 @@
 #pragma once
 
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -58,6 +61,14 @@ struct Model {
   // Point state.
   std::vector<Vec2> u, v, f;  // displacement [m], velocity, force density [N/m^3]
   std::vector<std::uint8_t> dirty;  // family changed since the last refresh_shapes()
+  // Bonds being faded out by a continuation solve (fade_bond, fade_force); empty otherwise.
+  struct Fade {
+    std::uint32_t bond;
+    double share;  // in (0, 1)
+    bool broken;   // a revived broken bond (weight as a member and force scaled); else only
+                   // the force is scaled and the bond is kept active despite its family
+  };
+  std::vector<Fade> fading;
 
   std::size_t points() const { return cloud.size(); }
   bool is_free(std::size_t i) const { return cloud.kind[i] == PointKind::free; }
@@ -73,6 +84,18 @@ std::size_t refresh_shapes(Model& m);
 
 // Breaks bond b and its reverse. Returns false if it was already broken.
 bool break_bond(Model& m, std::uint32_t b);
+
+// Bond b and its reverse carry the fraction s in [0, 1] of their force and of their weight as
+// members of other bonds' families (g and a scaled by s; both end points refreshed at the next
+// refresh_shapes()). A broken bond is revived for s > 0; s = 0 is break_bond(). Only the
+// solver's continuation (solve_by_continuation) uses it: a bond at s < 1 is transitional.
+void fade_bond(Model& m, std::uint32_t b, double s);
+
+// Bond b (this direction only) carries the fraction s in (0, 1) of its force and stays active
+// even if its family is below min_family_fraction; s <= 0 or >= 1 ends that (the activity rule
+// applies again at the next refresh_shapes()). For the bonds a step's breaking deactivates,
+// so that the continuation removes their force gradually too.
+void fade_force(Model& m, std::uint32_t b, double s);
 
 // Sets grips (and, if `affine_all`, every point) to the pure-shear field at lambda.
 void apply_grips(Model& m, double lambda, bool affine_all);

@@ -8,6 +8,9 @@
 //     from the diagonal local stiffness -(f^n - f^{n-1}) / (rho v^{n-1/2}).
 //   - damped_explicit: the paper's Eq. 6 with a fixed damping c = damping_factor * mu / dx^2,
 //     i.e. c_i = that / rho_i in the update above.
+// A third method, newton, is not a relaxation: Newton's method with the assembled tangent
+// (tangent.hpp) and a sparse LU, each step halved until the residual drops; same convergence
+// test, no fictitious density, no ramp (solver.cpp).
 // Fictitious density (stability of the unit step, Gershgorin bound on the tangent of the
 // kernel): rho_i = safety * 1/4 * sum_j |K_ij| <= safety * 1/2 * sum_b V_j (C_b S_b + C_rev S_rev)
 // with S_b = |a_b| sum_m |K_b^-1 g_m| (model.hpp) and C_b the largest column norm of the
@@ -35,6 +38,7 @@ struct SolveResult {
   double wall_s = 0.0;
   double kernel_s = 0.0;         // time spent in compute_forces
   std::size_t bond_steps = 0;    // bonds x force evaluations
+  int cuts = 0;                  // solve_by_continuation: cuts solved (0 for a single solve)
 };
 
 // `ramp_iterations` > 0: the grips move linearly from their current stretch to `lambda` over
@@ -50,6 +54,16 @@ SolveResult solve_initial(Model& m, int* restarts = nullptr);
 // how many restarts the solve needed.
 SolveResult solve_with_recovery(Model& m, std::vector<Vec2> u_eq, double lambda, int ramp,
                                 int& restarts, int max_restarts = 3);
+
+// The fallback when the re-solve after breaking `bonds` fails even with more density: from
+// `u_eq` (the equilibrium before they broke, taken by value) the bonds are revived and faded out
+// over solver.continuation_steps equal cuts of their share s (1 -> 0), each cut solved by
+// solve_with_recovery from the previous one; a cut that fails is halved, down to 1/64 of the
+// first. The end state is the same sheet with the bonds broken; only the path to it differs
+// (a quasi-static path instead of one relaxation across the whole change). Throws SolverError
+// naming the share s at which no equilibrium was found; `restarts` counts restarts and halvings.
+SolveResult solve_by_continuation(Model& m, std::vector<Vec2> u_eq, double lambda,
+                                  const std::vector<std::uint32_t>& bonds, int& restarts);
 
 // Relative residual and reaction of the current state (evaluates forces once).
 SolveResult evaluate_residual(Model& m);
