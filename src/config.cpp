@@ -273,7 +273,7 @@ std::vector<KeySpec> schema(Config& c) {
       num("solver", "tolerance", &s.tolerance, 0, 1, true, "-",
           "stop when |net force on free points| <= tolerance * |grip reaction|"),
       inum("solver", "max_iterations", &s.max_iterations, 1, 100000000,
-           "iteration cap per solve (reaching it is an error)"),
+           "iteration cap per solve (reaching it is an error); newton: at most min(this, 100) Newton steps"),
       num("solver", "damping_factor", &s.damping_factor, 0, 100, true, "-",
           "damped_explicit: c = damping_factor * mu / dx^2 with the unit time step"),
       num("solver", "density_safety", &s.density_safety, 0.01, 1000, false, "-",

@@ -79,7 +79,7 @@ struct Reader {
     return x;
   }
 };
-constexpr char kMagic[8] = {'P', 'D', 'F', 'C', 'K', 'P', 'T', '1'};
+constexpr char kMagic[8] = {'P', 'D', 'F', 'C', 'K', 'P', 'T', '2'};  // 2: FatigueRecord with continuation_cuts
 
 // The scene a checkpoint belongs to: everything but the stopping keys and [output].
 std::string scene_identity(const Config& c) {
@@ -342,7 +342,9 @@ void read_checkpoint(const fs::path& file, Model& m, FatigueState& st, FatigueRu
   const char* end = p + b.size();
   try {
     if (b.size() < sizeof kMagic || std::memcmp(p, kMagic, sizeof kMagic) != 0)
-      throw std::runtime_error("not a pdfatigue checkpoint");
+      throw std::runtime_error(b.size() >= sizeof kMagic && std::memcmp(p, kMagic, sizeof kMagic - 1) == 0
+                                   ? "it was written by an older pdfatigue (checkpoint format 1); rerun without --resume"
+                                   : "not a pdfatigue checkpoint");
     p += sizeof kMagic;
     Reader r{p, end};
     if (r.str() != scene_identity(m.cfg))
@@ -444,6 +446,9 @@ FatigueRun run_fatigue(Model& m, const FatigueOutput& out) {
   const bool tty = out.progress && isatty(fileno(stderr));
   const char* kill_env = std::getenv("PDF_KILL_AT_STEP");
   const int kill_at = kill_env ? std::atoi(kill_env) : -1;
+  // Testing: the re-solve of this step is treated as failed, so the continuation runs.
+  const char* cont_env = std::getenv("PDF_CONTINUATION_AT_STEP");
+  const int continuation_at = cont_env ? std::atoi(cont_env) : -1;
   int last_snapshot = run.records.back().step;
 
   auto finished = [&](const FatigueRecord& r) {
@@ -466,6 +471,7 @@ FatigueRun run_fatigue(Model& m, const FatigueOutput& out) {
     }
     SolveResult s;
     try {
+      if (step == continuation_at) throw SolverError("re-solve skipped (PDF_CONTINUATION_AT_STEP)");
       s = solve_with_recovery(m, u_eq, lambda, 0, r.restarts);
     } catch (const SolverError& e) {
       if (m.cfg.solver.continuation_steps <= 0) throw;

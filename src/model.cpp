@@ -69,14 +69,7 @@ std::size_t refresh_shapes(Model& m) {
       const double tr = K.trace(), det = K.determinant();
       const double disc = std::sqrt(std::max(0.0, 0.25 * tr * tr - det));
       const double lmax = 0.5 * tr + disc, lmin = 0.5 * tr - disc;
-      double share = 1.0;
-      bool hold = false;
-      for (const Model::Fade& f : m.fading)
-        if (f.bond == e) {
-          share = f.share;
-          hold = !f.broken;
-        }
-      const bool ok = m.bs.intact[e] && (hold || vol_intact >= P.min_family_fraction * vol_all) &&
+      const bool ok = m.bs.intact[e] && vol_intact >= P.min_family_fraction * vol_all &&
                       lmax > 0.0 && lmin > P.min_shape_rcond * lmax;
       m.bs.active[e] = ok;
       if (!ok) {
@@ -92,7 +85,8 @@ std::size_t refresh_shapes(Model& m) {
       const Mat2 Ki = K.inverse();
       m.bs.kinv[e] = Sym2{Ki(0, 0), Ki(0, 1), Ki(1, 1)};
       m.bs.a[e] = 0.5 * B.phi_ratio[e] * m.weight[e] * (Ki * B.xi[e]);  // Eq. 9 factors
-      if (share != 1.0) m.bs.a[e] *= share;
+      for (const auto& [fb, share] : m.fading)
+        if (fb == e) m.bs.a[e] *= share;
       double sum = 0.0;
       B.for_each_member(e, [&](std::uint32_t k) { sum += (Ki * m.bs.g[base + k]).norm(); });
       m.bs.stiff[e] = m.bs.a[e].norm() * sum;
@@ -119,7 +113,7 @@ bool break_bond(Model& m, std::uint32_t b) {
 
 void fade_bond(Model& m, std::uint32_t b, double s) {
   const std::uint32_t r = m.bonds.rev[b];
-  std::erase_if(m.fading, [&](const Model::Fade& f) { return f.bond == b || f.bond == r; });
+  std::erase_if(m.fading, [&](const auto& f) { return f.first == b || f.first == r; });
   if (s <= 0.0) {
     m.bs.intact[b] = m.bs.intact[r] = 1;  // so that break_bond() does break it
     break_bond(m, b);
@@ -128,15 +122,15 @@ void fade_bond(Model& m, std::uint32_t b, double s) {
   for (std::uint32_t e : {b, r}) {
     m.bs.intact[e] = 1;
     m.bs.g[e] = s * m.weight[e] * m.cloud.volume[m.bonds.nbr[e]] * m.bonds.xi[e];
-    if (s < 1.0) m.fading.push_back({e, s, true});
+    if (s < 1.0) m.fading.emplace_back(e, s);
   }
   m.dirty[m.bonds.nbr[b]] = 1;
   m.dirty[m.bonds.nbr[r]] = 1;
 }
 
 void fade_force(Model& m, std::uint32_t b, double s) {
-  std::erase_if(m.fading, [&](const Model::Fade& f) { return f.bond == b; });
-  if (s > 0.0 && s < 1.0) m.fading.push_back({b, s, false});
+  std::erase_if(m.fading, [&](const auto& f) { return f.first == b; });
+  if (s > 0.0 && s < 1.0) m.fading.emplace_back(b, s);
   m.dirty[m.bonds.nbr[m.bonds.rev[b]]] = 1;
 }
 

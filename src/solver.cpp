@@ -41,6 +41,15 @@ struct Totals {
   double residual2 = 0, reaction_y = 0, reaction2 = 0;
 };
 
+// The message for bond b without a plane-stress state at iteration `it` of `method`.
+std::string no_state_message(const Model& m, std::uint32_t b, int it, const char* method) {
+  const std::uint32_t i = m.bonds.nbr[m.bonds.rev[b]];
+  const Mat2 F = bond_deformation_gradient(m, b);
+  return fmt::format("solver ({}) diverged at iteration {}: bond {} of point {} at ({:.4g}, {:.4g}) mm has "
+                     "det F = {:.3g}, no plane-stress state", method, it, b, i, 1e3 * m.cloud.X[i].x(),
+                     1e3 * m.cloud.X[i].y(), F.determinant());
+}
+
 Totals totals(Model& m, BlockSum<4>& sum) {
   const auto t = sum([&](std::size_t i, std::array<double, 4>& acc) {
     const Vec2 F = m.f[i] * m.cloud.volume[i];
@@ -105,6 +114,7 @@ SolveResult solve_with_recovery(Model& m, const std::vector<Vec2> u_eq, double l
     } catch (const SolverError& e) {
       m.u = u_eq;
       for (auto& v : m.v) v.setZero();
+      if (opt.method_kind == SolverMethod::newton) throw;  // no fictitious density to raise
       if (restarts == max_restarts)
         throw SolverError(fmt::format("{} (after {} restarts from the last equilibrium with up to "
                                       "{:g}x the fictitious density)",
@@ -117,8 +127,8 @@ SolveResult solve_with_recovery(Model& m, const std::vector<Vec2> u_eq, double l
 SolveResult solve_by_continuation(Model& m, std::vector<Vec2> u_eq, double lambda,
                                   const std::vector<std::uint32_t>& bonds, int& restarts) {
   const int cuts = m.cfg.solver.continuation_steps;
-  if (cuts <= 0 || bonds.empty())
-    throw SolverError("solve_by_continuation: solver.continuation_steps = 0 or no bonds");
+  if (cuts <= 0) throw SolverError("solve_by_continuation: solver.continuation_steps = 0 (off)");
+  if (bonds.empty()) throw SolverError("solve_by_continuation: no bonds to fade");
   SolveResult total;
   restarts = 0;
   m.u = u_eq;
@@ -140,33 +150,40 @@ SolveResult solve_by_continuation(Model& m, std::vector<Vec2> u_eq, double lambd
 
   const double ds0 = 1.0 / cuts, ds_min = ds0 / 64.0;
   double s = 1.0, ds = ds0;
-  while (s > 0.0) {
-    const double next = ds >= s - 1e-12 ? 0.0 : s - ds;
-    set_share(next);
-    try {
-      int r = 0;
-      const SolveResult part = solve_with_recovery(m, u_eq, lambda, 0, r, 1);
-      restarts += r;
-      total.iterations += part.iterations;
-      total.kernel_s += part.kernel_s;
-      total.bond_steps += part.bond_steps;
-      total.wall_s += part.wall_s;
-      total.residual = part.residual;
-      total.reaction_force = part.reaction_force;
-      ++total.cuts;
-      u_eq = m.u;
-      s = next;
-    } catch (const SolverError& e) {
-      ++restarts;
-      set_share(s);  // back to the last equilibrium
-      if (ds * 0.5 < ds_min) {
-        set_share(0.0);
-        throw SolverError(fmt::format("{}; continuation (solver.continuation_steps = {}, {} bonds deactivated "
-                                      "with them) found no equilibrium between bond share {:.4g} and {:.4g}",
-                                      e.what(), cuts, lost.size(), s, next));
+  auto give_up = [&] {  // leave the bonds broken and the shapes consistent
+    set_share(0.0);
+    refresh_shapes(m);
+  };
+  try {
+    while (s > 0.0) {
+      const double next = ds >= s - 1e-12 ? 0.0 : s - ds;
+      set_share(next);
+      try {
+        int r = 0;
+        const SolveResult part = solve_with_recovery(m, u_eq, lambda, 0, r, 1);
+        restarts += r;
+        total.iterations += part.iterations;
+        total.kernel_s += part.kernel_s;
+        total.bond_steps += part.bond_steps;
+        total.wall_s += part.wall_s;
+        total.residual = part.residual;
+        total.reaction_force = part.reaction_force;
+        ++total.cuts;
+        u_eq = m.u;
+        s = next;
+      } catch (const SolverError& e) {
+        ++restarts;
+        set_share(s);  // back to the last equilibrium
+        if (ds * 0.5 < ds_min)
+          throw SolverError(fmt::format("{}; continuation (solver.continuation_steps = {}: {} bonds faded, {} "
+                                        "bonds deactivated with them) found no equilibrium between bond share "
+                                        "{:.4g} and {:.4g}", e.what(), cuts, bonds.size(), lost.size(), s, next));
+        ds *= 0.5;
       }
-      ds *= 0.5;
     }
+  } catch (...) {
+    give_up();
+    throw;
   }
   return total;
 }
@@ -195,19 +212,22 @@ SolveResult solve_newton(Model& m, const SolverConfig& opt, double lambda) {
   for (auto a : m.bs.active) active += a;
   SolveResult r;
   const char* trace_env = std::getenv("PDF_TRACE");
+  std::uint32_t bad = 0;
   auto evaluate = [&]() -> double {
     const auto tk = Clock::now();
     const ForceStatus fs = compute_forces(m);
     r.kernel_s += seconds_since(tk);
     r.bond_steps += active;
-    if (!fs.ok) return NAN;
+    if (!fs.ok) {
+      bad = fs.bad_bond;
+      return NAN;
+    }
     const Totals t = totals(m, sum);
     r.reaction_force = t.reaction_y;
     return std::sqrt(t.residual2) / force_scale(m, std::sqrt(t.reaction2));
   };
   double res = evaluate();
-  if (!std::isfinite(res))
-    throw SolverError("solver (newton): a bond has no plane-stress state at the start (det F <= 0)");
+  if (!std::isfinite(res)) throw SolverError(no_state_message(m, bad, 0, "newton"));
   Stiffness S(m);
   Eigen::SparseLU<Eigen::SparseMatrix<double>, Eigen::COLAMDOrdering<int>> lu;
   bool analysed = false;
@@ -223,9 +243,7 @@ SolveResult solve_newton(Model& m, const SolverConfig& opt, double lambda) {
       throw SolverError(fmt::format("solver (newton) did not converge in {} steps: residual {:.3g} > "
                                     "solver.tolerance {:g}", it, res, opt.tolerance));
     auto ta = Clock::now();
-    std::uint32_t bad = 0;
-    if (!S.assemble(m, &bad))
-      throw SolverError(fmt::format("solver (newton): bond {} has no plane-stress state (det F <= 0)", bad));
+    if (!S.assemble(m, &bad)) throw SolverError(no_state_message(m, bad, it, "newton"));
     t_asm += seconds_since(ta);
     ta = Clock::now();
     if (!analysed) {
@@ -253,8 +271,9 @@ SolveResult solve_newton(Model& m, const SolverConfig& opt, double lambda) {
     if (!(std::isfinite(res_new) && res_new < res)) {
       m.u = u0;
       evaluate();
-      throw SolverError(fmt::format("solver (newton): no step along the Newton direction (down to 1/1024 "
-                                    "of it) lowers the residual {:.3g}", res));
+      throw SolverError(fmt::format("solver (newton) stopped at iteration {}: no step along the Newton "
+                                    "direction (down to 1/1024 of it) lowers the residual {:.3g}{}", it, res,
+                                    std::isfinite(res_new) ? "" : " (the last trial had a bond without a plane-stress state)"));
     }
     res = res_new;
   }
@@ -297,15 +316,9 @@ SolveResult solve_equilibrium(Model& m, const SolverConfig& opt, double lambda, 
     const ForceStatus fs = compute_forces(m);
     kernel_s += seconds_since(tk);
     r.bond_steps += active;
-    if (!fs.ok) {
-      const std::uint32_t b = fs.bad_bond;
-      const std::uint32_t i = m.bonds.nbr[m.bonds.rev[b]];
-      const Mat2 F = bond_deformation_gradient(m, b);
-      throw SolverError(fmt::format(
-          "solver diverged at iteration {}: bond {} of point {} at ({:.4g}, {:.4g}) mm has "
-          "det F = {:.3g}, no plane-stress state (try a larger solver.density_safety)",
-          it, b, i, 1e3 * m.cloud.X[i].x(), 1e3 * m.cloud.X[i].y(), F.determinant()));
-    }
+    if (!fs.ok)
+      throw SolverError(no_state_message(m, fs.bad_bond, it, opt.method.c_str()) +
+                        " (try a larger solver.density_safety)");
   };
 
   forces(0);

@@ -39,7 +39,7 @@ PDF_KILL_AT_STEP=7 "$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/res" $
 [ $? -ne 0 ] || fail "PDF_KILL_AT_STEP did not kill the run"
 [ "$(($(wc -l < "$tmp/res/crack_growth.csv") - 1))" -eq 8 ] || fail "killed run should have recorded steps 0-7"
 "$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/res" $fres --quiet --resume || fail "resume"
-cut -d, -f1-9 "$tmp/full/crack_growth.csv" > "$tmp/a.csv"; cut -d, -f1-9 "$tmp/res/crack_growth.csv" > "$tmp/b.csv"
+cut -d, -f1-9,11 "$tmp/full/crack_growth.csv" > "$tmp/a.csv"; cut -d, -f1-9,11 "$tmp/res/crack_growth.csv" > "$tmp/b.csv"
 cmp -s "$tmp/a.csv" "$tmp/b.csv" || fail "resumed run differs from the uninterrupted one"
 [ "$(grep -c '<DataSet' "$tmp/res/damage.pvd")" -eq "$(grep -c '<DataSet' "$tmp/full/damage.pvd")" ] || fail "resumed .pvd"
 last=$(ls "$tmp/full"/damage_*.vtu | tail -1); last=${last##*/}

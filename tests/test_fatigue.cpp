@@ -3,6 +3,7 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <cstdlib>
 
 #include <omp.h>
 
@@ -204,4 +205,38 @@ TEST_CASE("fatigue: rate fit and milestone helpers") {
   CHECK(pdf::cycles_at(r, 5e-4) == doctest::Approx(1000.0));
   CHECK(std::isnan(pdf::cycles_at(r, 1.0)));
   CHECK(std::isnan(pdf::fit_rate_mm_per_cycle(r, 1.0)));
+}
+
+TEST_CASE("fatigue: a step solved by continuation breaks the same bonds, converges, and is thread independent") {
+  const pdf::Config c = small_fatigue();
+  const auto base = run(c);
+  REQUIRE(base.records.size() > 4);
+  ::setenv("PDF_CONTINUATION_AT_STEP", "3", 1);
+  omp_set_num_threads(1);
+  std::vector<std::uint8_t> i1, i2;
+  const auto r1 = run(c, &i1);
+  omp_set_num_threads(2);
+  const auto r2 = run(c, &i2);
+  ::unsetenv("PDF_CONTINUATION_AT_STEP");
+  REQUIRE(r1.records.size() > 4);
+  for (int k = 0; k < 3; ++k) CHECK(r1.records[k].cycles == base.records[k].cycles);
+  const pdf::FatigueRecord& s3 = r1.records[3];
+  CHECK(s3.continuation_cuts == c.solver.continuation_steps);
+  CHECK(s3.cycles == base.records[3].cycles);  // bonds chosen before the solve
+  CHECK(s3.bonds_broken == base.records[3].bonds_broken);
+  CHECK(s3.residual <= c.solver.tolerance);
+  CHECK(s3.solver_iterations > base.records[3].solver_iterations);
+  int continued = 0;
+  for (const auto& r : r1.records) continued += r.continuation_cuts > 0;
+  CHECK(continued == 1);
+  CHECK(r1.stop_reason == "target_crack_extension");
+  // Another path to the same broken state: the equilibrium agrees to the tolerance, so the
+  // crack history stays close to the single re-solve's.
+  CHECK(std::abs(r1.records.back().cycles / base.records.back().cycles - 1.0) < 0.01);
+  REQUIRE(r1.records.size() == r2.records.size());
+  CHECK(i1 == i2);
+  for (std::size_t k = 0; k < r1.records.size(); ++k) {
+    CHECK(r1.records[k].cycles == r2.records[k].cycles);
+    CHECK(r1.records[k].residual == r2.records[k].residual);
+  }
 }

@@ -167,7 +167,6 @@ TEST_CASE("continuation: fading bonds out ends where breaking them at once does;
   c.solver.tolerance = 1e-7;
   pdf::Model m = pdf::build_model(c);
   pdf::solve_initial(m);
-  const std::vector<pdf::Vec2> u_eq = m.u;
 
   // The three most stretched intact pairs (ahead of the notch tip).
   std::vector<std::pair<double, std::uint32_t>> by_stretch;
@@ -194,6 +193,16 @@ TEST_CASE("continuation: fading bonds out ends where breaking them at once does;
     for (auto b : bonds) pdf::fade_bond(r, b, 0.5);
     pdf::refresh_shapes(r);
     CHECK(r.fading.size() == 2 * bonds.size());
+    // fade_force scales only the force of that direction.
+    const std::uint32_t other = by_stretch[5].second;
+    const pdf::Vec2 a_full = r.bs.a[other];
+    pdf::fade_force(r, other, 0.25);
+    pdf::refresh_shapes(r);
+    CHECK(r.bs.a[other] == pdf::Vec2(0.25 * a_full));
+    CHECK(r.bs.g[other] == m.bs.g[other]);
+    pdf::fade_force(r, other, 1.0);
+    pdf::refresh_shapes(r);
+    CHECK(r.bs.a[other] == a_full);
     for (auto b : bonds) {
       CHECK(r.bs.intact[b] == 1);
       CHECK((r.bs.g[b] - 0.5 * m.bs.g[b]).norm() <= 1e-15 * m.bs.g[b].norm());
@@ -203,27 +212,50 @@ TEST_CASE("continuation: fading bonds out ends where breaking them at once does;
     }
   }
 
-  SUBCASE("the continuation and the single re-solve reach the same equilibrium") {
-    pdf::Model d = m;
+  // Continuation against the single re-solve from the equilibrium of `m0`.
+  auto compare = [&](const pdf::Model& m0) {
+    const std::vector<pdf::Vec2> u0 = m0.u;
+    pdf::Model d = m0;
     for (auto b : bonds) pdf::break_bond(d, b);
     pdf::solve_equilibrium(d, d.cfg.solver, c.loading.lambda_bulk);
 
-    pdf::Model k = m;
+    pdf::Model k = m0;
     for (auto b : bonds) pdf::break_bond(k, b);
     int restarts = -1;
-    const pdf::SolveResult s = pdf::solve_by_continuation(k, u_eq, c.loading.lambda_bulk, bonds, restarts);
+    const pdf::SolveResult s = pdf::solve_by_continuation(k, u0, c.loading.lambda_bulk, bonds, restarts);
     CHECK(s.cuts == c.solver.continuation_steps);
     CHECK(restarts == 0);
     CHECK(s.residual <= c.solver.tolerance);
     CHECK(k.fading.empty());
     CHECK(k.bs.intact == d.bs.intact);
     CHECK(k.bs.active == d.bs.active);
+    bool same = true;  // the broken state itself, bit for bit
+    for (std::size_t e = 0; e < k.bonds.size(); ++e)
+      same = same && k.bs.g[e] == d.bs.g[e] && k.bs.a[e] == d.bs.a[e] && k.bs.stiff[e] == d.bs.stiff[e] &&
+             k.bs.kinv[e].xx == d.bs.kinv[e].xx && k.bs.kinv[e].xy == d.bs.kinv[e].xy && k.bs.kinv[e].yy == d.bs.kinv[e].yy;
+    CHECK(same);
     double du = 0.0, umax = 0.0;
     for (std::size_t i = 0; i < k.points(); ++i) {
       du = std::max(du, (k.u[i] - d.u[i]).norm());
-      umax = std::max(umax, (d.u[i] - u_eq[i]).norm());  // what the breaking moved
+      umax = std::max(umax, (d.u[i] - u0[i]).norm());  // what the breaking moved
     }
     CHECK(umax > 0.0);
     CHECK(du <= 1e-3 * umax);
+  };
+
+  SUBCASE("the continuation and the single re-solve reach the same equilibrium") { compare(m); }
+
+  SUBCASE("... also when the breaking deactivates other bonds (min_family_fraction 0.9)") {
+    pdf::Config c9 = c;
+    c9.peridynamics.min_family_fraction = 0.9;
+    pdf::Model m9 = pdf::build_model(c9);
+    pdf::solve_initial(m9);
+    pdf::Model probe = m9;
+    for (auto b : bonds) pdf::break_bond(probe, b);
+    pdf::refresh_shapes(probe);
+    int lost = 0;
+    for (std::size_t e = 0; e < m9.bonds.size(); ++e) lost += m9.bs.active[e] && !probe.bs.active[e] && probe.bs.intact[e];
+    CHECK(lost > 0);
+    compare(m9);
   }
 }

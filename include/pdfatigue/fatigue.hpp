@@ -38,8 +38,8 @@ namespace pdf {
 struct FatigueRecord {  // no padding: checkpoints store it as raw bytes
   int step = 0;
   int bonds_broken = 0;      // pairs broken in this step
-  int solver_iterations = 0; // of the re-solve that followed
-  int restarts = 0;          // divergence recoveries in that re-solve
+  int solver_iterations = 0; // of the re-solve that followed (the converged solve or cuts only)
+  int restarts = 0;          // density restarts of that re-solve, plus failed cuts of its continuation
   double cycles = 0.0;       // N after this step's jump
   double dN = 0.0;           // the jump
   double da = 0.0;           // crack extension after breaking [m]

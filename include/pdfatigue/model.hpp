@@ -2,10 +2,12 @@
 //
 // Who touches what:
 //   - build_model() creates everything once (grid, families, bond-associated families, notch);
-//   - break_bond() is the only way a bond dies (both directions at once, never revived) and
-//     marks both end points so refresh_shapes() recomputes K_xi only where a family changed;
-//     fade_bond() lets a bond that is about to break carry a fraction of itself first (the
-//     solver's continuation fallback, solver.hpp) and ends in break_bond();
+//   - break_bond() is the only way a bond dies (both directions at once) and marks both end
+//     points so refresh_shapes() recomputes K_xi only where a family changed. A broken bond is
+//     never revived, except transiently by the solver's continuation fallback (solver.hpp):
+//     fade_bond() revives the bonds of a fatigue step at a share s of their weight and force
+//     and ends in break_bond(); fade_force() scales the force of a bond that breaking them
+//     deactivates. Outside that fallback `fading` is empty and every share is 1;
 //   - the kernel (kernel.hpp) reads the bond state and writes per-bond force densities t and
 //     per-point forces f; the solvers (solver.hpp) move u and v of free points only.
 //
@@ -42,9 +44,9 @@ struct Sym2 {
 struct BondState {
   std::vector<std::uint8_t> intact;  // gamma of Eq. 16 (1 until broken)
   std::vector<std::uint8_t> active;  // carries force (see above)
-  std::vector<Vec2> g;               // w V_j xi if intact, else 0: the bond as a family member
+  std::vector<Vec2> g;               // w V_j xi if intact, else 0: the bond as a family member (s w V_j xi while fading)
   std::vector<Sym2> kinv;            // K_xi^-1 over intact members (Eq. 8), zero if inactive
-  std::vector<Vec2> a;               // 1/2 (phi_xi/phi) w K_xi^-1 xi (Eq. 9), 0 if inactive
+  std::vector<Vec2> a;               // 1/2 (phi_xi/phi) w K_xi^-1 xi (Eq. 9), 0 if inactive (x s while fading)
   std::vector<double> stiff;         // |a| * sum_m |K^-1 g_m|: kernel stiffness per unit modulus
   std::vector<double> z;             // plane-stress unknown of the last force evaluation (warm start)
   std::vector<Vec2> t;               // force density of the bond [N/m^6 * m^3 = N/m^3 per m^3]
@@ -61,14 +63,10 @@ struct Model {
   // Point state.
   std::vector<Vec2> u, v, f;  // displacement [m], velocity, force density [N/m^3]
   std::vector<std::uint8_t> dirty;  // family changed since the last refresh_shapes()
-  // Bonds being faded out by a continuation solve (fade_bond, fade_force); empty otherwise.
-  struct Fade {
-    std::uint32_t bond;
-    double share;  // in (0, 1)
-    bool broken;   // a revived broken bond (weight as a member and force scaled); else only
-                   // the force is scaled and the bond is kept active despite its family
-  };
-  std::vector<Fade> fading;
+  // Bonds being faded out by a continuation solve (fade_bond, fade_force): (bond, share in
+  // (0, 1)) per direction; refresh_shapes() scales their force factor a by the share. Empty
+  // otherwise.
+  std::vector<std::pair<std::uint32_t, double>> fading;
 
   std::size_t points() const { return cloud.size(); }
   bool is_free(std::size_t i) const { return cloud.kind[i] == PointKind::free; }
@@ -91,10 +89,10 @@ bool break_bond(Model& m, std::uint32_t b);
 // solver's continuation (solve_by_continuation) uses it: a bond at s < 1 is transitional.
 void fade_bond(Model& m, std::uint32_t b, double s);
 
-// Bond b (this direction only) carries the fraction s in (0, 1) of its force and stays active
-// even if its family is below min_family_fraction; s <= 0 or >= 1 ends that (the activity rule
-// applies again at the next refresh_shapes()). For the bonds a step's breaking deactivates,
-// so that the continuation removes their force gradually too.
+// Bond b (this direction only) carries the fraction s in (0, 1) of its force; s <= 0 or >= 1
+// ends that. For the bonds that a step's breaking deactivates (min_family_fraction): while the
+// step's bonds are revived at s > 0 they are active anyway, so the continuation removes their
+// force gradually too, and the activity rule drops them at s = 0.
 void fade_force(Model& m, std::uint32_t b, double s);
 
 // Sets grips (and, if `affine_all`, every point) to the pure-shear field at lambda.

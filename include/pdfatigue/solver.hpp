@@ -50,7 +50,8 @@ SolveResult solve_initial(Model& m, int* restarts = nullptr);
 
 // solve_equilibrium from the state in m.u; on divergence, restores `u_eq` (the last
 // equilibrium, or the initial guess; taken by value, so passing m.u is safe), and retries with twice the fictitious density, up to
-// `max_restarts` times (8x by default); then throws SolverError saying so. `restarts` returns
+// `max_restarts` times (8x by default); then throws SolverError saying so. newton has no
+// density to raise: its failure is rethrown at once (after restoring u_eq). `restarts` returns
 // how many restarts the solve needed.
 SolveResult solve_with_recovery(Model& m, std::vector<Vec2> u_eq, double lambda, int ramp,
                                 int& restarts, int max_restarts = 3);
@@ -61,7 +62,10 @@ SolveResult solve_with_recovery(Model& m, std::vector<Vec2> u_eq, double lambda,
 // solve_with_recovery from the previous one; a cut that fails is halved, down to 1/64 of the
 // first. The end state is the same sheet with the bonds broken; only the path to it differs
 // (a quasi-static path instead of one relaxation across the whole change). Throws SolverError
-// naming the share s at which no equilibrium was found; `restarts` counts restarts and halvings.
+// naming the share s at which no equilibrium was found, with the bonds left broken and the
+// shapes refreshed. Each cut gets one density restart. `restarts` counts the density restarts
+// of the converged cuts plus the failed cuts; the result's iterations are those of the
+// converged cuts only.
 SolveResult solve_by_continuation(Model& m, std::vector<Vec2> u_eq, double lambda,
                                   const std::vector<std::uint32_t>& bonds, int& restarts);
 
