@@ -16,6 +16,7 @@ nlohmann::json run_fatigue_scene(Model& m, const RunOptions& opt, std::chrono::s
   const Config& cfg = m.cfg;
   const FatigueRun run = run_fatigue(m, {opt.out, !opt.quiet, opt.resume});
   nlohmann::json res = fatigue_results(m, run);
+  res["fatigue_wall_s_all_parts"] = run.wall_s;  // a resumed run adds its earlier parts
   res["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   write_summary(opt.out, cfg, res);
   if (!opt.quiet) {
