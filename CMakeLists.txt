@@ -47,6 +47,7 @@ add_library(pdfcore
   src/run.cpp
   src/calibration.cpp
   src/fatigue.cpp
+  src/checkpoint.cpp
   src/bench.cpp)
 target_include_directories(pdfcore PUBLIC include ${CMAKE_BINARY_DIR}/generated)
 target_link_libraries(pdfcore

@@ -4,12 +4,8 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 #include <csignal>
 #include <cstdlib>
-#include <fstream>
-#include <sstream>
-#include <type_traits>
 #include <limits>
 
 #include <fmt/format.h>
@@ -20,6 +16,7 @@
 #include "pdfatigue/output.hpp"
 #include "pdfatigue/run.hpp"
 #include "pdfatigue/solver.hpp"
+#include "checkpoint.hpp"
 
 namespace pdf {
 
@@ -30,66 +27,6 @@ using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 std::uint32_t pair_of(const Bonds& B, std::uint32_t e) { return std::min(e, B.rev[e]); }
-
-// Checkpoint bytes: raw little-endian PODs and length-prefixed arrays (same machine/build).
-struct Writer {
-  std::string& s;
-  template <class T>
-  void pod(const T& x) {
-    static_assert(std::is_trivially_copyable_v<T>);
-    s.append(reinterpret_cast<const char*>(&x), sizeof(T));
-  }
-  template <class T>
-  void vec(const std::vector<T>& v) {
-    pod<std::uint64_t>(v.size());
-    if (!v.empty()) s.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
-  }
-  void str(const std::string& x) {
-    pod<std::uint64_t>(x.size());
-    s.append(x);
-  }
-};
-struct Reader {
-  const char*& p;
-  const char* end;
-  void need(std::size_t n) {
-    if (static_cast<std::size_t>(end - p) < n) throw std::runtime_error("checkpoint is truncated");
-  }
-  template <class T>
-  T pod() {
-    need(sizeof(T));
-    T x;
-    std::memcpy(&x, p, sizeof(T));
-    p += sizeof(T);
-    return x;
-  }
-  template <class T>
-  void vec(std::vector<T>& v) {
-    const auto n = pod<std::uint64_t>();
-    if (n > static_cast<std::size_t>(end - p) / sizeof(T)) throw std::runtime_error("checkpoint is truncated");
-    v.resize(n);
-    if (n) std::memcpy(v.data(), p, n * sizeof(T));
-    p += n * sizeof(T);
-  }
-  std::string str() {
-    const auto n = pod<std::uint64_t>();
-    need(n);
-    std::string x(p, n);
-    p += n;
-    return x;
-  }
-};
-constexpr char kMagic[8] = {'P', 'D', 'F', 'C', 'K', 'P', 'T', '2'};  // 2: FatigueRecord with continuation_cuts
-
-// The scene a checkpoint belongs to: everything but the stopping keys and [output].
-std::string scene_identity(const Config& c) {
-  nlohmann::json j = scene_json(c);
-  j.erase("output");
-  j["fatigue"].erase("target_crack_extension");
-  j["fatigue"].erase("max_cycles");
-  j["fatigue"].erase("max_steps");
-  return j.dump();
-}
 
 // The paper's Fig. 7 / 8 milestones and cycle counts.
 constexpr double kMilestonesMm[] = {5.0, 10.0, 15.0};
@@ -199,36 +136,6 @@ bool FatigueState::advance(Model& m, FatigueRecord& rec) {
   return true;
 }
 
-void FatigueState::save(std::string& out) const {
-  Writer w{out};
-  w.vec(life_);
-  w.vec(phase2_flag_);
-  w.vec(phase2_);
-  w.vec(broken_volume_);
-  w.vec(near_);
-  w.vec(over_);
-  w.pod(cycles_);
-  w.pod(step_);
-}
-
-void FatigueState::load(const char*& p, const char* end) {
-  Reader r{p, end};
-  const std::size_t nb = life_.size(), n = near_.size();
-  r.vec(life_);
-  r.vec(phase2_flag_);
-  r.vec(phase2_);
-  r.vec(broken_volume_);
-  r.vec(near_);
-  r.vec(over_);
-  cycles_ = r.pod<double>();
-  step_ = r.pod<int>();
-  if (life_.size() != nb || phase2_flag_.size() != nb || near_.size() != n || over_.size() != n ||
-      broken_volume_.size() != n)
-    throw std::runtime_error("checkpoint does not match the model's size");
-  for (const std::uint32_t e : phase2_)
-    if (e >= nb) throw std::runtime_error("checkpoint holds a bond index out of range");
-}
-
 std::vector<double> FatigueState::point_remaining_life(const Model& m) const {
   std::vector<double> out(m.points(), 0.0);
   for (std::size_t i = 0; i < m.points(); ++i) {
@@ -293,94 +200,6 @@ std::string csv_row(const FatigueRecord& r) {
   return fmt::format("{},{:.10g},{:.10g},{:.10g},{},{:.8g},{},{},{:.4e},{:.4f},{}\n", r.step, r.cycles, r.dN,
                      1e3 * r.da, r.bonds_broken, r.mean_stretch, r.solver_iterations, r.restarts, r.residual,
                      r.wall_s, r.continuation_cuts);
-}
-}  // namespace
-
-namespace {
-struct RunHeader {  // no padding: stored as raw bytes
-  double tip0 = 0.0, wall_offset = 0.0, kernel_s = 0.0;
-  std::uint64_t bond_steps = 0;
-  std::int32_t initial_solver_iterations = 0;
-  std::int32_t reserved = 0;
-};
-static_assert(sizeof(RunHeader) == 40);
-
-void write_checkpoint(const fs::path& file, const Model& m, const FatigueState& st, const FatigueRun& run,
-                      const RunHeader& h, const PvdSeries& pvd) {
-  std::string b;
-  Writer w{b};
-  b.append(kMagic, sizeof kMagic);
-  w.str(scene_identity(m.cfg));
-  w.pod<std::uint64_t>(m.points());
-  w.pod<std::uint64_t>(m.bonds.size());
-  w.pod(h);
-  w.vec(run.records);
-  w.vec(m.u);
-  w.vec(m.bs.z);
-  w.vec(m.bs.intact);
-  st.save(b);
-  w.pod<std::uint64_t>(pvd.entries().size());
-  for (const auto& [time, name] : pvd.entries()) {
-    w.pod(time);
-    w.str(name);
-  }
-  write_file_atomic(file, b);
-}
-
-// Restores model, state, records and series from `file`; throws InputError if it is missing,
-// corrupt or from another scene.
-void read_checkpoint(const fs::path& file, Model& m, FatigueState& st, FatigueRun& run, RunHeader& h,
-                     PvdSeries& pvd) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in)
-    throw InputError(fmt::format("--resume: no checkpoint {} (fatigue runs write one every "
-                                 "output.checkpoint_every steps and at the end)", file.string()));
-  std::stringstream ss;
-  ss << in.rdbuf();
-  const std::string b = ss.str();
-  const char* p = b.data();
-  const char* end = p + b.size();
-  try {
-    if (b.size() < sizeof kMagic || std::memcmp(p, kMagic, sizeof kMagic) != 0)
-      throw std::runtime_error(b.size() >= sizeof kMagic && std::memcmp(p, kMagic, sizeof kMagic - 1) == 0
-                                   ? "it was written by an older pdfatigue (checkpoint format 1); rerun without --resume"
-                                   : "not a pdfatigue checkpoint");
-    p += sizeof kMagic;
-    Reader r{p, end};
-    if (r.str() != scene_identity(m.cfg))
-      throw std::runtime_error("it was written for a different scene (only fatigue.target_crack_extension, "
-                               "max_cycles, max_steps and [output] may change on resume)");
-    if (r.pod<std::uint64_t>() != m.points() || r.pod<std::uint64_t>() != m.bonds.size())
-      throw std::runtime_error("it does not match the model's size");
-    h = r.pod<RunHeader>();
-    r.vec(run.records);
-    std::vector<Vec2> u;
-    std::vector<double> z;
-    std::vector<std::uint8_t> intact;
-    r.vec(u);
-    r.vec(z);
-    r.vec(intact);
-    if (u.size() != m.points() || z.size() != m.bonds.size() || intact.size() != m.bonds.size() || run.records.empty())
-      throw std::runtime_error("it does not match the model's size");
-    st.load(p, end);
-    const auto n_entries = r.pod<std::uint64_t>();
-    if (n_entries > static_cast<std::size_t>(end - p) / (sizeof(double) + 8)) throw std::runtime_error("checkpoint is truncated");
-    std::vector<std::pair<double, std::string>> entries(n_entries);
-    for (auto& [time, name] : entries) {
-      time = r.pod<double>();
-      name = r.str();
-    }
-    if (p != end) throw std::runtime_error("trailing bytes");
-    for (std::uint32_t e = 0; e < m.bonds.size(); ++e)
-      if (m.bs.intact[e] && !intact[e]) break_bond(m, e);
-    refresh_shapes(m);
-    m.u = std::move(u);
-    m.bs.z = std::move(z);
-    for (auto& v : m.v) v.setZero();
-    pvd.restore(std::move(entries));
-  } catch (const std::exception& e) {  // runtime_error, and bad_alloc / length_error on corrupt sizes
-    throw InputError(fmt::format("--resume: cannot use checkpoint {}: {}", file.string(), e.what()));
-  }
 }
 }  // namespace
 

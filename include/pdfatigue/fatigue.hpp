@@ -73,7 +73,7 @@ class FatigueState {
   std::vector<double> point_remaining_life(const Model& m) const;
   static std::vector<double> point_bond_energy_max(const Model& m);
 
-  // Checkpoint I/O (fatigue.cpp): the complete state, so a resumed run repeats the
+  // Checkpoint I/O (src/checkpoint.cpp): the complete state, so a resumed run repeats the
   // uninterrupted one bit for bit.
   void save(std::string& out) const;
   void load(const char*& p, const char* end);
