@@ -11,8 +11,12 @@
 # A method may carry a fictitious density: damped_explicit@1 is damped_explicit with
 # solver.density_safety = 1 (the classic dynamic-relaxation bound; the default is 0.5).
 #
-# Usage: perf/solvers.sh        (from a fresh clone; builds if needed; ~5 min on 2 cores)
-#   SOLVERS_METHODS="adr damped_explicit damped_explicit@1 newton"
+# chord keeps its factorisation between the re-solves, so its first solve carries the first
+# factorisation (and one more at the first re-solve, as the first solve takes > 8 iterations).
+#
+# Usage: perf/solvers.sh        (from a fresh clone; builds if needed; ~5 min on 2 cores with
+#                                the default tolerances, ~20 min with 1e-4 1e-5 1e-6)
+#   SOLVERS_METHODS="adr damped_explicit damped_explicit@1 newton chord"
 #   SOLVERS_TOLS="1e-4 1e-6"
 #   SOLVERS_REF_TOL=1e-9         the reference run: newton at this tolerance
 #   SOLVERS_DA=0.001             fatigue.target_crack_extension [m]
@@ -22,7 +26,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PDFATIGUE=${PDFATIGUE:-build/pdfatigue}
-METHODS=${SOLVERS_METHODS:-"adr damped_explicit damped_explicit@1 newton"}
+METHODS=${SOLVERS_METHODS:-"adr damped_explicit damped_explicit@1 newton chord"}
 TOLS=${SOLVERS_TOLS:-"1e-4 1e-6"}
 REF_TOL=${SOLVERS_REF_TOL:-1e-9}
 DA=${SOLVERS_DA:-0.001}

@@ -137,6 +137,7 @@ void derive_and_check(Config& c, const std::string& where) {
                                            : WeightKind::inverse_distance;
   c.solver.method_kind = c.solver.method == "damped_explicit" ? SolverMethod::damped_explicit
                          : c.solver.method == "newton"        ? SolverMethod::newton
+                         : c.solver.method == "chord"         ? SolverMethod::chord
                                                               : SolverMethod::adr;
   const auto& g = c.geometry;
   const double dx = g.length / g.nx, dy = g.height / g.ny;
@@ -149,11 +150,12 @@ void derive_and_check(Config& c, const std::string& where) {
     throw InputError(fmt::format(
         "{}: key geometry.notch_length = {:g} reaches past the sheet; accepted: [0, {:g}) "
         "(geometry.length)", where, g.notch_length, g.length));
-  if (c.solver.method_kind == SolverMethod::newton && c.loading.ramp_iterations > 0)
+  if ((c.solver.method_kind == SolverMethod::newton || c.solver.method_kind == SolverMethod::chord) &&
+      c.loading.ramp_iterations > 0)
     throw InputError(fmt::format(
         "{}: key loading.ramp_iterations = {} is a ramp of relaxation iterations, which "
-        "solver.method = newton does not take; accepted with newton: 0 (start from the affine field)",
-        where, c.loading.ramp_iterations));
+        "solver.method = {} does not take; accepted with {}: 0 (start from the affine field)",
+        where, c.loading.ramp_iterations, c.solver.method, c.solver.method));
   const auto& f = c.fatigue;
   if (f.enabled && f.target_crack_extension > g.length - g.notch_length)
     throw InputError(fmt::format(
@@ -265,15 +267,17 @@ std::vector<KeySpec> schema(Config& c) {
       inum("loading", "ramp_iterations", &c.loading.ramp_iterations, 0, 10000000,
            "first solve: 0 starts from the affine pure-shear field at lambda_bulk; n > 0 starts "
            "from the reference state and raises the grips linearly over n iterations"),
-      choice("solver", "method", &s.method, {"adr", "damped_explicit", "newton"},
+      choice("solver", "method", &s.method, {"adr", "damped_explicit", "newton", "chord"},
              "quasi-static solver: adaptive dynamic relaxation, the paper's damped explicit "
              "dynamics (Eq. 6), or Newton's method with the assembled tangent and a sparse LU "
              "(quadratic convergence, for tight tolerances on small sheets: a factorisation "
-             "costs hundreds of relaxation steps, README)"),
+             "costs hundreds of relaxation steps, README), or chord: one such factorisation kept "
+             "over many solves, its steps accelerated by Anderson mixing (the fastest at tight "
+             "tolerances up to 150 x 30; its factorisation outgrows larger sheets, README)"),
       num("solver", "tolerance", &s.tolerance, 0, 1, true, "-",
           "stop when |net force on free points| <= tolerance * |grip reaction|"),
       inum("solver", "max_iterations", &s.max_iterations, 1, 100000000,
-           "iteration cap per solve (reaching it is an error); newton: at most min(this, 100) Newton steps"),
+           "iteration cap per solve (reaching it is an error); newton: at most min(this, 100) Newton steps; chord: min(this, 500)"),
       num("solver", "damping_factor", &s.damping_factor, 0, 100, true, "-",
           "damped_explicit: c = damping_factor * mu / dx^2 with the unit time step"),
       num("solver", "density_safety", &s.density_safety, 0.01, 1000, false, "-",

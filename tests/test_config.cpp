@@ -96,6 +96,7 @@ TEST_CASE("bad input: sizes, moduli, horizon, fatigue keys") {
   CHECK(has(error_of("[fatigue]\nenabled = 1\n"), "not a boolean"));
   CHECK(has(error_of("[fatigue]\nA = nan\n"), "fatigue.A"));
   CHECK(has(error_of("[solver]\nmethod = \"newton\"\n[loading]\nramp_iterations = 100\n"), "loading.ramp_iterations"));
+  CHECK(has(error_of("[solver]\nmethod = \"chord\"\n[loading]\nramp_iterations = 100\n"), "solver.method = chord"));
   CHECK(has(error_of("[solver]\ncontinuation_steps = -1\n"), "solver.continuation_steps"));
   // Integers beyond 2^53 (found by fuzzing: they used to slip through unconverted).
   CHECK(has(error_of("[material]\nshear_modulus = 10000000000000000\n"), "out of range"));

@@ -240,3 +240,29 @@ TEST_CASE("fatigue: a step solved by continuation breaks the same bonds, converg
     CHECK(r1.records[k].residual == r2.records[k].residual);
   }
 }
+
+TEST_CASE("fatigue with the chord solver: identical for 1 and 2 threads, and the crack history of adr") {
+  pdf::Config c = small_fatigue();
+  const auto base = run(c);
+  c.solver.method = "chord";
+  c.solver.method_kind = pdf::SolverMethod::chord;
+  omp_set_num_threads(1);
+  std::vector<std::uint8_t> i1, i2;
+  const auto r1 = run(c, &i1);
+  omp_set_num_threads(2);
+  const auto r2 = run(c, &i2);
+  CHECK(r1.stop_reason == "target_crack_extension");
+  REQUIRE(r1.records.size() == r2.records.size());
+  CHECK(i1 == i2);
+  for (std::size_t k = 0; k < r1.records.size(); ++k) {
+    CAPTURE(k);
+    CHECK(r1.records[k].cycles == r2.records[k].cycles);
+    CHECK(r1.records[k].solver_iterations == r2.records[k].solver_iterations);
+    CHECK(r1.records[k].residual == r2.records[k].residual);
+    CHECK(r1.records[k].residual <= c.solver.tolerance);
+  }
+  // Both solve to the same tolerance: the same crack history up to the solvers' error.
+  const double rel = r1.records.back().cycles / base.records.back().cycles - 1.0;
+  CAPTURE(rel);
+  CHECK(std::abs(rel) < 0.02);
+}

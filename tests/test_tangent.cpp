@@ -79,3 +79,71 @@ TEST_CASE("newton: reaches ADR's equilibrium on the notched sheet") {
   }
   CHECK(du <= 1e-6 * umax);
 }
+
+namespace {
+// Breaks the vertical bonds of length <= 2 dx that cross the crack line at x0 (3 pairs, the
+// size of a fatigue step); returns how many pairs broke.
+int break_across(pdf::Model& m, double x0) {
+  const double yc = m.cfg.crack_line_y(), dx = m.cloud.dx;
+  int broken = 0;
+  for (std::uint32_t e = 0; e < m.bonds.size(); ++e) {
+    const auto i = m.bonds.nbr[m.bonds.rev[e]], j = m.bonds.nbr[e];
+    const pdf::Vec2 a = m.cloud.X[i], b = m.cloud.X[j];
+    if (std::abs(a.x() - x0) < 0.25 * dx && std::abs(b.x() - a.x()) < 1e-3 * dx && (b - a).norm() < 2.01 * dx &&
+        (a.y() - yc) * (b.y() - yc) < 0)
+      broken += pdf::break_bond(m, e);
+  }
+  return broken;
+}
+
+double max_difference(const pdf::Model& a, const pdf::Model& b, double* umax) {
+  double du = 0.0;
+  *umax = 0.0;
+  for (std::size_t i = 0; i < a.points(); ++i) {
+    du = std::max(du, (a.u[i] - b.u[i]).norm());
+    *umax = std::max(*umax, a.u[i].norm());
+  }
+  return du;
+}
+}  // namespace
+
+TEST_CASE("chord: reaches ADR's equilibria as the crack grows, reusing its factorisation; a copy starts without it") {
+  pdf::Config c = small_notched_sheet();
+  c.loading.lambda_bulk = 1.5;
+  c.solver.tolerance = 1e-8;
+  pdf::Model a = pdf::build_model(c);
+  pdf::solve_initial(a);
+  c.solver.method = "chord";
+  c.solver.method_kind = pdf::SolverMethod::chord;
+  pdf::Model h = pdf::build_model(c);
+  const pdf::SolveResult s0 = pdf::solve_initial(h);
+  CHECK(s0.residual <= 1e-8);
+  CHECK(s0.factorizations >= 1);
+  REQUIRE(h.solver_cache.chord);
+  double umax = 0.0;
+  double du = max_difference(a, h, &umax);
+  CHECK(du <= 1e-6 * umax);
+  const pdf::Model copy = h;
+  CHECK(!copy.solver_cache.chord);
+  // Three crack advances of one grid spacing each (3 bond pairs), re-solved from the last
+  // equilibrium.
+  int factorizations = s0.factorizations;
+  // The first intact column ahead of the notch tip: the first grid x past notch_length.
+  const double x_tip = (std::floor(c.geometry.notch_length / a.cloud.dx) + 0.5) * a.cloud.dx;
+  for (int k = 0; k < 3; ++k) {
+    const double x0 = x_tip + k * a.cloud.dx;
+    REQUIRE(break_across(a, x0) == 3);
+    REQUIRE(break_across(h, x0) == 3);
+    int r = 0;
+    pdf::solve_with_recovery(a, a.u, c.loading.lambda_bulk, 0, r);
+    const pdf::SolveResult s = pdf::solve_with_recovery(h, h.u, c.loading.lambda_bulk, 0, r);
+    CAPTURE(k);
+    CHECK(s.residual <= 1e-8);
+    CHECK(r == 0);
+    du = max_difference(a, h, &umax);
+    CHECK(du <= 1e-6 * umax);
+    factorizations += s.factorizations;
+  }
+  // The factor of an earlier state preconditions the later ones: fewer factorisations than solves.
+  CHECK(factorizations < 4);
+}

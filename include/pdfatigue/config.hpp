@@ -16,7 +16,7 @@
 
 namespace pdf {
 
-enum class SolverMethod { adr, damped_explicit, newton };
+enum class SolverMethod { adr, damped_explicit, newton, chord };
 
 struct GeometryConfig {
   double length = 0.050;        // sheet length along x [m]

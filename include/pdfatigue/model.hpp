@@ -19,6 +19,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <utility>
 #include <vector>
 
@@ -52,6 +53,21 @@ struct BondState {
   std::vector<Vec2> t;               // force density of the bond [N/m^6 * m^3 = N/m^3 per m^3]
 };
 
+// State a solver keeps between solves of the same model: the chord solver's factorised
+// tangent (solver.cpp). A copy of a Model starts without it.
+struct ChordFactor;
+struct SolverCache {
+  std::shared_ptr<ChordFactor> chord;
+  SolverCache() = default;
+  SolverCache(const SolverCache&) {}
+  SolverCache& operator=(const SolverCache&) {
+    chord.reset();
+    return *this;
+  }
+  SolverCache(SolverCache&&) = default;
+  SolverCache& operator=(SolverCache&&) = default;
+};
+
 struct Model {
   Config cfg;
   Cloud cloud;
@@ -67,6 +83,7 @@ struct Model {
   // (0, 1)) per direction; refresh_shapes() scales their force factor a by the share. Empty
   // otherwise.
   std::vector<std::pair<std::uint32_t, double>> fading;
+  SolverCache solver_cache;
 
   std::size_t points() const { return cloud.size(); }
   bool is_free(std::size_t i) const { return cloud.kind[i] == PointKind::free; }

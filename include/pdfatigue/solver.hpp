@@ -11,6 +11,14 @@
 // A third method, newton, is not a relaxation: Newton's method with the assembled tangent
 // (tangent.hpp) and a sparse LU, each step halved until the residual drops; same convergence
 // test, no fictitious density, no ramp (solver.cpp).
+// A fourth, chord, keeps one LU factorisation of that tangent over many solves (in
+// m.solver_cache) and iterates u <- u + K0^-1 f(u) with Anderson mixing over the last 5
+// iterates; K0 is refactorised at the current state when a solve needs more than 8 iterations
+// (at the start of the next one) or stops converging (solver.cpp). Same convergence test, no
+// ramp. One force evaluation and one triangular solve per iteration. Its factor is kept between
+// solves, so a chord solve depends on the model's earlier solves (deterministically: the same
+// history gives the same numbers on any number of threads); a resumed run starts a new factor
+// at its checkpoint, so it matches the uninterrupted run to the tolerance, not bit for bit.
 // Fictitious density (stability of the unit step, Gershgorin bound on the tangent of the
 // kernel): rho_i = safety * 1/4 * sum_j |K_ij| <= safety * 1/2 * sum_b V_j (C_b S_b + C_rev S_rev)
 // with S_b = |a_b| sum_m |K_b^-1 g_m| (model.hpp) and C_b the largest column norm of the
@@ -39,6 +47,7 @@ struct SolveResult {
   double kernel_s = 0.0;         // time spent in compute_forces
   std::size_t bond_steps = 0;    // bonds x force evaluations
   int cuts = 0;                  // solve_by_continuation: cuts solved (0 for a single solve)
+  int factorizations = 0;        // newton, chord: LU factorisations of the stiffness
 };
 
 // `ramp_iterations` > 0: the grips move linearly from their current stretch to `lambda` over
@@ -50,8 +59,8 @@ SolveResult solve_initial(Model& m, int* restarts = nullptr);
 
 // solve_equilibrium from the state in m.u; on divergence, restores `u_eq` (the last
 // equilibrium, or the initial guess; taken by value, so passing m.u is safe), and retries with twice the fictitious density, up to
-// `max_restarts` times (8x by default); then throws SolverError saying so. newton has no
-// density to raise: its failure is rethrown at once (after restoring u_eq). `restarts` returns
+// `max_restarts` times (8x by default); then throws SolverError saying so. newton and chord
+// have no density to raise: their failure is rethrown at once (after restoring u_eq). `restarts` returns
 // how many restarts the solve needed.
 SolveResult solve_with_recovery(Model& m, std::vector<Vec2> u_eq, double lambda, int ramp,
                                 int& restarts, int max_restarts = 3);
