@@ -50,6 +50,8 @@ add_library(pdfcore
   src/checkpoint.cpp
   src/bench.cpp)
 target_include_directories(pdfcore PUBLIC include ${CMAKE_BINARY_DIR}/generated)
+# Eigen's OpenMP-parallel dense products split their sums by thread count; results must not.
+target_compile_definitions(pdfcore PUBLIC EIGEN_DONT_PARALLELIZE)
 target_link_libraries(pdfcore
   PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json fmt::fmt
   PRIVATE nanoflann::nanoflann tomlplusplus::tomlplusplus

@@ -228,6 +228,9 @@ FatigueRun run_fatigue(Model& m, const FatigueOutput& out) {
     pvd.add(r.cycles, name);
   };
   auto checkpoint = [&] {
+    // chord refactorises after each checkpoint step, as a resumed run (which starts without a
+    // factor) must; on every run, with or without files, so results do not depend on output.
+    mark_factor_stale(m);
     if (!files) return;
     h.kernel_s = run.kernel_s;
     h.bond_steps = run.bond_steps;

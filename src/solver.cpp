@@ -167,6 +167,7 @@ SolveResult solve_by_continuation(Model& m, std::vector<Vec2> u_eq, double lambd
         total.iterations += part.iterations;
         total.kernel_s += part.kernel_s;
         total.bond_steps += part.bond_steps;
+        total.factorizations += part.factorizations;
         total.wall_s += part.wall_s;
         total.residual = part.residual;
         total.reaction_force = part.reaction_force;
@@ -265,10 +266,10 @@ SolveResult solve_newton(Model& m, const SolverConfig& opt, double lambda) {
       analysed = true;
     }
     lu.factorize(S.matrix());
-    ++r.factorizations;
     if (lu.info() != Eigen::Success)
       throw SolverError(fmt::format("solver (newton): the stiffness matrix is singular at step {} ({})", it,
                                     lu.lastErrorMessage()));
+    ++r.factorizations;
     t_fact += seconds_since(ta);
     for (std::size_t i = 0; i < n; ++i)
       if (S.dof(i) >= 0) rhs.segment<2>(S.dof(i)) = m.f[i];
@@ -313,8 +314,8 @@ struct ChordFactor {
 
 namespace {
 constexpr int kAndersonDepth = 5;     // iterates mixed
-constexpr int kRefactorAfter = 8;     // a solve that needed more iterations: refactorise for the next
-constexpr int kPatience = 12;         // iterations on one factor within a solve before a fresh one
+constexpr int kRefactorAfter = 8;     // more iterations on one factor: refactorise for the next solve
+constexpr int kPatience = 12;         // iterations without halving the residual: a fresh factor
 constexpr int kMaxFreshFactors = 3;   // fresh factorisations within one solve before giving up
 constexpr int kMaxChordIterations = 500;
 
@@ -326,10 +327,13 @@ constexpr int kMaxChordIterations = 500;
 // takes care of what K0 misses (the bonds broken since u0, the nonlinearity). A step that turns
 // a bond inside out or more than doubles the residual is halved, up to 10 times.
 // K0 outlives the solve (m.solver_cache). It is rebuilt at the current state when there is
-// none, at the start of a solve after one that needed more than kRefactorAfter iterations, and
-// within a solve (at the best state so far, with a new history) when the residual is NaN or
-// tenfold above its best value after the halvings, or has not converged kPatience iterations
-// after the last factorisation. Per iteration: one force evaluation and one triangular solve.
+// none or it is stale: after a solve that took more than kRefactorAfter iterations on it, after
+// a failed solve, or after a checkpoint (mark_factor_stale). Within a solve it is rebuilt (at
+// the best state so far, with a new history) when the residual is NaN or tenfold above its best
+// value after the halvings, or has not halved in kPatience iterations; the kMaxFreshFactors-th
+// such failure, or kMaxChordIterations (or solver.max_iterations), ends the solve with a
+// SolverError. Fixed rules: divergence_factor and stall_iterations do not apply. An iteration
+// is one force evaluation and one triangular solve, plus one evaluation per halving.
 SolveResult solve_chord(Model& m, const SolverConfig& opt, double lambda) {
   const auto t0 = Clock::now();
   apply_grips(m, lambda, false);
@@ -379,8 +383,10 @@ SolveResult solve_chord(Model& m, const SolverConfig& opt, double lambda) {
   gather(m.u, u);
   u_best = u;
   double best = res;
-  int since = 0, fresh = 0;
+  double gain_ref = res;  // the residual at the last halving of it (or the last factorisation)
+  int since = 0, since_gain = 0, fresh = 0;
   const int cap = std::min(opt.max_iterations, kMaxChordIterations);
+  try {
   for (int it = 0;; ++it) {
     r.iterations = it;
     r.residual = res;
@@ -429,7 +435,13 @@ SolveResult solve_chord(Model& m, const SolverConfig& opt, double lambda) {
       best = res;
       u_best = u;
     }
-    if (!std::isfinite(res) || res > 10.0 * best || (since >= kPatience && res > opt.tolerance)) {
+    if (std::isfinite(res) && res < 0.5 * gain_ref) {
+      gain_ref = res;
+      since_gain = 0;
+    } else {
+      ++since_gain;
+    }
+    if (!std::isfinite(res) || res > 10.0 * best || (since_gain >= kPatience && res > opt.tolerance)) {
       if (fresh == kMaxFreshFactors)
         throw SolverError(fmt::format(
             "solver (chord) did not converge at iteration {}: residual {:.3g} (best {:.3g}) after {} fresh "
@@ -440,13 +452,19 @@ SolveResult solve_chord(Model& m, const SolverConfig& opt, double lambda) {
       res = evaluate();
       factorize(it + 1);
       ++fresh;
-      since = 0;
+      since = since_gain = 0;
+      gain_ref = res;
       dU.clear();
       dG.clear();
       u_prev.resize(0);
     }
   }
-  if (r.iterations > kRefactorAfter) C.stale = true;
+  } catch (...) {
+    C.stale = true;  // a factor that failed this solve is not trusted with the next
+    throw;
+  }
+  // A factor that needed many iterations lags the crack: the next solve starts with a new one.
+  if (since > kRefactorAfter) C.stale = true;
   if (trace_env)
     fmt::print(stderr, "  chord: {} iterations, {} factorisations ({:.3f} s), triangular solves {:.3f} s, kernel {:.3f} s\n",
                r.iterations, r.factorizations, t_fact, t_solve, r.kernel_s);
@@ -455,6 +473,10 @@ SolveResult solve_chord(Model& m, const SolverConfig& opt, double lambda) {
   return r;
 }
 }  // namespace
+
+void mark_factor_stale(Model& m) {
+  if (m.solver_cache.chord) m.solver_cache.chord->stale = true;
+}
 
 SolveResult solve_equilibrium(Model& m, const SolverConfig& opt, double lambda, int ramp) {
   if (opt.method_kind == SolverMethod::newton) return solve_newton(m, opt, lambda);

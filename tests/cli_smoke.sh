@@ -46,6 +46,15 @@ last=$(ls "$tmp/full"/damage_*.vtu | tail -1); last=${last##*/}
 for f in damage_00007.vtu "$last"; do  # step 7 was redone after the resume (checkpoint at 6)
   cmp -s "$tmp/full/$f" "$tmp/res/$f" || fail "VTU $f of a redone step differs"
 done
+# The same with chord, whose factorisation is not in the checkpoint: it refactorises after every
+# checkpoint step, so the resumed run still repeats the uninterrupted one exactly.
+fch="$fres --set solver.method=chord --set output.vtu=false"
+"$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/cfull" $fch --quiet || fail "uninterrupted chord run"
+PDF_KILL_AT_STEP=7 "$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/cres" $fch --quiet 2>/dev/null
+[ $? -ne 0 ] || fail "PDF_KILL_AT_STEP did not kill the chord run"
+"$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/cres" $fch --quiet --resume || fail "chord resume"
+cut -d, -f1-9,11 "$tmp/cfull/crack_growth.csv" > "$tmp/a.csv"; cut -d, -f1-9,11 "$tmp/cres/crack_growth.csv" > "$tmp/b.csv"
+cmp -s "$tmp/a.csv" "$tmp/b.csv" || fail "resumed chord run differs from the uninterrupted one"
 "$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/none" $fres --quiet --resume 2>"$tmp/err"
 [ $? -eq 2 ] && grep -q "checkpoint" "$tmp/err" && [ ! -e "$tmp/none" ] || fail "resume without a checkpoint"
 echo "cli smoke: ok"

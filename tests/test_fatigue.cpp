@@ -250,6 +250,7 @@ TEST_CASE("fatigue with the chord solver: identical for 1 and 2 threads, and the
   std::vector<std::uint8_t> i1, i2;
   const auto r1 = run(c, &i1);
   omp_set_num_threads(2);
+  REQUIRE(omp_get_max_threads() == 2);
   const auto r2 = run(c, &i2);
   CHECK(r1.stop_reason == "target_crack_extension");
   REQUIRE(r1.records.size() == r2.records.size());

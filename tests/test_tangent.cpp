@@ -4,7 +4,9 @@
 
 #include <cmath>
 #include <random>
+#include <string>
 
+#include "pdfatigue/errors.hpp"
 #include "pdfatigue/kernel.hpp"
 #include "pdfatigue/solver.hpp"
 #include "pdfatigue/tangent.hpp"
@@ -125,6 +127,12 @@ TEST_CASE("chord: reaches ADR's equilibria as the crack grows, reusing its facto
   CHECK(du <= 1e-6 * umax);
   const pdf::Model copy = h;
   CHECK(!copy.solver_cache.chord);
+  pdf::Model assigned = pdf::build_model(c);
+  pdf::solve_initial(assigned);
+  REQUIRE(assigned.solver_cache.chord);
+  assigned = h;
+  CHECK(!assigned.solver_cache.chord);
+  CHECK(h.solver_cache.chord);
   // Three crack advances of one grid spacing each (3 bond pairs), re-solved from the last
   // equilibrium.
   int factorizations = s0.factorizations;
@@ -139,11 +147,38 @@ TEST_CASE("chord: reaches ADR's equilibria as the crack grows, reusing its facto
     const pdf::SolveResult s = pdf::solve_with_recovery(h, h.u, c.loading.lambda_bulk, 0, r);
     CAPTURE(k);
     CHECK(s.residual <= 1e-8);
-    CHECK(r == 0);
     du = max_difference(a, h, &umax);
     CHECK(du <= 1e-6 * umax);
     factorizations += s.factorizations;
   }
   // The factor of an earlier state preconditions the later ones: fewer factorisations than solves.
   CHECK(factorizations < 4);
+}
+
+TEST_CASE("chord: a solve that cannot converge throws, names the solver, and leaves the last equilibrium") {
+  pdf::Config c = small_notched_sheet();
+  c.loading.lambda_bulk = 1.5;
+  c.solver.method = "chord";
+  c.solver.method_kind = pdf::SolverMethod::chord;
+  c.solver.max_iterations = 2;  // the first solve from the affine field needs more
+  pdf::Model m = pdf::build_model(c);
+  const std::vector<pdf::Vec2> u0 = m.u;
+  int r = 0;
+  bool threw = false;
+  try {
+    pdf::solve_with_recovery(m, u0, c.loading.lambda_bulk, 0, r);
+  } catch (const pdf::SolverError& e) {
+    threw = true;
+    CHECK(std::string(e.what()).find("chord") != std::string::npos);
+  }
+  CHECK(threw);
+  CHECK(r == 0);  // no density restarts for chord
+  CHECK(m.u == u0);
+  // The factor of the failed solve is not reused: the next solve factorises again, and with
+  // room to iterate it converges.
+  c.solver.max_iterations = 200;
+  m.cfg.solver.max_iterations = 200;
+  const pdf::SolveResult s = pdf::solve_with_recovery(m, m.u, c.loading.lambda_bulk, 0, r);
+  CHECK(s.factorizations >= 1);
+  CHECK(s.residual <= c.solver.tolerance);
 }

@@ -13,12 +13,13 @@
 // test, no fictitious density, no ramp (solver.cpp).
 // A fourth, chord, keeps one LU factorisation of that tangent over many solves (in
 // m.solver_cache) and iterates u <- u + K0^-1 f(u) with Anderson mixing over the last 5
-// iterates; K0 is refactorised at the current state when a solve needs more than 8 iterations
-// (at the start of the next one) or stops converging (solver.cpp). Same convergence test, no
-// ramp. One force evaluation and one triangular solve per iteration. Its factor is kept between
-// solves, so a chord solve depends on the model's earlier solves (deterministically: the same
-// history gives the same numbers on any number of threads); a resumed run starts a new factor
-// at its checkpoint, so it matches the uninterrupted run to the tolerance, not bit for bit.
+// iterates, halving steps that more than double the residual; K0 is refactorised when a solve
+// needs more than 8 iterations on it (for the next solve) or stops converging (solver.cpp, which
+// also gives its fixed failure rules: divergence_factor and stall_iterations do not apply). Same
+// convergence test, no ramp. A chord solve depends on the model's earlier solves through the
+// kept factor, deterministically (the same history gives the same numbers on any number of
+// threads); the fatigue loop marks the factor stale at every checkpoint, so a resumed run,
+// which starts without one, repeats the uninterrupted run bit for bit.
 // Fictitious density (stability of the unit step, Gershgorin bound on the tangent of the
 // kernel): rho_i = safety * 1/4 * sum_j |K_ij| <= safety * 1/2 * sum_b V_j (C_b S_b + C_rev S_rev)
 // with S_b = |a_b| sum_m |K_b^-1 g_m| (model.hpp) and C_b the largest column norm of the
@@ -77,6 +78,9 @@ SolveResult solve_with_recovery(Model& m, std::vector<Vec2> u_eq, double lambda,
 // converged cuts only.
 SolveResult solve_by_continuation(Model& m, std::vector<Vec2> u_eq, double lambda,
                                   const std::vector<std::uint32_t>& bonds, int& restarts);
+
+// The chord solver refactorises at the start of its next solve (no-op without a factor).
+void mark_factor_stale(Model& m);
 
 // Relative residual and reaction of the current state (evaluates forces once).
 SolveResult evaluate_residual(Model& m);
