@@ -31,6 +31,21 @@ pdf::FatigueRun run(const pdf::Config& c, std::vector<std::uint8_t>* intact = nu
   return r;
 }
 
+// The same run on 1 thread and on 2 (with the final intact flags of each).
+struct TwoRuns {
+  pdf::FatigueRun r1, r2;
+  std::vector<std::uint8_t> i1, i2;
+};
+TwoRuns run_on_1_and_2_threads(const pdf::Config& c) {
+  TwoRuns t;
+  omp_set_num_threads(1);
+  t.r1 = run(c, &t.i1);
+  omp_set_num_threads(2);
+  REQUIRE(omp_get_max_threads() == 2);
+  t.r2 = run(c, &t.i2);
+  return t;
+}
+
 // Phase II by brute force from the damage field.
 std::vector<std::uint8_t> near_brute(const pdf::Model& m) {
   const auto D = pdf::damage(m);
@@ -159,12 +174,7 @@ TEST_CASE("fatigue: phase II of a hand-built damage pattern") {
 
 TEST_CASE("fatigue: cycles and crack length are monotone; results identical for 1 and 2 threads") {
   pdf::Config c = small_fatigue();
-  omp_set_num_threads(1);
-  std::vector<std::uint8_t> i1, i2;
-  const auto r1 = run(c, &i1);
-  omp_set_num_threads(2);
-  REQUIRE(omp_get_max_threads() == 2);
-  const auto r2 = run(c, &i2);
+  const auto [r1, r2, i1, i2] = run_on_1_and_2_threads(c);
   CHECK(r1.stop_reason == "target_crack_extension");
   CHECK(r1.records.back().da >= c.fatigue.target_crack_extension);
   REQUIRE(r1.records.size() == r2.records.size());
@@ -212,11 +222,7 @@ TEST_CASE("fatigue: a step solved by continuation breaks the same bonds, converg
   const auto base = run(c);
   REQUIRE(base.records.size() > 4);
   ::setenv("PDF_CONTINUATION_AT_STEP", "3", 1);
-  omp_set_num_threads(1);
-  std::vector<std::uint8_t> i1, i2;
-  const auto r1 = run(c, &i1);
-  omp_set_num_threads(2);
-  const auto r2 = run(c, &i2);
+  const auto [r1, r2, i1, i2] = run_on_1_and_2_threads(c);
   ::unsetenv("PDF_CONTINUATION_AT_STEP");
   REQUIRE(r1.records.size() > 4);
   for (int k = 0; k < 3; ++k) CHECK(r1.records[k].cycles == base.records[k].cycles);
@@ -246,12 +252,7 @@ TEST_CASE("fatigue with the chord solver: identical for 1 and 2 threads, and the
   const auto base = run(c);
   c.solver.method = "chord";
   c.solver.method_kind = pdf::SolverMethod::chord;
-  omp_set_num_threads(1);
-  std::vector<std::uint8_t> i1, i2;
-  const auto r1 = run(c, &i1);
-  omp_set_num_threads(2);
-  REQUIRE(omp_get_max_threads() == 2);
-  const auto r2 = run(c, &i2);
+  const auto [r1, r2, i1, i2] = run_on_1_and_2_threads(c);
   CHECK(r1.stop_reason == "target_crack_extension");
   REQUIRE(r1.records.size() == r2.records.size());
   CHECK(i1 == i2);
