@@ -41,6 +41,7 @@ add_library(pdfcore
   src/model.cpp
   src/kernel.cpp
   src/solver.cpp
+  src/solver_tangent.cpp
   src/tangent.cpp
   src/vtu_writer.cpp
   src/summary.cpp

@@ -19,7 +19,9 @@
 // convergence test, no ramp. A chord solve depends on the model's earlier solves through the
 // kept factor, deterministically (the same history gives the same numbers on any number of
 // threads); the fatigue loop marks the factor stale at every checkpoint, so a resumed run,
-// which starts without one, repeats the uninterrupted run bit for bit.
+// which starts without one, repeats the uninterrupted run bit for bit. (A run extended from
+// its final checkpoint matches an uninterrupted longer run to the tolerance only, unless that
+// checkpoint fell on an output.checkpoint_every step.)
 // Fictitious density (stability of the unit step, Gershgorin bound on the tangent of the
 // kernel): rho_i = safety * 1/4 * sum_j |K_ij| <= safety * 1/2 * sum_b V_j (C_b S_b + C_rev S_rev)
 // with S_b = |a_b| sum_m |K_b^-1 g_m| (model.hpp) and C_b the largest column norm of the

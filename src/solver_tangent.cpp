@@ -1,0 +1,309 @@
+// The tangent-based solvers, newton and chord (solver.hpp): the assembled stiffness
+// (tangent.hpp), Eigen's sparse LU, and for chord the factorisation kept between solves.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <memory>
+
+#include <fmt/format.h>
+
+#include <Eigen/QR>
+#include <Eigen/SparseLU>
+
+#include "pdfatigue/errors.hpp"
+#include "pdfatigue/kernel.hpp"
+#include "pdfatigue/solver.hpp"
+#include "pdfatigue/tangent.hpp"
+#include "solver_detail.hpp"
+
+namespace pdf {
+
+using namespace solver_detail;
+
+namespace {
+// The force evaluation of the tangent solvers (newton, chord): forces at m.u, the relative
+// residual (NaN, with the smallest bad bond in `bad`, when a bond has no plane-stress state),
+// the reaction into r, and the kernel's time and bond count added to r.
+struct TangentEvaluation {
+  TangentEvaluation(Model& model, SolveResult& result) : m(model), r(result), sum(model.points()) {
+    for (auto a : m.bs.active) active += a;
+  }
+  double operator()() {
+    const auto tk = Clock::now();
+    const ForceStatus fs = compute_forces(m);
+    r.kernel_s += seconds_since(tk);
+    r.bond_steps += active;
+    if (!fs.ok) {
+      bad = fs.bad_bond;
+      return NAN;
+    }
+    const Totals t = totals(m, sum);
+    r.reaction_force = t.reaction_y;
+    return std::sqrt(t.residual2) / force_scale(m, std::sqrt(t.reaction2));
+  }
+  Model& m;
+  SolveResult& r;
+  BlockSum<4> sum;
+  std::size_t active = 0;
+  std::uint32_t bad = 0;
+};
+
+}  // namespace
+
+namespace solver_detail {
+// Newton's method on f(u) = 0 with the assembled stiffness K = -df/du (tangent.hpp) and
+// Eigen's sparse LU (COLAMD ordering); each step du = K^-1 f is halved until the residual
+// drops (up to 10 times). At most min(max_iterations, 100) steps. PDF_TRACE prints the
+// residual per step and the time split (assembly, factorisation, solve, kernel).
+SolveResult solve_newton(Model& m, const SolverConfig& opt, double lambda) {
+  const auto t0 = Clock::now();
+  apply_grips(m, lambda, false);
+  refresh_shapes(m);
+  const std::size_t n = m.points();
+  SolveResult r;
+  const char* trace_env = std::getenv("PDF_TRACE");
+  TangentEvaluation evaluate(m, r);
+  std::uint32_t& bad = evaluate.bad;
+  double res = evaluate();
+  if (!std::isfinite(res)) throw SolverError(no_state_message(m, bad, 0, "newton"));
+  Stiffness S(m);
+  Eigen::SparseLU<Eigen::SparseMatrix<double>, Eigen::COLAMDOrdering<int>> lu;
+  bool analysed = false;
+  Eigen::VectorXd rhs(S.size()), du;
+  std::vector<Vec2> u0;
+  double t_asm = 0, t_fact = 0, t_solve = 0;
+  for (int it = 0;; ++it) {
+    r.iterations = it;
+    r.residual = res;
+    if (trace_env) fmt::print(stderr, "  newton {:3d}  residual {:.3e}\n", it, res);
+    if (res <= opt.tolerance) break;
+    if (it >= std::min(opt.max_iterations, 100))
+      throw SolverError(fmt::format("solver (newton) did not converge in {} steps: residual {:.3g} > "
+                                    "solver.tolerance {:g}", it, res, opt.tolerance));
+    auto ta = Clock::now();
+    if (!S.assemble(m, &bad)) throw SolverError(no_state_message(m, bad, it, "newton"));
+    t_asm += seconds_since(ta);
+    ta = Clock::now();
+    if (!analysed) {
+      lu.analyzePattern(S.matrix());
+      analysed = true;
+    }
+    lu.factorize(S.matrix());
+    if (lu.info() != Eigen::Success)
+      throw SolverError(fmt::format("solver (newton): the stiffness matrix is singular at step {} ({})", it,
+                                    lu.lastErrorMessage()));
+    ++r.factorizations;
+    t_fact += seconds_since(ta);
+    for (std::size_t i = 0; i < n; ++i)
+      if (S.dof(i) >= 0) rhs.segment<2>(S.dof(i)) = m.f[i];
+    ta = Clock::now();
+    du = lu.solve(rhs);
+    t_solve += seconds_since(ta);
+    u0 = m.u;
+    double alpha = 1.0, res_new = NAN;
+    for (int half = 0; half <= 10; ++half, alpha *= 0.5) {
+      for (std::size_t i = 0; i < n; ++i)
+        if (S.dof(i) >= 0) m.u[i] = u0[i] + alpha * du.segment<2>(S.dof(i));
+      res_new = evaluate();
+      if (std::isfinite(res_new) && res_new < res) break;
+    }
+    if (!(std::isfinite(res_new) && res_new < res)) {
+      m.u = u0;
+      evaluate();
+      throw SolverError(fmt::format("solver (newton) stopped at iteration {}: no step along the Newton "
+                                    "direction (down to 1/1024 of it) lowers the residual {:.3g}{}", it, res,
+                                    std::isfinite(res_new) ? "" : " (the last trial had a bond without a plane-stress state)"));
+    }
+    res = res_new;
+  }
+  if (trace_env)
+    fmt::print(stderr, "  newton: {} dofs, {} non-zeros, assemble {:.3f} s, factorize {:.3f} s, solve {:.3f} s, kernel {:.3f} s\n",
+               S.size(), S.nonzeros(), t_asm, t_fact, t_solve, r.kernel_s);
+  for (auto& x : m.v) x.setZero();
+  r.wall_s = seconds_since(t0);
+  return r;
+}
+}  // namespace solver_detail
+
+// The chord solver's state between solves (model.hpp's SolverCache): the stiffness pattern and
+// one LU factorisation of K at some earlier state.
+struct ChordFactor {
+  explicit ChordFactor(const Model& m) : S(m) {}
+  Stiffness S;
+  Eigen::SparseLU<Eigen::SparseMatrix<double>, Eigen::COLAMDOrdering<int>> lu;
+  bool analysed = false;
+  bool stale = true;  // factorise at the start of the next solve
+};
+
+namespace {
+constexpr int kAndersonDepth = 5;     // iterates mixed
+constexpr int kRefactorAfter = 8;     // more iterations on one factor: refactorise for the next solve
+constexpr int kPatience = 12;         // iterations without halving the residual: a fresh factor
+constexpr int kMaxFreshFactors = 3;   // fresh factorisations within one solve before giving up
+constexpr int kMaxChordIterations = 500;
+}  // namespace
+
+namespace solver_detail {
+
+// chord: modified Newton with Anderson acceleration. One LU factorisation of K0 = K(u0) (the
+// tangent of newton, at an earlier state u0) preconditions the fixed-point map
+//   u <- u + g(u),   g(u) = K0^-1 f(u),
+// whose error contracts by rho(I - K0^-1 K(u)); Anderson mixing (type II) over the last
+// kAndersonDepth iterates, u+ = u + g - (dU + dG) gamma with gamma = argmin |g - dG gamma|,
+// takes care of what K0 misses (the bonds broken since u0, the nonlinearity). A step that turns
+// a bond inside out or more than doubles the residual is halved, up to 10 times.
+// K0 outlives the solve (m.solver_cache). It is rebuilt at the current state when there is
+// none or it is stale: after a solve that took more than kRefactorAfter iterations on it, after
+// a failed solve, or after a checkpoint (mark_factor_stale). Within a solve it is rebuilt (at
+// the best state so far, with a new history) when the residual is NaN or tenfold above its best
+// value after the halvings, or has not halved in kPatience iterations; the kMaxFreshFactors-th
+// such failure, or kMaxChordIterations (or solver.max_iterations), ends the solve with a
+// SolverError. Fixed rules: divergence_factor and stall_iterations do not apply. An iteration
+// is one force evaluation and one triangular solve, plus one evaluation per halving.
+SolveResult solve_chord(Model& m, const SolverConfig& opt, double lambda) {
+  const auto t0 = Clock::now();
+  apply_grips(m, lambda, false);
+  refresh_shapes(m);
+  const std::size_t n = m.points();
+  SolveResult r;
+  const char* trace_env = std::getenv("PDF_TRACE");
+  TangentEvaluation evaluate(m, r);
+  std::uint32_t& bad = evaluate.bad;
+  if (!m.solver_cache.chord) m.solver_cache.chord = std::make_shared<ChordFactor>(m);
+  ChordFactor& C = *m.solver_cache.chord;
+  const int nd = C.S.size();
+  double t_fact = 0.0, t_solve = 0.0;
+  auto factorize = [&](int it) {
+    const auto tf = Clock::now();
+    C.stale = true;
+    if (!C.S.assemble(m, &bad)) throw SolverError(no_state_message(m, bad, it, "chord"));
+    if (!C.analysed) {
+      C.lu.analyzePattern(C.S.matrix());
+      C.analysed = true;
+    }
+    C.lu.factorize(C.S.matrix());
+    if (C.lu.info() != Eigen::Success)
+      throw SolverError(fmt::format("solver (chord): the stiffness matrix is singular at iteration {} ({})", it,
+                                    C.lu.lastErrorMessage()));
+    if (trace_env)
+      fmt::print(stderr, "  chord: factorised K ({} non-zeros) at iteration {}: {} + {} non-zeros in L + U\n",
+                 C.S.nonzeros(), it, C.lu.nnzL(), C.lu.nnzU());
+    C.stale = false;
+    ++r.factorizations;
+    t_fact += seconds_since(tf);
+  };
+  auto gather = [&](const std::vector<Vec2>& a, Eigen::VectorXd& x) {
+    for (std::size_t i = 0; i < n; ++i)
+      if (C.S.dof(i) >= 0) x.segment<2>(C.S.dof(i)) = a[i];
+  };
+  auto scatter = [&](const Eigen::VectorXd& x) {
+    for (std::size_t i = 0; i < n; ++i)
+      if (C.S.dof(i) >= 0) m.u[i] = x.segment<2>(C.S.dof(i));
+  };
+
+  double res = evaluate();
+  if (!std::isfinite(res)) throw SolverError(no_state_message(m, bad, 0, "chord"));
+  if (C.stale && res > opt.tolerance) factorize(0);
+  std::vector<Eigen::VectorXd> dU, dG;  // the last kAndersonDepth differences of u and g
+  Eigen::VectorXd u(nd), f(nd), g(nd), u_prev, g_prev, u_best;
+  gather(m.u, u);
+  u_best = u;
+  double best = res;
+  double gain_ref = res;  // the residual at the last halving of it (or the last factorisation)
+  int since = 0, since_gain = 0, fresh = 0;
+  const int cap = std::min(opt.max_iterations, kMaxChordIterations);
+  try {
+  for (int it = 0;; ++it) {
+    r.iterations = it;
+    r.residual = res;
+    if (trace_env) fmt::print(stderr, "  chord {:3d}  residual {:.3e}\n", it, res);
+    if (res <= opt.tolerance) break;
+    if (it >= cap)
+      throw SolverError(fmt::format("solver (chord) did not converge in {} iterations: residual {:.3g} > "
+                                    "solver.tolerance {:g}", it, res, opt.tolerance));
+    gather(m.f, f);
+    const auto ts = Clock::now();
+    g = C.lu.solve(f);
+    t_solve += seconds_since(ts);
+    Eigen::VectorXd u_new = u + g;
+    if (u_prev.size() > 0) {
+      dU.push_back(u - u_prev);
+      dG.push_back(g - g_prev);
+      if (static_cast<int>(dU.size()) > kAndersonDepth) {
+        dU.erase(dU.begin());
+        dG.erase(dG.begin());
+      }
+      const int k = static_cast<int>(dG.size());
+      Eigen::MatrixXd Gm(nd, k), Um(nd, k);
+      for (int j = 0; j < k; ++j) {
+        Gm.col(j) = dG[j];
+        Um.col(j) = dU[j];
+      }
+      const Eigen::VectorXd gamma = Gm.colPivHouseholderQr().solve(g);
+      u_new -= (Um + Gm) * gamma;
+    }
+    // Backtracking: a step that turns a bond inside out or more than doubles the residual is
+    // halved (up to 10 times) towards the current iterate. The history keeps the iterates
+    // actually taken, which is all Anderson mixing needs.
+    u_prev = u;
+    g_prev = g;
+    const double res_now = res;
+    u = u_new;
+    scatter(u);
+    res = evaluate();
+    for (int half = 0; half < 10 && !(std::isfinite(res) && res <= 2.0 * res_now); ++half) {
+      u = u_prev + 0.5 * (u - u_prev);
+      scatter(u);
+      res = evaluate();
+    }
+    ++since;
+    if (std::isfinite(res) && res < best) {
+      best = res;
+      u_best = u;
+    }
+    if (std::isfinite(res) && res < 0.5 * gain_ref) {
+      gain_ref = res;
+      since_gain = 0;
+    } else {
+      ++since_gain;
+    }
+    if (!std::isfinite(res) || res > 10.0 * best || (since_gain >= kPatience && res > opt.tolerance)) {
+      if (fresh == kMaxFreshFactors)
+        throw SolverError(fmt::format(
+            "solver (chord) did not converge at iteration {}: residual {:.3g} (best {:.3g}) after {} fresh "
+            "factorisations of the stiffness{}", it + 1, res, best, fresh,
+            std::isfinite(res) ? "" : " (the last trial had a bond without a plane-stress state)"));
+      u = u_best;
+      scatter(u);
+      res = evaluate();
+      factorize(it + 1);
+      ++fresh;
+      since = since_gain = 0;
+      gain_ref = res;
+      dU.clear();
+      dG.clear();
+      u_prev.resize(0);
+    }
+  }
+  } catch (...) {
+    C.stale = true;  // a factor that failed this solve is not trusted with the next
+    throw;
+  }
+  // A factor that needed many iterations lags the crack: the next solve starts with a new one.
+  if (since > kRefactorAfter) C.stale = true;
+  if (trace_env)
+    fmt::print(stderr, "  chord: {} iterations, {} factorisations ({:.3f} s), triangular solves {:.3f} s, kernel {:.3f} s\n",
+               r.iterations, r.factorizations, t_fact, t_solve, r.kernel_s);
+  for (auto& x : m.v) x.setZero();
+  r.wall_s = seconds_since(t0);
+  return r;
+}
+}  // namespace solver_detail
+
+void mark_factor_stale(Model& m) {
+  if (m.solver_cache.chord) m.solver_cache.chord->stale = true;
+}
+
+
+}  // namespace pdf
