@@ -7,7 +7,7 @@
 #     tolerance   solver.tolerance       1e-3 3e-4 1e-4 3e-5 1e-5
 #     bps         fatigue.bonds_per_step 1 2 3 5
 #     resolution  geometry.nx x ny       75x15 150x30 300x60
-#     solver      solver.method          adr damped_explicit
+#     solver      solver.method          adr damped_explicit chord
 #   Each run records its wall time (results.wall_s), N at da = 10 mm (results.cycles_at_da_mm["10"])
 #   and the mean stretch of the bonds broken (results.mean_stretch_of_broken_bonds, the fatigue
 #   run's proxy for lambda_tip; pdfatigue averages the per-step mean stretch over the steps with
@@ -41,7 +41,7 @@
 #   RTE_ONLY=tolerance,bps,resolution,solver   sweeps to run (aliases: tol, bonds_per_step,
 #                                  res, method); the reference run is always made
 #   RTE_TOLS="1e-3 3e-4 1e-4 3e-5 1e-5"   RTE_BPS="1 2 3 5"   RTE_RES="75x15 150x30 300x60"
-#   RTE_METHODS="adr damped_explicit"     the sweep values (tightest tolerance and last grid
+#   RTE_METHODS="adr damped_explicit chord"  the sweep values (tightest tolerance and last grid
 #                                  of RTE_RES are the references)
 #   RTE_TOL=1e-4 RTE_BPS0=2 RTE_GRID=150x30 RTE_METHOD=adr   the default point
 #   RTE_EXTRA=""                   extra arguments appended to every run (test hook, e.g.
@@ -61,7 +61,7 @@ ONLY=${RTE_ONLY:-tolerance,bps,resolution,solver}
 TOLS=${RTE_TOLS:-"1e-3 3e-4 1e-4 3e-5 1e-5"}
 BPSS=${RTE_BPS:-"1 2 3 5"}
 RESS=${RTE_RES:-"75x15 150x30 300x60"}
-METHODS=${RTE_METHODS:-"adr damped_explicit"}
+METHODS=${RTE_METHODS:-"adr damped_explicit chord"}
 TOL0=${RTE_TOL:-1e-4}
 BPS0=${RTE_BPS0:-2}
 GRID0=${RTE_GRID:-150x30}
