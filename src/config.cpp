@@ -150,8 +150,7 @@ void derive_and_check(Config& c, const std::string& where) {
     throw InputError(fmt::format(
         "{}: key geometry.notch_length = {:g} reaches past the sheet; accepted: [0, {:g}) "
         "(geometry.length)", where, g.notch_length, g.length));
-  if ((c.solver.method_kind == SolverMethod::newton || c.solver.method_kind == SolverMethod::chord) &&
-      c.loading.ramp_iterations > 0)
+  if (uses_tangent(c.solver.method_kind) && c.loading.ramp_iterations > 0)
     throw InputError(fmt::format(
         "{}: key loading.ramp_iterations = {} is a ramp of relaxation iterations, which "
         "solver.method = {} does not take; accepted with {}: 0 (start from the affine field)",

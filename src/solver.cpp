@@ -108,8 +108,7 @@ SolveResult solve_with_recovery(Model& m, const std::vector<Vec2> u_eq, double l
     } catch (const SolverError& e) {
       m.u = u_eq;
       for (auto& v : m.v) v.setZero();
-      if (opt.method_kind == SolverMethod::newton || opt.method_kind == SolverMethod::chord)
-        throw;  // no fictitious density to raise
+      if (uses_tangent(opt.method_kind)) throw;  // no fictitious density to raise
       if (restarts == max_restarts)
         throw SolverError(fmt::format("{} (after {} restarts from the last equilibrium with up to "
                                       "{:g}x the fictitious density)",

@@ -17,6 +17,9 @@
 namespace pdf {
 
 enum class SolverMethod { adr, damped_explicit, newton, chord };
+// adr and damped_explicit relax with a fictitious density (and may ramp the grips); newton and
+// chord solve with the assembled tangent: no density to raise on a divergence, no ramp.
+inline bool uses_tangent(SolverMethod k) { return k == SolverMethod::newton || k == SolverMethod::chord; }
 
 struct GeometryConfig {
   double length = 0.050;        // sheet length along x [m]

@@ -54,7 +54,7 @@ struct BondState {
 };
 
 // State a solver keeps between solves of the same model: the chord solver's factorised
-// tangent (solver.cpp). A copy of a Model starts without it, so under chord a copy solves
+// tangent (src/solver_tangent.cpp). A copy of a Model starts without it, so under chord a copy solves
 // differently from the original (to the tolerance) until both refactorise; a move keeps it.
 // A solve modifies it: one solve per model at a time.
 struct ChordFactor;

@@ -10,11 +10,11 @@
 //     i.e. c_i = that / rho_i in the update above.
 // A third method, newton, is not a relaxation: Newton's method with the assembled tangent
 // (tangent.hpp) and a sparse LU, each step halved until the residual drops; same convergence
-// test, no fictitious density, no ramp (solver.cpp).
+// test, no fictitious density, no ramp (src/solver_tangent.cpp).
 // A fourth, chord, keeps one LU factorisation of that tangent over many solves (in
 // m.solver_cache) and iterates u <- u + K0^-1 f(u) with Anderson mixing over the last 5
 // iterates, halving steps that more than double the residual; K0 is refactorised when a solve
-// needs more than 8 iterations on it (for the next solve) or stops converging (solver.cpp, which
+// needs more than 8 iterations on it (for the next solve) or stops converging (solver_tangent.cpp, which
 // also gives its fixed failure rules: divergence_factor and stall_iterations do not apply). Same
 // convergence test, no ramp. A chord solve depends on the model's earlier solves through the
 // kept factor, deterministically (the same history gives the same numbers on any number of
