@@ -42,6 +42,7 @@ add_library(pdfcore
   src/kernel.cpp
   src/solver.cpp
   src/solver_tangent.cpp
+  src/band_lu.cpp
   src/tangent.cpp
   src/vtu_writer.cpp
   src/summary.cpp

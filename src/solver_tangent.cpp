@@ -1,16 +1,19 @@
 // The tangent-based solvers, newton and chord (solver.hpp): the assembled stiffness
-// (tangent.hpp), Eigen's sparse LU, and for chord the factorisation kept between solves.
+// (tangent.hpp); for newton Eigen's sparse LU, for chord a band LU (band_lu.hpp) kept between
+// solves.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <memory>
+#include <tuple>
 
 #include <fmt/format.h>
 
 #include <Eigen/QR>
 #include <Eigen/SparseLU>
 
+#include "pdfatigue/band_lu.hpp"
 #include "pdfatigue/errors.hpp"
 #include "pdfatigue/kernel.hpp"
 #include "pdfatigue/solver.hpp"
@@ -127,14 +130,42 @@ SolveResult solve_newton(Model& m, const SolverConfig& opt, double lambda) {
 }  // namespace solver_detail
 
 // The chord solver's state between solves (model.hpp's SolverCache): the stiffness pattern and
-// one LU factorisation of K at some earlier state.
+// one band LU factorisation of K at some earlier state.
 struct ChordFactor {
   explicit ChordFactor(const Model& m) : S(m) {}
   Stiffness S;
-  Eigen::SparseLU<Eigen::SparseMatrix<double>, Eigen::COLAMDOrdering<int>> lu;
+  BandLU lu;
   bool analysed = false;
   bool stale = true;  // factorise at the start of the next solve
 };
+
+namespace {
+// The band ordering of the stiffness's unknowns: free points by their grid column along the
+// longer side of the sheet, then by the coordinate across it (x and y of a point stay adjacent).
+// The bandwidth is then set by the short side: 2 * 6 * 30 + 1 = 361 on the paper's grid.
+std::vector<int> band_order(const Model& m, const Stiffness& S) {
+  Eigen::Vector2d lo = m.cloud.X[0], hi = lo;
+  for (const auto& x : m.cloud.X) {
+    lo = lo.cwiseMin(x);
+    hi = hi.cwiseMax(x);
+  }
+  const int along = (hi - lo).x() >= (hi - lo).y() ? 0 : 1;
+  std::vector<std::size_t> free;
+  for (std::size_t i = 0; i < m.points(); ++i)
+    if (S.dof(i) >= 0) free.push_back(i);
+  auto key = [&](std::size_t i) {
+    const Eigen::Vector2d& x = m.cloud.X[i];
+    return std::make_tuple(std::llround((x[along] - lo[along]) / m.cloud.dx), x[1 - along], i);
+  };
+  std::sort(free.begin(), free.end(), [&](std::size_t a, std::size_t b) { return key(a) < key(b); });
+  std::vector<int> order(S.size());
+  for (std::size_t k = 0; k < free.size(); ++k) {
+    order[S.dof(free[k])] = static_cast<int>(2 * k);
+    order[S.dof(free[k]) + 1] = static_cast<int>(2 * k + 1);
+  }
+  return order;
+}
+}  // namespace
 
 namespace {
 constexpr int kAndersonDepth = 5;     // iterates mixed
@@ -179,16 +210,15 @@ SolveResult solve_chord(Model& m, const SolverConfig& opt, double lambda) {
     C.stale = true;
     if (!C.S.assemble(m, &bad)) throw SolverError(no_state_message(m, bad, it, "chord"));
     if (!C.analysed) {
-      C.lu.analyzePattern(C.S.matrix());
+      C.lu.analyse(C.S.matrix(), band_order(m, C.S));
       C.analysed = true;
     }
-    C.lu.factorize(C.S.matrix());
-    if (C.lu.info() != Eigen::Success)
-      throw SolverError(fmt::format("solver (chord): the stiffness matrix is singular at iteration {} ({})", it,
-                                    C.lu.lastErrorMessage()));
+    if (!C.lu.factorize(C.S.matrix()))
+      throw SolverError(fmt::format("solver (chord): the stiffness matrix is singular at iteration {} (no "
+                                    "pivot at unknown {} of the band LU)", it, C.lu.pivot_row()));
     if (trace_env)
-      fmt::print(stderr, "  chord: factorised K ({} non-zeros) at iteration {}: {} + {} non-zeros in L + U\n",
-                 C.S.nonzeros(), it, C.lu.nnzL(), C.lu.nnzU());
+      fmt::print(stderr, "  chord: factorised K ({} non-zeros) at iteration {}: bands {} + {}, {:.0f} MB\n",
+                 C.S.nonzeros(), it, C.lu.lower(), C.lu.upper(), C.lu.bytes() / 1e6);
     C.stale = false;
     ++r.factorizations;
     t_fact += seconds_since(tf);

@@ -1,0 +1,55 @@
+// LU factorisation without pivoting of a sparse matrix that is banded after a reordering of its
+// unknowns: the chord solver's preconditioner (solver.hpp, src/solver_tangent.cpp).
+//
+// A peridynamic stiffness couples points within 2 delta, so with the points ordered along the
+// sheet's long side (band_order below) its lower and upper bandwidths are each about
+// 2 * (2 delta / dx) * (points across the sheet): 361 on the paper's 150 x 30 grid. The band
+// then holds all of LU's fill, and a dense band factorisation (n p q multiply-adds, unit-stride
+// row updates) is about ten times faster than a general sparse LU of the same matrix.
+//
+// No pivoting: fine for a stiffness whose symmetric part is positive definite (a stable
+// equilibrium), where every pivot is nonzero; factorize() reports a pivot that is zero,
+// non-finite or below 1e-12 of the largest diagonal entry. The factors are kept in double and
+// in a single-precision copy, and solve() uses the copy: half the memory traffic of the
+// triangular solves, at a relative accuracy of ~1e-6, which is what a preconditioner needs.
+//
+// Results do not depend on the thread count: factorize() splits the rows of each elimination
+// step over threads, and every entry sees the same sequence of updates; solve() is serial.
+#pragma once
+
+#include <cstddef>
+#include <vector>
+
+#include <Eigen/SparseCore>
+
+namespace pdf {
+
+class BandLU {
+ public:
+  // order[i]: the new index of unknown i (a permutation of 0..n-1). Sets the bandwidths from
+  // K's pattern; call once per pattern.
+  void analyse(const Eigen::SparseMatrix<double>& K, std::vector<int> order);
+
+  // Factorises K (the pattern given to analyse). Returns false on a bad pivot; pivot_row()
+  // then names its row (in K's numbering).
+  bool factorize(const Eigen::SparseMatrix<double>& K);
+
+  // x = K^-1 b with the single-precision factors (relative accuracy ~1e-6).
+  Eigen::VectorXd solve(const Eigen::VectorXd& b) const;
+
+  int size() const { return n_; }
+  int lower() const { return p_; }
+  int upper() const { return q_; }
+  int pivot_row() const { return bad_row_; }
+  std::size_t bytes() const { return band_.size() * sizeof(double) + lu_.size() * sizeof(float); }
+
+ private:
+  int n_ = 0, p_ = 0, q_ = 0, w_ = 0;  // rows; bandwidths; row stride p + q + 1
+  int bad_row_ = -1;
+  std::vector<int> order_, inverse_;  // new index of each unknown; unknown at each new index
+  std::vector<double> band_;          // row i (new numbering): columns i - p .. i + q
+  std::vector<float> lu_;             // the factors L (unit diagonal, not stored) and U, same layout
+  mutable std::vector<float> y_;      // solve()'s work vector
+};
+
+}  // namespace pdf

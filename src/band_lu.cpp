@@ -1,0 +1,91 @@
+// Band LU without pivoting (band_lu.hpp).
+#include "pdfatigue/band_lu.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+
+namespace pdf {
+
+void BandLU::analyse(const Eigen::SparseMatrix<double>& K, std::vector<int> order) {
+  n_ = static_cast<int>(K.rows());
+  order_ = std::move(order);
+  inverse_.assign(n_, 0);
+  for (int i = 0; i < n_; ++i) inverse_[order_[i]] = i;
+  p_ = q_ = 0;
+  for (int c = 0; c < K.outerSize(); ++c)
+    for (Eigen::SparseMatrix<double>::InnerIterator it(K, c); it; ++it) {
+      const int d = order_[it.row()] - order_[c];
+      p_ = std::max(p_, d);
+      q_ = std::max(q_, -d);
+    }
+  w_ = p_ + q_ + 1;
+  band_.assign(static_cast<std::size_t>(n_) * w_, 0.0);
+  lu_.assign(band_.size(), 0.0f);
+  y_.assign(n_, 0.0f);
+}
+
+bool BandLU::factorize(const Eigen::SparseMatrix<double>& K) {
+  std::fill(band_.begin(), band_.end(), 0.0);
+  double diag = 0.0;
+  for (int c = 0; c < K.outerSize(); ++c)
+    for (Eigen::SparseMatrix<double>::InnerIterator it(K, c); it; ++it) {
+      const int i = order_[it.row()], j = order_[c];
+      band_[static_cast<std::size_t>(i) * w_ + (j - i + p_)] = it.value();
+      if (i == j) diag = std::max(diag, std::abs(it.value()));
+    }
+  const double tiny = 1e-12 * diag;
+  int bad = -1;
+  // Right-looking elimination: step k scales column k below the pivot and updates the rows
+  // k+1 .. k+p over columns k+1 .. k+q, each row a unit-stride axpy with row k.
+#pragma omp parallel
+  for (int k = 0; k < n_; ++k) {
+    const double* rk = &band_[static_cast<std::size_t>(k) * w_ + p_];  // rk[d] = a(k, k + d)
+    const double pivot = rk[0];
+    if (!(std::abs(pivot) > tiny)) {  // also NaN; every thread sees it and leaves the loop
+#pragma omp single
+      bad = k;
+      break;
+    }
+    const int last = std::min(n_ - 1, k + p_), len = std::min(n_ - 1, k + q_) - k;
+#pragma omp for schedule(static)
+    for (int i = k + 1; i <= last; ++i) {
+      double* ri = &band_[static_cast<std::size_t>(i) * w_ + p_ + (k - i)];  // ri[d] = a(i, k + d)
+      if (ri[0] == 0.0) continue;
+      const double l = ri[0] / pivot;
+      ri[0] = l;
+#pragma omp simd
+      for (int d = 1; d <= len; ++d) ri[d] -= l * rk[d];
+    }
+  }
+  bad_row_ = bad < 0 ? -1 : inverse_[bad];
+  if (bad >= 0) return false;
+  std::copy(band_.begin(), band_.end(), lu_.begin());
+  return true;
+}
+
+Eigen::VectorXd BandLU::solve(const Eigen::VectorXd& b) const {
+  float* y = y_.data();
+  for (int i = 0; i < n_; ++i) y[order_[i]] = static_cast<float>(b[i]);
+  for (int i = 0; i < n_; ++i) {  // L y = b
+    const float* ri = &lu_[static_cast<std::size_t>(i) * w_ + p_];
+    float s = 0.0f;
+    const int j0 = std::max(0, i - p_);
+#pragma omp simd reduction(+ : s)
+    for (int j = j0; j < i; ++j) s += ri[j - i] * y[j];
+    y[i] -= s;
+  }
+  for (int i = n_ - 1; i >= 0; --i) {  // U x = y
+    const float* ri = &lu_[static_cast<std::size_t>(i) * w_ + p_];
+    float s = 0.0f;
+    const int j1 = std::min(n_ - 1, i + q_);
+#pragma omp simd reduction(+ : s)
+    for (int j = i + 1; j <= j1; ++j) s += ri[j - i] * y[j];
+    y[i] = (y[i] - s) / ri[0];
+  }
+  Eigen::VectorXd x(n_);
+  for (int i = 0; i < n_; ++i) x[i] = y[order_[i]];
+  return x;
+}
+
+}  // namespace pdf
