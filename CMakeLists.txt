@@ -74,7 +74,8 @@ add_executable(pdftests
   tests/test_calibration.cpp
   tests/test_fatigue.cpp
   tests/test_stability.cpp
-  tests/test_tangent.cpp)
+  tests/test_tangent.cpp
+  tests/test_band_auto.cpp)
 target_link_libraries(pdftests PRIVATE pdfcore doctest::doctest VTK::IOXML VTK::CommonCore VTK::CommonDataModel)
 vtk_module_autoinit(TARGETS pdftests MODULES VTK::IOXML VTK::CommonCore VTK::CommonDataModel)
 target_compile_definitions(pdftests PRIVATE PDF_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

@@ -4,6 +4,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <stdexcept>
+
+#include <fmt/format.h>
 
 namespace pdf {
 
@@ -31,6 +34,9 @@ bool BandLU::factorize(const Eigen::SparseMatrix<double>& K) {
   for (int c = 0; c < K.outerSize(); ++c)
     for (Eigen::SparseMatrix<double>::InnerIterator it(K, c); it; ++it) {
       const int i = order_[it.row()], j = order_[c];
+      if (j - i > q_ || i - j > p_)
+        throw std::invalid_argument(fmt::format("BandLU::factorize: entry ({}, {}) lies outside the band of "
+                                                "analyse() ({} below, {} above)", it.row(), c, p_, q_));
       band_[static_cast<std::size_t>(i) * w_ + (j - i + p_)] = it.value();
       if (i == j) diag = std::max(diag, std::abs(it.value()));
     }

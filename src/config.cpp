@@ -138,6 +138,7 @@ void derive_and_check(Config& c, const std::string& where) {
   c.solver.method_kind = c.solver.method == "damped_explicit" ? SolverMethod::damped_explicit
                          : c.solver.method == "newton"        ? SolverMethod::newton
                          : c.solver.method == "chord"         ? SolverMethod::chord
+                         : c.solver.method == "auto"          ? SolverMethod::automatic
                                                               : SolverMethod::adr;
   const auto& g = c.geometry;
   const double dx = g.length / g.nx, dy = g.height / g.ny;
@@ -266,13 +267,17 @@ std::vector<KeySpec> schema(Config& c) {
       inum("loading", "ramp_iterations", &c.loading.ramp_iterations, 0, 10000000,
            "first solve: 0 starts from the affine pure-shear field at lambda_bulk; n > 0 starts "
            "from the reference state and raises the grips linearly over n iterations"),
-      choice("solver", "method", &s.method, {"adr", "damped_explicit", "newton", "chord"},
-             "quasi-static solver: adaptive dynamic relaxation, the paper's damped explicit "
-             "dynamics (Eq. 6), or Newton's method with the assembled tangent and a sparse LU "
-             "(quadratic convergence, for tight tolerances on small sheets: a factorisation "
-             "costs hundreds of relaxation steps, README), or chord: one such factorisation kept "
-             "over many solves, its steps accelerated by Anderson mixing (the fastest at tight "
-             "tolerances up to 150 x 30; its factorisation outgrows larger sheets, README)"),
+      choice("solver", "method", &s.method, {"auto", "adr", "damped_explicit", "newton", "chord"},
+             "quasi-static solver: auto is chord when its band factor needs at most "
+             "solver.chord_max_mb, else adr (chord on the paper's 150 x 30 grid, adr from about "
+             "225 x 45 up); adr: adaptive dynamic relaxation; damped_explicit: the paper's damped "
+             "explicit dynamics (Eq. 6); newton: Newton's method with the assembled tangent and a "
+             "sparse LU (a reference for tight tolerances); chord: one band LU factorisation of "
+             "that tangent kept over many solves, its steps accelerated by Anderson mixing "
+             "(README: when each pays)"),
+      num("solver", "chord_max_mb", &s.chord_max_mb, 0, 1e7, false, "MB",
+          "auto: the largest band factor (double + single precision copies) for which auto picks "
+          "chord; 78 MB on the paper's grid, growing as nx * ny^2"),
       num("solver", "tolerance", &s.tolerance, 0, 1, true, "-",
           "stop when |net force on free points| <= tolerance * |grip reaction|"),
       inum("solver", "max_iterations", &s.max_iterations, 1, 100000000,
@@ -408,6 +413,17 @@ double estimate_memory_bytes(const Config& c) {
   const double bonds = points * std::numbers::pi * hf * hf;
   const double members = bonds * 0.6 * std::numbers::pi * hf * hf;
   return points * 200.0 + bonds * 120.0 + members * 2.0;
+}
+
+const char* method_name(SolverMethod k) {
+  switch (k) {
+    case SolverMethod::adr: return "adr";
+    case SolverMethod::damped_explicit: return "damped_explicit";
+    case SolverMethod::newton: return "newton";
+    case SolverMethod::chord: return "chord";
+    case SolverMethod::automatic: return "auto";
+  }
+  return "?";
 }
 
 }  // namespace pdf

@@ -244,6 +244,7 @@ FatigueRun run_fatigue(Model& m, const FatigueOutput& out) {
     if (files) write_file_atomic(out.dir / "crack_growth.csv", csv);
   };
 
+  run.solver_method = method_name(resolve_method(m, m.cfg.solver));
   if (out.resume) {
     read_checkpoint(ckpt, m, st, run, h, pvd);
     run.kernel_s = h.kernel_s;
@@ -358,6 +359,7 @@ nlohmann::json fatigue_results(const Model& m, const FatigueRun& run) {
   res["final_cycles"] = r.back().cycles;
   res["final_crack_extension_mm"] = 1e3 * r.back().da;
   res["stop_reason"] = run.stop_reason;
+  res["solver_method"] = run.solver_method;
   res["steps"] = static_cast<int>(r.size()) - 1;
   int broken = 0, iters = 0, restarts = 0, continued = 0;
   double stretch = 0.0;

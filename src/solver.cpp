@@ -102,14 +102,21 @@ SolveResult evaluate_residual(Model& m) {
 SolveResult solve_with_recovery(Model& m, const std::vector<Vec2> u_eq, double lambda, int ramp,
                                 int& restarts, int max_restarts) {
   SolverConfig opt = m.cfg.solver;
+  int fallback = 0;  // 1 once auto's chord failed and adr took over
   for (restarts = 0;; ++restarts) {
     try {
       return solve_equilibrium(m, opt, lambda, ramp);
     } catch (const SolverError& e) {
       m.u = u_eq;
       for (auto& v : m.v) v.setZero();
-      if (uses_tangent(opt.method_kind)) throw;  // no fictitious density to raise
-      if (restarts == max_restarts)
+      const SolverMethod kind = resolve_method(m, opt, ramp);
+      if (kind == SolverMethod::chord && opt.method_kind == SolverMethod::automatic) {
+        opt.method_kind = SolverMethod::adr;  // auto: this solve again by adr, from the same start
+        fallback = 1;
+        continue;
+      }
+      if (uses_tangent(kind)) throw;  // no fictitious density to raise
+      if (restarts - fallback == max_restarts)
         throw SolverError(fmt::format("{} (after {} restarts from the last equilibrium with up to "
                                       "{:g}x the fictitious density)",
                                       e.what(), max_restarts, opt.density_safety / m.cfg.solver.density_safety));
@@ -160,6 +167,7 @@ SolveResult solve_by_continuation(Model& m, std::vector<Vec2> u_eq, double lambd
         total.kernel_s += part.kernel_s;
         total.bond_steps += part.bond_steps;
         total.factorizations += part.factorizations;
+        total.method = part.method;
         total.wall_s += part.wall_s;
         total.residual = part.residual;
         total.reaction_force = part.reaction_force;
@@ -192,9 +200,21 @@ SolveResult solve_initial(Model& m, int* restarts) {
   return s;
 }
 
+SolverMethod resolve_method(Model& m, const SolverConfig& opt, int ramp) {
+  if (opt.method_kind != SolverMethod::automatic) return opt.method_kind;
+  if (ramp > 0) return SolverMethod::adr;
+  std::size_t& bytes = m.solver_cache.chord_bytes;
+  if (bytes == 0) bytes = chord_factor_bytes(m);
+  return static_cast<double>(bytes) <= opt.chord_max_mb * 1e6 ? SolverMethod::chord : SolverMethod::adr;
+}
+
 SolveResult solve_equilibrium(Model& m, const SolverConfig& opt, double lambda, int ramp) {
-  if (opt.method_kind == SolverMethod::newton) return solve_newton(m, opt, lambda);
-  if (opt.method_kind == SolverMethod::chord) return solve_chord(m, opt, lambda);
+  const SolverMethod kind = resolve_method(m, opt, ramp);
+  if (uses_tangent(kind)) {
+    SolveResult r = kind == SolverMethod::newton ? solve_newton(m, opt, lambda) : solve_chord(m, opt, lambda);
+    r.method = kind;
+    return r;
+  }
   const auto t0 = Clock::now();
   // Grip stretch at the start, read back from a top grip point.
   double lambda0 = lambda;
@@ -207,7 +227,7 @@ SolveResult solve_equilibrium(Model& m, const SolverConfig& opt, double lambda, 
   refresh_shapes(m);
   const std::size_t n = m.points();
   const std::vector<double> rho = fictitious_density(m, opt.density_safety);
-  const bool adr = opt.method_kind == SolverMethod::adr;
+  const bool adr = kind == SolverMethod::adr;
   const double c_fixed = opt.damping_factor * m.mat.mu / (m.cloud.dx * m.cloud.dx);
   std::vector<Vec2> f_prev(n, Vec2::Zero());
   const std::vector<Vec2> u_start = m.u;  // ADR's Rayleigh quotient uses the change in this solve
@@ -217,6 +237,7 @@ SolveResult solve_equilibrium(Model& m, const SolverConfig& opt, double lambda, 
   for (auto a : m.bs.active) active += a;
 
   SolveResult r;
+  r.method = kind;
   double kernel_s = 0.0;
   auto forces = [&](int it) {
     const auto tk = Clock::now();
@@ -224,7 +245,7 @@ SolveResult solve_equilibrium(Model& m, const SolverConfig& opt, double lambda, 
     kernel_s += seconds_since(tk);
     r.bond_steps += active;
     if (!fs.ok)
-      throw SolverError(no_state_message(m, fs.bad_bond, it, opt.method.c_str()) +
+      throw SolverError(no_state_message(m, fs.bad_bond, it, method_name(kind)) +
                         " (try a larger solver.density_safety)");
   };
 

@@ -140,10 +140,11 @@ struct ChordFactor {
 };
 
 namespace {
-// The band ordering of the stiffness's unknowns: free points by their grid column along the
-// longer side of the sheet, then by the coordinate across it (x and y of a point stay adjacent).
-// The bandwidth is then set by the short side: 2 * 6 * 30 + 1 = 361 on the paper's grid.
-std::vector<int> band_order(const Model& m, const Stiffness& S) {
+// The band ordering: free points by their grid column along the longer side of the sheet, then
+// by the coordinate across it; rank[i] is free point i's place (-1: held). The stiffness's
+// bandwidth is then set by the short side: 2 * (2 delta / dx = 6 columns) * 30 + 1 = 361 on the
+// paper's grid.
+std::vector<int> band_ranks(const Model& m) {
   Eigen::Vector2d lo = m.cloud.X[0], hi = lo;
   for (const auto& x : m.cloud.X) {
     lo = lo.cwiseMin(x);
@@ -152,20 +153,50 @@ std::vector<int> band_order(const Model& m, const Stiffness& S) {
   const int along = (hi - lo).x() >= (hi - lo).y() ? 0 : 1;
   std::vector<std::size_t> free;
   for (std::size_t i = 0; i < m.points(); ++i)
-    if (S.dof(i) >= 0) free.push_back(i);
+    if (m.is_free(i)) free.push_back(i);
   auto key = [&](std::size_t i) {
     const Eigen::Vector2d& x = m.cloud.X[i];
     return std::make_tuple(std::llround((x[along] - lo[along]) / m.cloud.dx), x[1 - along], i);
   };
   std::sort(free.begin(), free.end(), [&](std::size_t a, std::size_t b) { return key(a) < key(b); });
+  std::vector<int> rank(m.points(), -1);
+  for (std::size_t k = 0; k < free.size(); ++k) rank[free[k]] = static_cast<int>(k);
+  return rank;
+}
+
+// BandLU's ordering of the stiffness's unknowns (x and y of a point stay adjacent).
+std::vector<int> band_order(const Model& m, const Stiffness& S) {
+  const std::vector<int> rank = band_ranks(m);
   std::vector<int> order(S.size());
-  for (std::size_t k = 0; k < free.size(); ++k) {
-    order[S.dof(free[k])] = static_cast<int>(2 * k);
-    order[S.dof(free[k]) + 1] = static_cast<int>(2 * k + 1);
-  }
+  for (std::size_t i = 0; i < m.points(); ++i)
+    if (S.dof(i) >= 0) {
+      order[S.dof(i)] = 2 * rank[i];
+      order[S.dof(i) + 1] = 2 * rank[i] + 1;
+    }
   return order;
 }
 }  // namespace
+
+std::size_t chord_factor_bytes(const Model& m) {
+  // The stiffness couples free points within two family hops (tangent.hpp): the widest such
+  // pair in band order sets both bandwidths, as BandLU::analyse finds them.
+  const std::vector<int> rank = band_ranks(m);
+  const Bonds& B = m.bonds;
+  int reach = 0, free = 0;
+  for (std::size_t i = 0; i < m.points(); ++i) {
+    if (rank[i] < 0) continue;
+    ++free;
+    for (std::uint32_t e = B.offset[i]; e < B.offset[i + 1]; ++e) {
+      const std::uint32_t j = B.nbr[e];
+      if (rank[j] >= 0) reach = std::max(reach, std::abs(rank[j] - rank[i]));
+      for (std::uint32_t f = B.offset[j]; f < B.offset[j + 1]; ++f)
+        if (rank[B.nbr[f]] >= 0) reach = std::max(reach, std::abs(rank[B.nbr[f]] - rank[i]));
+    }
+  }
+  const std::size_t n = 2 * static_cast<std::size_t>(free), band = 2 * static_cast<std::size_t>(reach) + 1;
+  return n * (2 * band + 1) * (sizeof(double) + sizeof(float));
+}
+
 
 namespace {
 constexpr int kAndersonDepth = 5;     // iterates mixed

@@ -23,6 +23,7 @@ nlohmann::json equilibrium_results(const Model& m, const SolveResult& s) {
   r["far_field_F"] = mat(far);
   r["far_field_box"] = "x 75-90 % of length, y 30-70 % of height";
   r["centre_F"] = mat(mid);
+  r["solver_method"] = method_name(s.method);
   r["iterations"] = s.iterations;
   r["final_residual"] = s.residual;
   r["solve_wall_s"] = s.wall_s;

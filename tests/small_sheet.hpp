@@ -1,5 +1,6 @@
 // The small notched sheet the tests share: 20 x 4 mm, 60 x 12 points (dx = 1/3 mm as in the
-// paper), 8 mm pre-notch at mid-height. Solves in well under a second.
+// paper), 8 mm pre-notch at mid-height. Solves in well under a second. The solver is pinned to
+// adr (the default, auto, would pick chord here): tests of the other methods and of auto say so.
 #pragma once
 
 #include "pdfatigue/config.hpp"
@@ -11,5 +12,7 @@ inline pdf::Config small_notched_sheet() {
   c.geometry.length = 0.02;
   c.geometry.height = 0.004;
   c.geometry.notch_length = 0.008;
+  c.solver.method = "adr";
+  c.solver.method_kind = pdf::SolverMethod::adr;
   return c;
 }

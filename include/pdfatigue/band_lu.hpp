@@ -30,8 +30,9 @@ class BandLU {
   // K's pattern; call once per pattern.
   void analyse(const Eigen::SparseMatrix<double>& K, std::vector<int> order);
 
-  // Factorises K (the pattern given to analyse). Returns false on a bad pivot; pivot_row()
-  // then names its row (in K's numbering).
+  // Factorises K (the pattern given to analyse; an entry outside its band throws
+  // std::invalid_argument). Returns false on a bad pivot; pivot_row() then names its row (in
+  // K's numbering).
   bool factorize(const Eigen::SparseMatrix<double>& K);
 
   // x = K^-1 b with the single-precision factors (relative accuracy ~1e-6).

@@ -16,10 +16,13 @@
 
 namespace pdf {
 
-enum class SolverMethod { adr, damped_explicit, newton, chord };
+// automatic ("auto") is not a method of its own: each solve resolves it to chord or adr by the
+// size of chord's factor (resolve_method, solver.hpp).
+enum class SolverMethod { adr, damped_explicit, newton, chord, automatic };
 // adr and damped_explicit relax with a fictitious density (and may ramp the grips); newton and
 // chord solve with the assembled tangent: no density to raise on a divergence, no ramp.
 inline bool uses_tangent(SolverMethod k) { return k == SolverMethod::newton || k == SolverMethod::chord; }
+const char* method_name(SolverMethod k);  // as in the scene: "adr", ..., "auto"
 
 struct GeometryConfig {
   double length = 0.050;        // sheet length along x [m]
@@ -50,7 +53,7 @@ struct LoadingConfig {
 };
 
 struct SolverConfig {
-  std::string method = "adr";
+  std::string method = "auto";
   double tolerance = 1e-4;       // |net force on free points| <= tol * |grip reaction|
   int max_iterations = 200000;   // per solve
   double damping_factor = 0.18;  // damped_explicit: c = damping_factor * mu / dx^2 (dt = 1 s)
@@ -58,7 +61,8 @@ struct SolverConfig {
   double divergence_factor = 1e4;  // residual above this x its best value -> diverged
   int stall_iterations = 5000;   // no 1 % gain on the best residual in this many -> stalled
   int continuation_steps = 8;    // fatigue re-solve fallback: fade the step's bonds out in k cuts (0: off)
-  SolverMethod method_kind = SolverMethod::adr;  // derived from `method`
+  double chord_max_mb = 256;     // auto: chord when its band factor needs at most this, else adr
+  SolverMethod method_kind = SolverMethod::automatic;  // derived from `method`
 };
 
 struct OutputConfig {

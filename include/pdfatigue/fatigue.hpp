@@ -102,6 +102,7 @@ class FatigueState {
 struct FatigueRun {
   std::vector<FatigueRecord> records;
   std::string stop_reason;  // "target_crack_extension", "max_cycles" or "arrested"
+  std::string solver_method;  // the method the re-solves use (solver.method, auto resolved)
   int initial_solver_iterations = 0;
   double wall_s = 0.0, kernel_s = 0.0;
   std::size_t bond_steps = 0;

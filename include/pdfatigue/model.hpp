@@ -56,14 +56,17 @@ struct BondState {
 // State a solver keeps between solves of the same model: the chord solver's factorised
 // tangent (src/solver_tangent.cpp). A copy of a Model starts without it, so under chord a copy solves
 // differently from the original (to the tolerance) until both refactorise; a move keeps it.
+// The size of chord's factor, which solver.method = auto decides by, is copied (same topology).
 // A solve modifies it: one solve per model at a time.
 struct ChordFactor;
 struct SolverCache {
   std::shared_ptr<ChordFactor> chord;
+  std::size_t chord_bytes = 0;  // chord's band factor for this model (0: not yet computed)
   SolverCache() = default;
-  SolverCache(const SolverCache&) {}
-  SolverCache& operator=(const SolverCache&) {
+  SolverCache(const SolverCache& o) : chord_bytes(o.chord_bytes) {}
+  SolverCache& operator=(const SolverCache& o) {
     chord.reset();
+    chord_bytes = o.chord_bytes;
     return *this;
   }
   SolverCache(SolverCache&&) = default;

@@ -11,7 +11,7 @@
 // A third method, newton, is not a relaxation: Newton's method with the assembled tangent
 // (tangent.hpp) and a sparse LU, each step halved until the residual drops; same convergence
 // test, no fictitious density, no ramp (src/solver_tangent.cpp).
-// A fourth, chord, keeps one LU factorisation of that tangent over many solves (in
+// A fourth, chord, keeps one band LU factorisation (band_lu.hpp) of that tangent over many solves (in
 // m.solver_cache) and iterates u <- u + K0^-1 f(u) with Anderson mixing over the last 5
 // iterates, halving steps that more than double the residual; K0 is refactorised when a solve
 // needs more than 8 iterations on it (for the next solve) or stops converging (solver_tangent.cpp, which
@@ -51,7 +51,16 @@ struct SolveResult {
   std::size_t bond_steps = 0;    // bonds x force evaluations
   int cuts = 0;                  // solve_by_continuation: cuts solved (0 for a single solve)
   int factorizations = 0;        // newton, chord: LU factorisations of the stiffness
+  SolverMethod method = SolverMethod::adr;  // the method used (solver.method = auto resolved)
 };
+
+// The method a solve with `opt` uses: opt.method_kind, or for auto chord when chord's band
+// factor (chord_factor_bytes) needs at most opt.chord_max_mb MB and the solve has no ramp,
+// else adr. Computes and caches the factor size in m.solver_cache on first use.
+SolverMethod resolve_method(Model& m, const SolverConfig& opt, int ramp_iterations = 0);
+// Bytes chord's band LU of m's stiffness takes (both precisions), from the bond topology
+// without assembling it (src/solver_tangent.cpp).
+std::size_t chord_factor_bytes(const Model& m);
 
 // `ramp_iterations` > 0: the grips move linearly from their current stretch to `lambda` over
 // that many iterations (convergence is tested only afterwards); 0: grips are set to `lambda`.
@@ -63,8 +72,10 @@ SolveResult solve_initial(Model& m, int* restarts = nullptr);
 // solve_equilibrium from the state in m.u; on divergence, restores `u_eq` (the last
 // equilibrium, or the initial guess; taken by value, so passing m.u is safe), and retries with twice the fictitious density, up to
 // `max_restarts` times (8x by default); then throws SolverError saying so. newton and chord
-// have no density to raise: their failure is rethrown at once (after restoring u_eq). `restarts` returns
-// how many restarts the solve needed.
+// have no density to raise: their failure is rethrown at once (after restoring u_eq), except
+// that under solver.method = auto a failed chord solve is redone by adr from u_eq (one restart,
+// not counted against max_restarts; the next solve tries chord again). `restarts` returns how
+// many restarts the solve needed.
 SolveResult solve_with_recovery(Model& m, std::vector<Vec2> u_eq, double lambda, int ramp,
                                 int& restarts, int max_restarts = 3);
 

@@ -1,0 +1,140 @@
+// The band LU that chord factorises with (band_lu.hpp), and solver.method = auto: which method
+// it picks, the factor size it decides by, and its fallback to adr when chord fails.
+#include <doctest/doctest.h>
+
+#include <omp.h>
+
+#include <random>
+#include <string>
+#include <vector>
+
+#include "pdfatigue/band_lu.hpp"
+#include "pdfatigue/errors.hpp"
+#include "pdfatigue/solver.hpp"
+#include "small_sheet.hpp"
+
+namespace {
+// A non-symmetric banded matrix with a positive definite symmetric part, as a stiffness has,
+// its unknowns shuffled so that analyse() must undo the shuffle to find the band.
+struct Shuffled {
+  Eigen::SparseMatrix<double> K;
+  std::vector<int> order;  // new index of each unknown: the band ordering
+};
+Shuffled banded(int n, int band) {
+  std::mt19937 gen(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::vector<int> perm(n);  // band index -> unknown
+  for (int i = 0; i < n; ++i) perm[i] = i;
+  std::shuffle(perm.begin(), perm.end(), gen);
+  std::vector<Eigen::Triplet<double>> t;
+  for (int i = 0; i < n; ++i)
+    for (int j = std::max(0, i - band); j <= std::min(n - 1, i + band); ++j)
+      t.emplace_back(perm[i], perm[j], i == j ? 4.0 * band : u(gen));
+  Shuffled s;
+  s.K.resize(n, n);
+  s.K.setFromTriplets(t.begin(), t.end());
+  s.order.resize(n);
+  for (int i = 0; i < n; ++i) s.order[perm[i]] = i;
+  return s;
+}
+}  // namespace
+
+TEST_CASE("band LU: finds the band of a reordered matrix, solves to single precision, same bits on 1 and 2 threads") {
+  const Shuffled s = banded(400, 13);
+  Eigen::VectorXd x(400);
+  for (int i = 0; i < 400; ++i) x[i] = std::sin(0.1 * i) + 0.5;
+  const Eigen::VectorXd b = s.K * x;
+  Eigen::VectorXd got[2];
+  for (int t = 1; t <= 2; ++t) {
+    omp_set_num_threads(t);
+    pdf::BandLU lu;
+    lu.analyse(s.K, s.order);
+    CHECK(lu.lower() == 13);
+    CHECK(lu.upper() == 13);
+    REQUIRE(lu.factorize(s.K));
+    got[t - 1] = lu.solve(b);
+  }
+  omp_set_num_threads(2);
+  CHECK((got[0] - x).norm() <= 1e-5 * x.norm());
+  CHECK(got[0] == got[1]);
+  // A zero pivot is reported with its row, in the matrix's own numbering.
+  Eigen::SparseMatrix<double> Z = s.K;  // row and column 17 zeroed in place (same pattern)
+  for (int c = 0; c < Z.outerSize(); ++c)
+    for (Eigen::SparseMatrix<double>::InnerIterator it(Z, c); it; ++it)
+      if (it.row() == 17 || c == 17) it.valueRef() = 0.0;
+  pdf::BandLU lu;
+  lu.analyse(s.K, s.order);
+  CHECK_FALSE(lu.factorize(Z));
+  CHECK(lu.pivot_row() == 17);
+  // A matrix with an entry outside the analysed band is refused, not written out of bounds.
+  Eigen::SparseMatrix<double> W = s.K;
+  int first = 0, last = 0;  // the unknowns at band positions 0 and 399
+  for (int i = 0; i < 400; ++i) {
+    if (s.order[i] == 0) first = i;
+    if (s.order[i] == 399) last = i;
+  }
+  W.coeffRef(first, last) = 1.0;
+  CHECK_THROWS_AS(lu.factorize(W), std::invalid_argument);
+}
+
+TEST_CASE("auto: chord when its band factor fits solver.chord_max_mb, adr when not or with a ramp") {
+  pdf::Config c = small_notched_sheet();
+  c.solver.method = "auto";
+  c.solver.method_kind = pdf::SolverMethod::automatic;
+  pdf::Model m = pdf::build_model(c);
+  // The factor size from the topology: on a grid, coupled points (two hops, within 2 delta =
+  // 6.03 dx) lie at most 6 columns apart, so both bandwidths are 2 * 6 * (free rows) + 1.
+  std::size_t free = 0;
+  for (std::size_t i = 0; i < m.points(); ++i) free += m.is_free(i);
+  const std::size_t rows = free / c.geometry.nx, n = 2 * free, band = 2 * 6 * rows + 1;
+  CHECK(free % c.geometry.nx == 0);
+  CHECK(pdf::chord_factor_bytes(m) == n * (2 * band + 1) * 12);
+  CHECK(pdf::resolve_method(m, c.solver) == pdf::SolverMethod::chord);
+  CHECK(pdf::resolve_method(m, c.solver, 100) == pdf::SolverMethod::adr);
+  const pdf::SolveResult s = pdf::solve_initial(m);
+  CHECK(s.method == pdf::SolverMethod::chord);
+  CHECK(s.factorizations >= 1);
+  CHECK(s.residual <= c.solver.tolerance);
+
+  c.solver.chord_max_mb = 1e-6 * static_cast<double>(pdf::chord_factor_bytes(m)) * 0.999;
+  pdf::Model a = pdf::build_model(c);
+  CHECK(pdf::resolve_method(a, c.solver) == pdf::SolverMethod::adr);
+  const pdf::SolveResult r = pdf::solve_initial(a);
+  CHECK(r.method == pdf::SolverMethod::adr);
+  CHECK(r.factorizations == 0);
+  // Both reach the same equilibrium (to the tolerance's share of the displacement).
+  double du = 0.0, umax = 0.0;
+  for (std::size_t i = 0; i < m.points(); ++i) {
+    du = std::max(du, (m.u[i] - a.u[i]).norm());
+    umax = std::max(umax, m.u[i].norm());
+  }
+  CHECK(du <= 1e-2 * umax);
+}
+
+TEST_CASE("auto: a chord solve that fails is redone by adr from the same start") {
+  // delta = 2.015 dx at lambda 1.65: chord stops (no halving of the residual after three fresh
+  // factorisations); under auto, adr then takes the solve, and its own failure (an inverted
+  // bond at the grip corner, README) is what is reported, after its density restarts.
+  pdf::Config c = small_notched_sheet();
+  c.peridynamics.horizon_factor = 2.015;
+  c.solver.method = "chord";
+  c.solver.method_kind = pdf::SolverMethod::chord;
+  std::string chord_msg, auto_msg;
+  pdf::Model m = pdf::build_model(c);
+  try {
+    pdf::solve_initial(m);
+  } catch (const pdf::SolverError& e) {
+    chord_msg = e.what();
+  }
+  CHECK(chord_msg.find("solver (chord)") != std::string::npos);
+  c.solver.method = "auto";
+  c.solver.method_kind = pdf::SolverMethod::automatic;
+  pdf::Model a = pdf::build_model(c);
+  try {
+    pdf::solve_initial(a);
+  } catch (const pdf::SolverError& e) {
+    auto_msg = e.what();
+  }
+  CHECK(auto_msg.find("solver (adr)") != std::string::npos);
+  CHECK(auto_msg.find("after 3 restarts") != std::string::npos);  // the fallback is not one of them
+}
