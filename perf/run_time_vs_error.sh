@@ -3,11 +3,12 @@
 #
 # What it measures: `pdfatigue run input/fatigue_paper.toml --set output.vtu=false
 #   --set fatigue.target_crack_extension=$RTE_DA` swept one parameter at a time from the default
-#   (solver.tolerance 1e-4, fatigue.bonds_per_step 2, 150 x 30, solver.method adr):
+#   (solver.tolerance 1e-4, fatigue.bonds_per_step 2, 150 x 30, solver.method auto, which is
+#   chord at 150 x 30 and below and adr at 300 x 60):
 #     tolerance   solver.tolerance       1e-3 3e-4 1e-4 3e-5 1e-5
 #     bps         fatigue.bonds_per_step 1 2 3 5
 #     resolution  geometry.nx x ny       75x15 150x30 300x60
-#     solver      solver.method          adr damped_explicit chord
+#     solver      solver.method          adr damped_explicit (chord is the default here)
 #   Each run records its wall time (results.wall_s), N at da = 10 mm (results.cycles_at_da_mm["10"])
 #   and the mean stretch of the bonds broken (results.mean_stretch_of_broken_bonds, the fatigue
 #   run's proxy for lambda_tip; pdfatigue averages the per-step mean stretch over the steps with
@@ -41,9 +42,9 @@
 #   RTE_ONLY=tolerance,bps,resolution,solver   sweeps to run (aliases: tol, bonds_per_step,
 #                                  res, method); the reference run is always made
 #   RTE_TOLS="1e-3 3e-4 1e-4 3e-5 1e-5"   RTE_BPS="1 2 3 5"   RTE_RES="75x15 150x30 300x60"
-#   RTE_METHODS="adr damped_explicit chord"  the sweep values (tightest tolerance and last grid
+#   RTE_METHODS="adr damped_explicit"  the sweep values (tightest tolerance and last grid
 #                                  of RTE_RES are the references)
-#   RTE_TOL=1e-4 RTE_BPS0=2 RTE_GRID=150x30 RTE_METHOD=adr   the default point
+#   RTE_TOL=1e-4 RTE_BPS0=2 RTE_GRID=150x30 RTE_METHOD=auto   the default point
 #   RTE_EXTRA=""                   extra arguments appended to every run (test hook, e.g.
 #                                  "--set geometry.length=0.02 ..."; beware it overrides the sweeps)
 #   RTE_NKEY=10                    which results.cycles_at_da_mm key is "N10" (5, 10 or 15; for
@@ -61,11 +62,11 @@ ONLY=${RTE_ONLY:-tolerance,bps,resolution,solver}
 TOLS=${RTE_TOLS:-"1e-3 3e-4 1e-4 3e-5 1e-5"}
 BPSS=${RTE_BPS:-"1 2 3 5"}
 RESS=${RTE_RES:-"75x15 150x30 300x60"}
-METHODS=${RTE_METHODS:-"adr damped_explicit chord"}
+METHODS=${RTE_METHODS:-"adr damped_explicit"}
 TOL0=${RTE_TOL:-1e-4}
 BPS0=${RTE_BPS0:-2}
 GRID0=${RTE_GRID:-150x30}
-METHOD0=${RTE_METHOD:-adr}
+METHOD0=${RTE_METHOD:-auto}
 EXTRA=${RTE_EXTRA:-}
 NKEY=${RTE_NKEY:-10}
 THR=${RTE_THREADS:-$(nproc)}

@@ -172,8 +172,10 @@ void derive_and_check(Config& c, const std::string& where) {
   if (need > 0.8 * have)
     throw InputError(fmt::format(
         "{}: a {} x {} grid with horizon_factor {:g} needs about {:.1f} GiB, more than 80 % of "
-        "this machine's {:.1f} GiB; reduce geometry.nx/geometry.ny",
-        where, g.nx, g.ny, p.horizon_factor, need / (1 << 30), have / (1 << 30)));
+        "this machine's {:.1f} GiB; reduce geometry.nx/geometry.ny{}",
+        where, g.nx, g.ny, p.horizon_factor, need / (1 << 30), have / (1 << 30),
+        c.solver.method_kind == SolverMethod::chord ? " (most of it is solver.method = chord's band factor; auto "
+                                                      "or adr need none)" : ""));
 }
 
 Config load_table(toml::table root, const std::string& source,
@@ -412,7 +414,13 @@ double estimate_memory_bytes(const Config& c) {
   const double points = double(c.geometry.nx) * (c.geometry.ny + grip_rows);
   const double bonds = points * std::numbers::pi * hf * hf;
   const double members = bonds * 0.6 * std::numbers::pi * hf * hf;
-  return points * 200.0 + bonds * 120.0 + members * 2.0;
+  double need = points * 200.0 + bonds * 120.0 + members * 2.0;
+  if (c.solver.method_kind == SolverMethod::chord) {  // its band factor (chord_factor_bytes)
+    const double dofs = 2.0 * c.geometry.nx * c.geometry.ny;
+    const double band = 2.0 * std::floor(2.0 * hf + 1e-9) * std::min(c.geometry.nx, c.geometry.ny) + 1.0;
+    need += dofs * (2.0 * band + 1.0) * 12.0;
+  }
+  return need;
 }
 
 const char* method_name(SolverMethod k) {
