@@ -48,7 +48,7 @@ bool BandLU::factorize(const Eigen::SparseMatrix<double>& K) {
   for (int k = 0; k < n_; ++k) {
     const double* rk = &band_[static_cast<std::size_t>(k) * w_ + p_];  // rk[d] = a(k, k + d)
     const double pivot = rk[0];
-    if (!(std::abs(pivot) > tiny)) {  // also NaN; every thread sees it and leaves the loop
+    if (!(std::isfinite(pivot) && std::abs(pivot) > tiny)) {  // every thread sees it and leaves the loop
 #pragma omp single
       bad = k;
       break;
@@ -70,24 +70,34 @@ bool BandLU::factorize(const Eigen::SparseMatrix<double>& K) {
   return true;
 }
 
+namespace {
+// sum_k a[k] b[k] in 16 fixed lanes (element k always in lane k % 16, then the lanes in order):
+// the same rounding whatever the vector width or the alignment of a and b, and 16 independent
+// chains instead of one.
+float dot(const float* a, const float* b, int n) {
+  float lane[16] = {};
+  int k = 0;
+  for (; k + 16 <= n; k += 16)
+#pragma omp simd
+    for (int l = 0; l < 16; ++l) lane[l] += a[k + l] * b[k + l];
+  for (int l = 0; k < n; ++k, ++l) lane[l] += a[k] * b[k];
+  float s = 0.0f;
+  for (float x : lane) s += x;
+  return s;
+}
+}  // namespace
+
 Eigen::VectorXd BandLU::solve(const Eigen::VectorXd& b) const {
   float* y = y_.data();
   for (int i = 0; i < n_; ++i) y[order_[i]] = static_cast<float>(b[i]);
   for (int i = 0; i < n_; ++i) {  // L y = b
-    const float* ri = &lu_[static_cast<std::size_t>(i) * w_ + p_];
-    float s = 0.0f;
     const int j0 = std::max(0, i - p_);
-#pragma omp simd reduction(+ : s)
-    for (int j = j0; j < i; ++j) s += ri[j - i] * y[j];
-    y[i] -= s;
+    y[i] -= dot(&lu_[static_cast<std::size_t>(i) * w_ + p_ + (j0 - i)], y + j0, i - j0);
   }
   for (int i = n_ - 1; i >= 0; --i) {  // U x = y
     const float* ri = &lu_[static_cast<std::size_t>(i) * w_ + p_];
-    float s = 0.0f;
     const int j1 = std::min(n_ - 1, i + q_);
-#pragma omp simd reduction(+ : s)
-    for (int j = i + 1; j <= j1; ++j) s += ri[j - i] * y[j];
-    y[i] = (y[i] - s) / ri[0];
+    y[i] = (y[i] - dot(ri + 1, y + i + 1, j1 - i)) / ri[0];
   }
   Eigen::VectorXd x(n_);
   for (int i = 0; i < n_; ++i) x[i] = y[order_[i]];

@@ -174,8 +174,11 @@ void derive_and_check(Config& c, const std::string& where) {
         "{}: a {} x {} grid with horizon_factor {:g} needs about {:.1f} GiB, more than 80 % of "
         "this machine's {:.1f} GiB; reduce geometry.nx/geometry.ny{}",
         where, g.nx, g.ny, p.horizon_factor, need / (1 << 30), have / (1 << 30),
-        c.solver.method_kind == SolverMethod::chord ? " (most of it is solver.method = chord's band factor; auto "
-                                                      "or adr need none)" : ""));
+        estimate_chord_bytes(c) > 0.5 * need
+            ? fmt::format(" (most of it, {:.1f} GiB, is the band factor of solver.method = {}: use adr{})",
+                          estimate_chord_bytes(c) / (1 << 30), c.solver.method,
+                          c.solver.method_kind == SolverMethod::automatic ? " or lower solver.chord_max_mb" : "")
+            : ""));
 }
 
 Config load_table(toml::table root, const std::string& source,
@@ -268,7 +271,8 @@ std::vector<KeySpec> schema(Config& c) {
           "grip stretch; the far field reaches F = diag(~1, lambda_bulk)"),
       inum("loading", "ramp_iterations", &c.loading.ramp_iterations, 0, 10000000,
            "first solve: 0 starts from the affine pure-shear field at lambda_bulk; n > 0 starts "
-           "from the reference state and raises the grips linearly over n iterations"),
+           "from the reference state and raises the grips linearly over n iterations (a "
+           "relaxation only: under auto that solve is made by adr)"),
       choice("solver", "method", &s.method, {"auto", "adr", "damped_explicit", "newton", "chord"},
              "quasi-static solver: auto is chord when its band factor needs at most "
              "solver.chord_max_mb, else adr (chord on the paper's 150 x 30 grid, adr from about "
@@ -414,13 +418,20 @@ double estimate_memory_bytes(const Config& c) {
   const double points = double(c.geometry.nx) * (c.geometry.ny + grip_rows);
   const double bonds = points * std::numbers::pi * hf * hf;
   const double members = bonds * 0.6 * std::numbers::pi * hf * hf;
-  double need = points * 200.0 + bonds * 120.0 + members * 2.0;
-  if (c.solver.method_kind == SolverMethod::chord) {  // its band factor (chord_factor_bytes)
-    const double dofs = 2.0 * c.geometry.nx * c.geometry.ny;
-    const double band = 2.0 * std::floor(2.0 * hf + 1e-9) * std::min(c.geometry.nx, c.geometry.ny) + 1.0;
-    need += dofs * (2.0 * band + 1.0) * 12.0;
-  }
-  return need;
+  return points * 200.0 + bonds * 120.0 + members * 2.0 + estimate_chord_bytes(c);
+}
+
+double estimate_chord_bytes(const Config& c) {
+  // chord_factor_bytes (solver.hpp) on the grid: both bands 2 * (2 delta / dx columns) * (points
+  // across) + 1, over 2 nx ny unknowns, in double and single precision.
+  const double dofs = 2.0 * c.geometry.nx * c.geometry.ny;
+  const double band =
+      2.0 * std::floor(2.0 * c.peridynamics.horizon_factor + 1e-9) * std::min(c.geometry.nx, c.geometry.ny) + 1.0;
+  const double bytes = dofs * (2.0 * band + 1.0) * 12.0;
+  const SolverMethod k = c.solver.method_kind;
+  if (k == SolverMethod::chord) return bytes;
+  if (k == SolverMethod::automatic && bytes <= c.solver.chord_max_mb * 1e6) return bytes;
+  return 0.0;
 }
 
 const char* method_name(SolverMethod k) {

@@ -102,7 +102,8 @@ SolveResult evaluate_residual(Model& m) {
 SolveResult solve_with_recovery(Model& m, const std::vector<Vec2> u_eq, double lambda, int ramp,
                                 int& restarts, int max_restarts) {
   SolverConfig opt = m.cfg.solver;
-  int fallback = 0;  // 1 once auto's chord failed and adr took over
+  int fallback = 0;         // 1 once auto's chord failed and adr took over
+  std::string chord_error;  // what chord said then
   for (restarts = 0;; ++restarts) {
     try {
       return solve_equilibrium(m, opt, lambda, ramp);
@@ -113,13 +114,15 @@ SolveResult solve_with_recovery(Model& m, const std::vector<Vec2> u_eq, double l
       if (kind == SolverMethod::chord && opt.method_kind == SolverMethod::automatic) {
         opt.method_kind = SolverMethod::adr;  // auto: this solve again by adr, from the same start
         fallback = 1;
+        chord_error = e.what();
         continue;
       }
       if (uses_tangent(kind)) throw;  // no fictitious density to raise
       if (restarts - fallback == max_restarts)
         throw SolverError(fmt::format("{} (after {} restarts from the last equilibrium with up to "
-                                      "{:g}x the fictitious density)",
-                                      e.what(), max_restarts, opt.density_safety / m.cfg.solver.density_safety));
+                                      "{:g}x the fictitious density{})",
+                                      e.what(), max_restarts, opt.density_safety / m.cfg.solver.density_safety,
+                                      fallback ? "; solver.method = auto had tried chord first: " + chord_error : ""));
       opt.density_safety *= 2.0;
     }
   }
@@ -204,7 +207,7 @@ SolverMethod resolve_method(Model& m, const SolverConfig& opt, int ramp) {
   if (opt.method_kind != SolverMethod::automatic) return opt.method_kind;
   if (ramp > 0) return SolverMethod::adr;
   std::size_t& bytes = m.solver_cache.chord_bytes;
-  if (bytes == 0) bytes = chord_factor_bytes(m);
+  if (bytes == SolverCache::kUnknown) bytes = chord_factor_bytes(m);
   return static_cast<double>(bytes) <= opt.chord_max_mb * 1e6 ? SolverMethod::chord : SolverMethod::adr;
 }
 

@@ -117,6 +117,7 @@ void write_vtu(const fs::path& file, const Model& m, const SnapshotInfo& info) {
   w->SetInputData(grid);
   w->SetDataModeToBinary();
   w->SetCompressorTypeToZLib();
+  w->SetCompressionLevel(1);  // fastest zlib level
   if (w->Write() != 1) throw std::runtime_error(fmt::format("VTK could not write {}", tmp.string()));
   fs::rename(tmp, file);
 }

@@ -5,6 +5,7 @@
 #include <omp.h>
 
 #include <random>
+#include <utility>
 #include <string>
 #include <vector>
 
@@ -20,7 +21,7 @@ struct Shuffled {
   Eigen::SparseMatrix<double> K;
   std::vector<int> order;  // new index of each unknown: the band ordering
 };
-Shuffled banded(int n, int band) {
+Shuffled banded(int n, int below, int above) {
   std::mt19937 gen(7);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   std::vector<int> perm(n);  // band index -> unknown
@@ -28,8 +29,8 @@ Shuffled banded(int n, int band) {
   std::shuffle(perm.begin(), perm.end(), gen);
   std::vector<Eigen::Triplet<double>> t;
   for (int i = 0; i < n; ++i)
-    for (int j = std::max(0, i - band); j <= std::min(n - 1, i + band); ++j)
-      t.emplace_back(perm[i], perm[j], i == j ? 4.0 * band : u(gen));
+    for (int j = std::max(0, i - below); j <= std::min(n - 1, i + above); ++j)
+      t.emplace_back(perm[i], perm[j], i == j ? 2.0 * (below + above) : u(gen));
   Shuffled s;
   s.K.resize(n, n);
   s.K.setFromTriplets(t.begin(), t.end());
@@ -40,23 +41,28 @@ Shuffled banded(int n, int band) {
 }  // namespace
 
 TEST_CASE("band LU: finds the band of a reordered matrix, solves to single precision, same bits on 1 and 2 threads") {
-  const Shuffled s = banded(400, 13);
   Eigen::VectorXd x(400);
   for (int i = 0; i < 400; ++i) x[i] = std::sin(0.1 * i) + 0.5;
-  const Eigen::VectorXd b = s.K * x;
-  Eigen::VectorXd got[2];
-  for (int t = 1; t <= 2; ++t) {
-    omp_set_num_threads(t);
-    pdf::BandLU lu;
-    lu.analyse(s.K, s.order);
-    CHECK(lu.lower() == 13);
-    CHECK(lu.upper() == 13);
-    REQUIRE(lu.factorize(s.K));
-    got[t - 1] = lu.solve(b);
+  for (const auto& [below, above] : {std::pair{13, 13}, std::pair{13, 5}, std::pair{4, 21}}) {
+    CAPTURE(below);
+    CAPTURE(above);
+    const Shuffled s = banded(400, below, above);
+    const Eigen::VectorXd b = s.K * x;
+    Eigen::VectorXd got[2];
+    for (int t = 1; t <= 2; ++t) {
+      omp_set_num_threads(t);
+      pdf::BandLU lu;
+      lu.analyse(s.K, s.order);
+      CHECK(lu.lower() == below);
+      CHECK(lu.upper() == above);
+      REQUIRE(lu.factorize(s.K));
+      got[t - 1] = lu.solve(b);
+    }
+    omp_set_num_threads(2);
+    CHECK((got[0] - x).norm() <= 1e-5 * x.norm());
+    CHECK(got[0] == got[1]);
   }
-  omp_set_num_threads(2);
-  CHECK((got[0] - x).norm() <= 1e-5 * x.norm());
-  CHECK(got[0] == got[1]);
+  const Shuffled s = banded(400, 13, 13);
   // A zero pivot is reported with its row, in the matrix's own numbering.
   Eigen::SparseMatrix<double> Z = s.K;  // row and column 17 zeroed in place (same pattern)
   for (int c = 0; c < Z.outerSize(); ++c)
@@ -130,11 +136,15 @@ TEST_CASE("auto: a chord solve that fails is redone by adr from the same start")
   c.solver.method = "auto";
   c.solver.method_kind = pdf::SolverMethod::automatic;
   pdf::Model a = pdf::build_model(c);
+  int restarts = 0;
   try {
-    pdf::solve_initial(a);
+    pdf::solve_with_recovery(a, a.u, c.loading.lambda_bulk, 0, restarts);
   } catch (const pdf::SolverError& e) {
     auto_msg = e.what();
   }
   CHECK(auto_msg.find("solver (adr)") != std::string::npos);
-  CHECK(auto_msg.find("after 3 restarts") != std::string::npos);  // the fallback is not one of them
+  // The fallback is a restart, not one of adr's three density restarts (which reach 8x).
+  CHECK(restarts == 4);
+  CHECK(auto_msg.find("up to 8x") != std::string::npos);
+  CHECK(auto_msg.find("auto had tried chord first: solver (chord)") != std::string::npos);
 }

@@ -69,6 +69,7 @@ TEST_CASE("results identical for 1 and 2 threads; adr, damped_explicit and auto 
       pdf::Model m = pdf::build_model(c);
       const auto s = pdf::solve_initial(m);
       CHECK(s.residual <= c.solver.tolerance);
+      CHECK(s.method == (method == pdf::SolverMethod::automatic ? pdf::SolverMethod::chord : method));
       u[t - 1] = m.u;
       iters[t - 1] = s.iterations;
     }

@@ -14,7 +14,9 @@
 // triangular solves, at a relative accuracy of ~1e-6, which is what a preconditioner needs.
 //
 // Results do not depend on the thread count: factorize() splits the rows of each elimination
-// step over threads, and every entry sees the same sequence of updates; solve() is serial.
+// step over threads, and every entry sees the same sequence of updates; solve() is serial, its
+// inner products summed in fixed lanes (the same rounding whatever the vector width or the
+// alignment of the data).
 #pragma once
 
 #include <cstddef>

@@ -61,7 +61,8 @@ struct BondState {
 struct ChordFactor;
 struct SolverCache {
   std::shared_ptr<ChordFactor> chord;
-  std::size_t chord_bytes = 0;  // chord's band factor for this model (0: not yet computed)
+  static constexpr std::size_t kUnknown = ~std::size_t{0};
+  std::size_t chord_bytes = kUnknown;  // chord's band factor for this model, once computed
   SolverCache() = default;
   SolverCache(const SolverCache& o) : chord_bytes(o.chord_bytes) {}
   SolverCache& operator=(const SolverCache& o) {
