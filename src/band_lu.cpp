@@ -10,15 +10,15 @@
 
 namespace pdf {
 
-void BandLU::analyse(const Eigen::SparseMatrix<double>& K, std::vector<int> order) {
+void BandLU::analyse(const Matrix& K, std::vector<int> order) {
   n_ = static_cast<int>(K.rows());
   order_ = std::move(order);
   inverse_.assign(n_, 0);
   for (int i = 0; i < n_; ++i) inverse_[order_[i]] = i;
   p_ = q_ = 0;
-  for (int c = 0; c < K.outerSize(); ++c)
-    for (Eigen::SparseMatrix<double>::InnerIterator it(K, c); it; ++it) {
-      const int d = order_[it.row()] - order_[c];
+  for (int r = 0; r < n_; ++r)
+    for (Matrix::InnerIterator it(K, r); it; ++it) {
+      const int d = order_[r] - order_[it.col()];
       p_ = std::max(p_, d);
       q_ = std::max(q_, -d);
     }
@@ -28,18 +28,22 @@ void BandLU::analyse(const Eigen::SparseMatrix<double>& K, std::vector<int> orde
   y_.assign(n_, 0.0f);
 }
 
-bool BandLU::factorize(const Eigen::SparseMatrix<double>& K) {
-  std::fill(band_.begin(), band_.end(), 0.0);
+bool BandLU::factorize(const Matrix& K) {
+  // Band row by band row: clear it, then scatter the matrix row that lands there (cache-warm).
   double diag = 0.0;
-  for (int c = 0; c < K.outerSize(); ++c)
-    for (Eigen::SparseMatrix<double>::InnerIterator it(K, c); it; ++it) {
-      const int i = order_[it.row()], j = order_[c];
+  for (int i = 0; i < n_; ++i) {
+    double* row = &band_[static_cast<std::size_t>(i) * w_];
+    std::fill(row, row + w_, 0.0);
+    const int r = inverse_[i];
+    for (Matrix::InnerIterator it(K, r); it; ++it) {
+      const int j = order_[it.col()];
       if (j - i > q_ || i - j > p_)
         throw std::invalid_argument(fmt::format("BandLU::factorize: entry ({}, {}) lies outside the band of "
-                                                "analyse() ({} below, {} above)", it.row(), c, p_, q_));
-      band_[static_cast<std::size_t>(i) * w_ + (j - i + p_)] = it.value();
+                                                "analyse() ({} below, {} above)", r, it.col(), p_, q_));
+      row[j - i + p_] = it.value();
       if (i == j) diag = std::max(diag, std::abs(it.value()));
     }
+  }
   const double tiny = 1e-12 * diag;
   int bad = -1;
   // Right-looking elimination: step k scales column k below the pivot and updates the rows

@@ -239,12 +239,12 @@ SolveResult solve_chord(Model& m, const SolverConfig& opt, double lambda) {
   auto factorize = [&](int it) {
     const auto tf = Clock::now();
     C.stale = true;
-    if (!C.S.assemble(m, &bad)) throw SolverError(no_state_message(m, bad, it, "chord"));
+    if (!C.S.assemble(m, &bad, false)) throw SolverError(no_state_message(m, bad, it, "chord"));
     if (!C.analysed) {
-      C.lu.analyse(C.S.matrix(), band_order(m, C.S));
+      C.lu.analyse(C.S.rows(), band_order(m, C.S));
       C.analysed = true;
     }
-    if (!C.lu.factorize(C.S.matrix()))
+    if (!C.lu.factorize(C.S.rows()))
       throw SolverError(fmt::format("solver (chord): the stiffness matrix is singular at iteration {} (no "
                                     "pivot at unknown {} of the band LU)", it, C.lu.pivot_row()));
     if (trace_env)

@@ -67,7 +67,7 @@ Stiffness::Stiffness(const Model& m) {
   w_.resize(B.size());
 }
 
-bool Stiffness::assemble(const Model& m, std::uint32_t* bad_bond) {
+bool Stiffness::assemble(const Model& m, std::uint32_t* bad_bond, bool column_major) {
   const Bonds& B = m.bonds;
   const BondState& bs = m.bs;
   const std::size_t n = m.points();
@@ -159,9 +159,7 @@ bool Stiffness::assemble(const Model& m, std::uint32_t* bad_bond) {
       for (std::uint32_t k = bptr_[i]; k < bptr_[i + 1]; ++k) pos[bcol_[k]] = -1;
     }
   }
-  const Eigen::Map<const Eigen::SparseMatrix<double, Eigen::RowMajor, int>> Kr(
-      size(), size(), static_cast<Eigen::Index>(inner_.size()), outer_.data(), inner_.data(), val_.data());
-  K_ = Kr;
+  if (column_major) K_ = rows();
   return true;
 }
 

@@ -28,14 +28,18 @@ namespace pdf {
 
 class BandLU {
  public:
+  // Row-major input (the stiffness's own layout, tangent.hpp's rows()); a column-major matrix
+  // binds too, through a temporary copy.
+  using Matrix = Eigen::Ref<const Eigen::SparseMatrix<double, Eigen::RowMajor, int>>;
+
   // order[i]: the new index of unknown i (a permutation of 0..n-1). Sets the bandwidths from
   // K's pattern; call once per pattern.
-  void analyse(const Eigen::SparseMatrix<double>& K, std::vector<int> order);
+  void analyse(const Matrix& K, std::vector<int> order);
 
   // Factorises K (the pattern given to analyse; an entry outside its band throws
   // std::invalid_argument). Returns false on a bad pivot; pivot_row() then names its row (in
   // K's numbering).
-  bool factorize(const Eigen::SparseMatrix<double>& K);
+  bool factorize(const Matrix& K);
 
   // x = K^-1 b with the single-precision factors (relative accuracy ~1e-6).
   Eigen::VectorXd solve(const Eigen::VectorXd& b) const;

@@ -30,9 +30,14 @@ class Stiffness {
   // reuses as the warm start). Returns false if a bond has no plane-stress state (its index in
   // `bad_bond`). A free point that couples to nothing (all its bonds inactive) gets a unit
   // diagonal scaled to the sheet's stiffness, so K stays regular; its force is zero.
-  bool assemble(const Model& m, std::uint32_t* bad_bond = nullptr);
+  // column_major = false skips the column-major copy matrix() returns (then stale); rows() is
+  // always current.
+  bool assemble(const Model& m, std::uint32_t* bad_bond = nullptr, bool column_major = true);
 
   const Eigen::SparseMatrix<double>& matrix() const { return K_; }  // column major
+  Eigen::Map<const Eigen::SparseMatrix<double, Eigen::RowMajor, int>> rows() const {  // row major, no copy
+    return {size(), size(), static_cast<Eigen::Index>(inner_.size()), outer_.data(), inner_.data(), val_.data()};
+  }
   int dof(std::size_t point) const { return dof_[point]; }         // x dof, y = x + 1; -1: held
   int size() const { return static_cast<int>(outer_.size()) - 1; }
   std::size_t nonzeros() const { return inner_.size(); }
