@@ -2,7 +2,7 @@
 // unknowns: the chord solver's preconditioner (solver.hpp, src/solver_tangent.cpp).
 //
 // A peridynamic stiffness couples points within 2 delta, so with the points ordered along the
-// sheet's long side (band_order below) its lower and upper bandwidths are each about
+// sheet's long side (band_order, src/solver_tangent.cpp) its lower and upper bandwidths are about
 // 2 * (2 delta / dx) * (points across the sheet): 361 on the paper's 150 x 30 grid. The band
 // then holds all of LU's fill, and a dense band factorisation (n p q multiply-adds, unit-stride
 // row updates) is about ten times faster than a general sparse LU of the same matrix.
