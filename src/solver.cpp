@@ -100,8 +100,9 @@ SolveResult evaluate_residual(Model& m) {
 }
 
 SolveResult solve_with_recovery(Model& m, const std::vector<Vec2> u_eq, double lambda, int ramp,
-                                int& restarts, int max_restarts) {
+                                int& restarts, int max_restarts, bool auto_adr) {
   SolverConfig opt = m.cfg.solver;
+  if (auto_adr && opt.method_kind == SolverMethod::automatic) opt.method_kind = SolverMethod::adr;
   int fallback = 0;         // 1 once auto's chord failed and adr took over
   std::string chord_error;  // what chord said then
   for (restarts = 0;; ++restarts) {
@@ -164,7 +165,7 @@ SolveResult solve_by_continuation(Model& m, std::vector<Vec2> u_eq, double lambd
       set_share(next);
       try {
         int r = 0;
-        const SolveResult part = solve_with_recovery(m, u_eq, lambda, 0, r, 1);
+        const SolveResult part = solve_with_recovery(m, u_eq, lambda, 0, r, 1, true);
         restarts += r;
         total.iterations += part.iterations;
         total.kernel_s += part.kernel_s;

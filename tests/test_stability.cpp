@@ -245,6 +245,20 @@ TEST_CASE("continuation: fading bonds out ends where breaking them at once does;
 
   SUBCASE("the continuation and the single re-solve reach the same equilibrium") { compare(m); }
 
+  SUBCASE("under solver.method = auto, which picks chord here, the cuts are solved by adr") {
+    pdf::Model k = m;
+    k.cfg.solver.method = "auto";
+    k.cfg.solver.method_kind = pdf::SolverMethod::automatic;
+    CHECK(pdf::resolve_method(k, k.cfg.solver) == pdf::SolverMethod::chord);
+    const std::vector<pdf::Vec2> u0 = k.u;
+    for (auto b : bonds) pdf::break_bond(k, b);
+    int restarts = -1;
+    const pdf::SolveResult s = pdf::solve_by_continuation(k, u0, c.loading.lambda_bulk, bonds, restarts);
+    CHECK(s.method == pdf::SolverMethod::adr);
+    CHECK(s.cuts == c.solver.continuation_steps);
+    CHECK(s.residual <= c.solver.tolerance);
+  }
+
   SUBCASE("... also when the breaking deactivates other bonds (min_family_fraction 0.9)") {
     pdf::Config c9 = c;
     c9.peridynamics.min_family_fraction = 0.9;

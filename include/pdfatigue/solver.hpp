@@ -74,15 +74,17 @@ SolveResult solve_initial(Model& m, int* restarts = nullptr);
 // `max_restarts` times (8x by default); then throws SolverError saying so. newton and chord
 // have no density to raise: their failure is rethrown at once (after restoring u_eq), except
 // that under solver.method = auto a failed chord solve is redone by adr from u_eq (one restart,
-// not counted against max_restarts; the next solve tries chord again). `restarts` returns how
-// many restarts the solve needed.
+// not counted against max_restarts; the next solve tries chord again). `auto_adr` makes auto
+// mean adr for this solve (the continuation's cuts: at the loads where a step needs them, adr
+// from the last equilibrium is the more robust of the two; perf/stress.sh at lambda 3.0).
+// `restarts` returns how many restarts the solve needed.
 SolveResult solve_with_recovery(Model& m, std::vector<Vec2> u_eq, double lambda, int ramp,
-                                int& restarts, int max_restarts = 3);
+                                int& restarts, int max_restarts = 3, bool auto_adr = false);
 
 // The fallback when the re-solve after breaking `bonds` fails even with more density: from
 // `u_eq` (the equilibrium before they broke, taken by value) the bonds are revived and faded out
 // over solver.continuation_steps equal cuts of their share s (1 -> 0), each cut solved by
-// solve_with_recovery from the previous one; a cut that fails is halved, down to 1/64 of the
+// solve_with_recovery from the previous one (by adr when solver.method = auto); a cut that fails is halved, down to 1/64 of the
 // first. The end state is the same sheet with the bonds broken; only the path to it differs
 // (a quasi-static path instead of one relaxation across the whole change). Throws SolverError
 // naming the share s at which no equilibrium was found, with the bonds left broken and the
