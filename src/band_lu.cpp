@@ -10,6 +10,39 @@
 
 namespace pdf {
 
+namespace {
+// The two inner loops, compiled twice: for AVX2 where the CPU has it, and for the x86-64
+// baseline (SSE2). AVX2 without FMA rounds every product and difference as SSE2 does, so both
+// give the same bits; the AVX2 factorisation is ~1.7x faster (0.075 s against 0.12 s on the
+// paper's tangent).
+#if defined(__GNUC__) && defined(__x86_64__)
+#define PDF_AVX2_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define PDF_AVX2_CLONES
+#endif
+
+// y[d] -= l x[d] for d = 1 .. len.
+PDF_AVX2_CLONES void axpy_from_1(double* __restrict y, const double* __restrict x, double l, int len) {
+#pragma omp simd
+  for (int d = 1; d <= len; ++d) y[d] -= l * x[d];
+}
+
+// sum_k a[k] b[k] in 16 fixed lanes (element k always in lane k % 16, then the lanes in order):
+// the same rounding whatever the vector width or the alignment of a and b, and 16 independent
+// chains instead of one.
+PDF_AVX2_CLONES float dot(const float* a, const float* b, int n) {
+  float lane[16] = {};
+  int k = 0;
+  for (; k + 16 <= n; k += 16)
+#pragma omp simd
+    for (int l = 0; l < 16; ++l) lane[l] += a[k + l] * b[k + l];
+  for (int l = 0; k < n; ++k, ++l) lane[l] += a[k] * b[k];
+  float s = 0.0f;
+  for (float x : lane) s += x;
+  return s;
+}
+}  // namespace
+
 void BandLU::analyse(const Matrix& K, std::vector<int> order) {
   n_ = static_cast<int>(K.rows());
   order_ = std::move(order);
@@ -64,8 +97,7 @@ bool BandLU::factorize(const Matrix& K) {
       if (ri[0] == 0.0) continue;
       const double l = ri[0] / pivot;
       ri[0] = l;
-#pragma omp simd
-      for (int d = 1; d <= len; ++d) ri[d] -= l * rk[d];
+      axpy_from_1(ri, rk, l, len);
     }
   }
   bad_row_ = bad < 0 ? -1 : inverse_[bad];
@@ -73,23 +105,6 @@ bool BandLU::factorize(const Matrix& K) {
   std::copy(band_.begin(), band_.end(), lu_.begin());
   return true;
 }
-
-namespace {
-// sum_k a[k] b[k] in 16 fixed lanes (element k always in lane k % 16, then the lanes in order):
-// the same rounding whatever the vector width or the alignment of a and b, and 16 independent
-// chains instead of one.
-float dot(const float* a, const float* b, int n) {
-  float lane[16] = {};
-  int k = 0;
-  for (; k + 16 <= n; k += 16)
-#pragma omp simd
-    for (int l = 0; l < 16; ++l) lane[l] += a[k + l] * b[k + l];
-  for (int l = 0; k < n; ++k, ++l) lane[l] += a[k] * b[k];
-  float s = 0.0f;
-  for (float x : lane) s += x;
-  return s;
-}
-}  // namespace
 
 Eigen::VectorXd BandLU::solve(const Eigen::VectorXd& b) const {
   float* y = y_.data();
