@@ -357,6 +357,7 @@ SolveResult solve_chord(Model& m, const SolverConfig& opt, double lambda) {
     fmt::print(stderr, "  chord: {} iterations, {} factorisations ({:.3f} s), triangular solves {:.3f} s, kernel {:.3f} s\n",
                r.iterations, r.factorizations, t_fact, t_solve, r.kernel_s);
   for (auto& x : m.v) x.setZero();
+  r.factor_bytes = C.lu.bytes();
   r.wall_s = seconds_since(t0);
   return r;
 }

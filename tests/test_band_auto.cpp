@@ -100,6 +100,7 @@ TEST_CASE("auto: chord when its band factor fits solver.chord_max_mb, adr when n
   const pdf::SolveResult s = pdf::solve_initial(m);
   CHECK(s.method == pdf::SolverMethod::chord);
   CHECK(s.factorizations >= 1);
+  CHECK(s.factor_bytes == pdf::chord_factor_bytes(m));  // what auto decided by is what chord holds
   CHECK(s.residual <= c.solver.tolerance);
 
   c.solver.chord_max_mb = 1e-6 * static_cast<double>(pdf::chord_factor_bytes(m)) * 0.999;

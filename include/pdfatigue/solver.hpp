@@ -51,6 +51,7 @@ struct SolveResult {
   std::size_t bond_steps = 0;    // bonds x force evaluations
   int cuts = 0;                  // solve_by_continuation: cuts solved (0 for a single solve)
   int factorizations = 0;        // newton, chord: LU factorisations of the stiffness
+  std::size_t factor_bytes = 0;  // chord: the bytes its band LU holds (BandLU::bytes)
   SolverMethod method = SolverMethod::adr;  // the method used (solver.method = auto resolved)
 };
 
