@@ -27,9 +27,11 @@ using namespace solver_detail;
 namespace {
 // The force evaluation of the tangent solvers (newton, chord): forces at m.u, the relative
 // residual (NaN, with the smallest bad bond in `bad`, when a bond has no plane-stress state),
-// the reaction into r, and the kernel's time and bond count added to r.
+// the reaction into r, and the kernel's time and bond count added to r. Constructing it starts
+// a solve: the grips go to `lambda` and the shapes are refreshed, then the active bonds counted.
 struct TangentEvaluation {
-  TangentEvaluation(Model& model, SolveResult& result) : m(model), r(result), sum(model.points()) {
+  TangentEvaluation(Model& model, SolveResult& result, double lambda)
+      : m(model), r(result), sum((apply_grips(model, lambda, false), refresh_shapes(model), model.points())) {
     for (auto a : m.bs.active) active += a;
   }
   double operator()() {
@@ -61,12 +63,10 @@ namespace solver_detail {
 // residual per step and the time split (assembly, factorisation, solve, kernel).
 SolveResult solve_newton(Model& m, const SolverConfig& opt, double lambda) {
   const auto t0 = Clock::now();
-  apply_grips(m, lambda, false);
-  refresh_shapes(m);
-  const std::size_t n = m.points();
   SolveResult r;
+  TangentEvaluation evaluate(m, r, lambda);
+  const std::size_t n = m.points();
   const char* trace_env = std::getenv("PDF_TRACE");
-  TangentEvaluation evaluate(m, r);
   std::uint32_t& bad = evaluate.bad;
   double res = evaluate();
   if (!std::isfinite(res)) throw SolverError(no_state_message(m, bad, 0, "newton"));
@@ -208,7 +208,7 @@ constexpr int kMaxChordIterations = 500;
 
 namespace solver_detail {
 
-// chord: modified Newton with Anderson acceleration. One LU factorisation of K0 = K(u0) (the
+// chord: modified Newton with Anderson acceleration. One band LU factorisation of K0 = K(u0) (the
 // tangent of newton, at an earlier state u0) preconditions the fixed-point map
 //   u <- u + g(u),   g(u) = K0^-1 f(u),
 // whose error contracts by rho(I - K0^-1 K(u)); Anderson mixing (type II) over the last
@@ -225,12 +225,10 @@ namespace solver_detail {
 // is one force evaluation and one triangular solve, plus one evaluation per halving.
 SolveResult solve_chord(Model& m, const SolverConfig& opt, double lambda) {
   const auto t0 = Clock::now();
-  apply_grips(m, lambda, false);
-  refresh_shapes(m);
-  const std::size_t n = m.points();
   SolveResult r;
+  TangentEvaluation evaluate(m, r, lambda);
+  const std::size_t n = m.points();
   const char* trace_env = std::getenv("PDF_TRACE");
-  TangentEvaluation evaluate(m, r);
   std::uint32_t& bad = evaluate.bad;
   if (!m.solver_cache.chord) m.solver_cache.chord = std::make_shared<ChordFactor>(m);
   ChordFactor& C = *m.solver_cache.chord;
