@@ -52,6 +52,10 @@ add_library(pdfcore
   src/checkpoint.cpp
   src/bench.cpp)
 target_include_directories(pdfcore PUBLIC include ${CMAKE_BINARY_DIR}/generated)
+# The kernel's material loop (src/kernel.cpp, material_batch) vectorises only if the compiler may
+# evaluate its divisions unconditionally; no floating-point trap is enabled, and the results are
+# the same bits (no reassociation, no contraction: that would be -ffast-math).
+set_source_files_properties(src/kernel.cpp PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
 # Eigen's OpenMP-parallel dense products split their sums by thread count; results must not.
 target_compile_definitions(pdfcore PUBLIC EIGEN_DONT_PARALLELIZE)
 target_link_libraries(pdfcore

@@ -8,21 +8,16 @@
 
 #include <fmt/format.h>
 
+#include "simd.hpp"
+
 namespace pdf {
 
 namespace {
-// The two inner loops, compiled twice: for AVX2 where the CPU has it, and for the x86-64
-// baseline (SSE2). AVX2 without FMA rounds every product and difference as SSE2 does, so both
-// give the same bits; the AVX2 factorisation is ~1.7x faster (0.075 s against 0.12 s on the
-// paper's tangent).
-#if defined(__GNUC__) && defined(__x86_64__)
-#define PDF_AVX2_CLONES __attribute__((target_clones("avx2", "default")))
-#else
-#define PDF_AVX2_CLONES
-#endif
+// The two inner loops are compiled for AVX2 and SSE2 (simd.hpp): the AVX2 factorisation is
+// ~1.7x faster (0.075 s against 0.12 s on the paper's tangent), with the same bits.
 
 // y[d] -= l x[d] for d = 1 .. len.
-PDF_AVX2_CLONES void axpy_from_1(double* __restrict y, const double* __restrict x, double l, int len) {
+PDF_SIMD_CLONES void axpy_from_1(double* __restrict y, const double* __restrict x, double l, int len) {
 #pragma omp simd
   for (int d = 1; d <= len; ++d) y[d] -= l * x[d];
 }
@@ -30,7 +25,7 @@ PDF_AVX2_CLONES void axpy_from_1(double* __restrict y, const double* __restrict 
 // sum_k a[k] b[k] in 16 fixed lanes (element k always in lane k % 16, then the lanes in order):
 // the same rounding whatever the vector width or the alignment of a and b, and 16 independent
 // chains instead of one.
-PDF_AVX2_CLONES float dot(const float* a, const float* b, int n) {
+PDF_SIMD_CLONES float dot(const float* a, const float* b, int n) {
   float lane[16] = {};
   int k = 0;
   for (; k + 16 <= n; k += 16)

@@ -63,7 +63,8 @@ struct Reader {
     return x;
   }
 };
-constexpr char kMagic[8] = {'P', 'D', 'F', 'C', 'K', 'P', 'T', '2'};  // 2: FatigueRecord with continuation_cuts
+// Format 2: FatigueRecord with continuation_cuts; 3: the chord factor's origin.
+constexpr char kMagic[8] = {'P', 'D', 'F', 'C', 'K', 'P', 'T', '3'};
 
 // The scene a checkpoint belongs to: everything but the stopping keys and [output].
 std::string scene_identity(const Config& c) {
@@ -108,7 +109,7 @@ void FatigueState::load(const char*& p, const char* end) {
 }
 
 void write_checkpoint(const fs::path& file, const Model& m, const FatigueState& st, const FatigueRun& run,
-                      const RunHeader& h, const PvdSeries& pvd) {
+                      const RunHeader& h, const PvdSeries& pvd, const ChordOrigin* chord) {
   std::string b;
   Writer w{b};
   b.append(kMagic, sizeof kMagic);
@@ -126,11 +127,17 @@ void write_checkpoint(const fs::path& file, const Model& m, const FatigueState& 
     w.pod(time);
     w.str(name);
   }
+  w.pod<std::uint8_t>(chord != nullptr);
+  if (chord) {
+    w.vec(chord->u);
+    w.vec(chord->z);
+    w.vec(chord->intact);
+  }
   write_file_atomic(file, b);
 }
 
-void read_checkpoint(const fs::path& file, Model& m, FatigueState& st, FatigueRun& run, RunHeader& h,
-                     PvdSeries& pvd) {
+std::optional<ChordOrigin> read_checkpoint(const fs::path& file, Model& m, FatigueState& st, FatigueRun& run,
+                                           RunHeader& h, PvdSeries& pvd) {
   std::ifstream in(file, std::ios::binary);
   if (!in)
     throw InputError(fmt::format("--resume: no checkpoint {} (fatigue runs write one every "
@@ -143,7 +150,8 @@ void read_checkpoint(const fs::path& file, Model& m, FatigueState& st, FatigueRu
   try {
     if (b.size() < sizeof kMagic || std::memcmp(p, kMagic, sizeof kMagic) != 0)
       throw std::runtime_error(b.size() >= sizeof kMagic && std::memcmp(p, kMagic, sizeof kMagic - 1) == 0
-                                   ? "it was written by an older pdfatigue (checkpoint format 1); rerun without --resume"
+                                   ? fmt::format("it was written by another pdfatigue (checkpoint format {}, this one "
+                                                 "reads {}); rerun without --resume", p[7], kMagic[7])
                                    : "not a pdfatigue checkpoint");
     p += sizeof kMagic;
     Reader r{p, end};
@@ -170,6 +178,18 @@ void read_checkpoint(const fs::path& file, Model& m, FatigueState& st, FatigueRu
       time = r.pod<double>();
       name = r.str();
     }
+    std::optional<ChordOrigin> chord;
+    if (r.pod<std::uint8_t>()) {
+      chord.emplace();
+      r.vec(chord->u);
+      r.vec(chord->z);
+      r.vec(chord->intact);
+      if (chord->u.size() != m.points() || chord->z.size() != m.bonds.size() || chord->intact.size() != m.bonds.size())
+        throw std::runtime_error("its chord factor state does not match the model's size");
+      for (std::uint32_t e = 0; e < m.bonds.size(); ++e)
+        if (intact[e] && !chord->intact[e])
+          throw std::runtime_error("its chord factor state has a bond broken that is intact at the checkpoint");
+    }
     if (p != end) throw std::runtime_error("trailing bytes");
     for (std::uint32_t e = 0; e < m.bonds.size(); ++e)
       if (m.bs.intact[e] && !intact[e]) break_bond(m, e);
@@ -178,6 +198,7 @@ void read_checkpoint(const fs::path& file, Model& m, FatigueState& st, FatigueRu
     m.bs.z = std::move(z);
     for (auto& v : m.v) v.setZero();
     pvd.restore(std::move(entries));
+    return chord;
   } catch (const std::exception& e) {  // runtime_error, and bad_alloc / length_error on corrupt sizes
     throw InputError(fmt::format("--resume: cannot use checkpoint {}: {}", file.string(), e.what()));
   }

@@ -7,6 +7,7 @@
 #include <csignal>
 #include <cstdlib>
 #include <limits>
+#include <optional>
 
 #include <fmt/format.h>
 #include <unistd.h>
@@ -228,14 +229,14 @@ FatigueRun run_fatigue(Model& m, const FatigueOutput& out) {
     pvd.add(r.cycles, name);
   };
   auto checkpoint = [&] {
-    // chord refactorises after each checkpoint step, as a resumed run (which starts without a
-    // factor) must; on every run, with or without files, so results do not depend on output.
-    mark_factor_stale(m);
+    // The checkpoint carries chord's factor (its origin), so the resumed run goes on with the
+    // same one; carry_chord_factor runs with or without files, so results do not depend on output.
+    const ChordOrigin* chord = carry_chord_factor(m);
     if (!files) return;
     h.kernel_s = run.kernel_s;
     h.bond_steps = run.bond_steps;
     h.initial_solver_iterations = run.initial_solver_iterations;
-    write_checkpoint(ckpt, m, st, run, h, pvd);
+    write_checkpoint(ckpt, m, st, run, h, pvd, chord);
   };
   auto record = [&](FatigueRecord r) {
     r.wall_s = h.wall_offset + since(t0);
@@ -246,7 +247,8 @@ FatigueRun run_fatigue(Model& m, const FatigueOutput& out) {
 
   run.solver_method = method_name(resolve_method(m, m.cfg.solver));
   if (out.resume) {
-    read_checkpoint(ckpt, m, st, run, h, pvd);
+    if (std::optional<ChordOrigin> chord = read_checkpoint(ckpt, m, st, run, h, pvd))
+      restore_chord_factor(m, std::move(*chord));
     run.kernel_s = h.kernel_s;
     run.bond_steps = h.bond_steps;
     run.initial_solver_iterations = h.initial_solver_iterations;

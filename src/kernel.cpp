@@ -2,8 +2,11 @@
 
 #include <algorithm>
 #include <array>
+#include <cfloat>
 
 #include <omp.h>
+
+#include "simd.hpp"
 
 namespace pdf {
 
@@ -47,6 +50,39 @@ inline Tensor2 deformation(const Bonds& B, const BondState& bs, std::uint32_t e,
           d1.x() * Ki.xx + d1.y() * Ki.xy, 1.0 + d1.x() * Ki.xy + d1.y() * Ki.yy};
 }
 
+// The material law (plane stress, P, t = P a) of one point's active bonds, as a struct of
+// arrays so the loop over them vectorises: in the usual case (z of the last evaluation as the
+// start, one Newton evaluation close to the root) solve_plane_stress is one plane_stress_step,
+// which is branch free. material_batch does that step for every bond and marks with z = -1 the
+// bonds it does not finish (J <= 0, not finite, or not close); the caller solves those with
+// solve_plane_stress. Same operations in the same order as the scalar path: the same bits.
+struct MaterialBatch {
+  double fxx[kMaxFamily], fxy[kMaxFamily], fyx[kMaxFamily], fyy[kMaxFamily];  // F per bond
+  double ax[kMaxFamily], ay[kMaxFamily];  // a per bond
+  double z[kMaxFamily];                   // in: the bond's last z; out: its new z, or -1
+  double tx[kMaxFamily], ty[kMaxFamily];  // out: t = P a where z > 0
+  std::uint32_t bond[kMaxFamily];
+  int n = 0;
+  Tensor2 F(int k) const { return {fxx[k], fxy[k], fyx[k], fyy[k]}; }
+};
+
+PDF_SIMD_CLONES void material_batch(const NeoHookean& mat, MaterialBatch& b) {
+  const int n = b.n;
+#pragma omp simd
+  for (int k = 0; k < n; ++k) {
+    const Tensor2 F{b.fxx[k], b.fxy[k], b.fyx[k], b.fyy[k]};
+    const double J = F.det(), trC = F.squared_norm();
+    const double z = plane_stress_start(b.z[k]);
+    const PlaneStressStep st = plane_stress_step(mat, J, trC, z);
+    const bool done = (J > 0.0) & (J <= DBL_MAX) & (trC <= DBL_MAX) & ((st.g == 0.0) | st.close);
+    const double zn = st.g == 0.0 ? z : st.halley;
+    const Tensor2 P = pk1_stress(mat, F, J, zn);
+    b.tx[k] = P.xx * b.ax[k] + P.xy * b.ay[k];  // Tensor2::operator*
+    b.ty[k] = P.yx * b.ax[k] + P.yy * b.ay[k];
+    b.z[k] = done ? zn : -1.0;
+  }
+}
+
 inline Mat2 to_mat(const Tensor2& T) {
   Mat2 M;
   M << T.xx, T.xy, T.yx, T.yy;
@@ -66,13 +102,34 @@ ForceStatus compute_forces(Model& m, ForceTiming* timing) {
 #pragma omp parallel
   {
     Prefix S;
+    MaterialBatch mb;
 #pragma omp for schedule(static) reduction(min : bad)
     for (std::size_t i = 0; i < n; ++i) {
       const std::uint32_t base = B.offset[i], end = B.offset[i + 1];
       family_prefix(m, i, S);
+      int k = 0;
       for (std::uint32_t e = base; e < end; ++e) {
         if (!bs.active[e]) continue;
         const Tensor2 F = deformation(B, bs, e, S);
+        mb.fxx[k] = F.xx;
+        mb.fxy[k] = F.xy;
+        mb.fyx[k] = F.yx;
+        mb.fyy[k] = F.yy;
+        mb.ax[k] = bs.a[e].x();
+        mb.ay[k] = bs.a[e].y();
+        mb.z[k] = bs.z[e];
+        mb.bond[k++] = e;
+      }
+      mb.n = k;
+      material_batch(mat, mb);
+      for (k = 0; k < mb.n; ++k) {
+        const std::uint32_t e = mb.bond[k];
+        if (mb.z[k] > 0.0) {
+          bs.z[e] = mb.z[k];
+          bs.t[e] = Vec2(mb.tx[k], mb.ty[k]);
+          continue;
+        }
+        const Tensor2 F = mb.F(k);
         const double J = F.det();
         const PlaneStressState st = solve_plane_stress(mat, J, F.squared_norm(), bs.z[e]);
         if (st.status != MaterialStatus::ok) {

@@ -136,7 +136,9 @@ struct ChordFactor {
   Stiffness S;
   BandLU lu;
   bool analysed = false;
-  bool stale = true;  // factorise at the start of the next solve
+  bool stale = true;      // factorise at the start of the next solve
+  ChordOrigin origin;     // the state lu was factorised at, when `carryable`
+  bool carryable = false;  // lu is a function of `origin` (no bond was fading)
 };
 
 namespace {
@@ -197,8 +199,33 @@ std::size_t chord_factor_bytes(const Model& m) {
   return n * (2 * band + 1) * (sizeof(double) + sizeof(float));
 }
 
-
 namespace {
+// Assembles K at m's state and factorises it into C (iteration `it` for the messages); records
+// the origin. Throws SolverError (C is then stale).
+void factorize_chord(ChordFactor& C, const Model& m, int it, bool trace) {
+  C.stale = true;
+  C.carryable = false;
+  std::uint32_t bad = 0;
+  if (!C.S.assemble(m, &bad, false)) throw SolverError(no_state_message(m, bad, it, "chord"));
+  if (!C.analysed) {
+    C.lu.analyse(C.S.rows(), band_order(m, C.S));
+    C.analysed = true;
+  }
+  if (!C.lu.factorize(C.S.rows()))
+    throw SolverError(fmt::format("solver (chord): the stiffness matrix is singular at iteration {} (no "
+                                  "pivot at unknown {} of the band LU)", it, C.lu.pivot_row()));
+  if (trace)
+    fmt::print(stderr, "  chord: factorised K ({} non-zeros) at iteration {}: bands {} + {}, {:.0f} MB\n",
+               C.S.nonzeros(), it, C.lu.lower(), C.lu.upper(), C.lu.bytes() / 1e6);
+  C.stale = false;
+  if (m.fading.empty()) {
+    C.origin.u = m.u;
+    C.origin.z = m.bs.z;
+    C.origin.intact = m.bs.intact;
+    C.carryable = true;
+  }
+}
+
 constexpr int kAndersonDepth = 5;     // iterates mixed
 constexpr int kRefactorAfter = 8;     // more iterations on one factor: refactorise for the next solve
 constexpr int kPatience = 12;         // iterations without halving the residual: a fresh factor
@@ -216,8 +243,8 @@ namespace solver_detail {
 // takes care of what K0 misses (the bonds broken since u0, the nonlinearity). A step that turns
 // a bond inside out or more than doubles the residual is halved, up to 10 times.
 // K0 outlives the solve (m.solver_cache). It is rebuilt at the current state when there is
-// none or it is stale: after a solve that took more than kRefactorAfter iterations on it, after
-// a failed solve, or after a checkpoint (mark_factor_stale). Within a solve it is rebuilt (at
+// none or it is stale: after a solve that took more than kRefactorAfter iterations on it, or
+// after a failed solve; a checkpoint carries it (carry_chord_factor). Within a solve it is rebuilt (at
 // the best state so far, with a new history) when the residual is NaN or tenfold above its best
 // value after the halvings, or has not halved in kPatience iterations; the kMaxFreshFactors-th
 // such failure, or kMaxChordIterations (or solver.max_iterations), ends the solve with a
@@ -236,19 +263,7 @@ SolveResult solve_chord(Model& m, const SolverConfig& opt, double lambda) {
   double t_fact = 0.0, t_solve = 0.0;
   auto factorize = [&](int it) {
     const auto tf = Clock::now();
-    C.stale = true;
-    if (!C.S.assemble(m, &bad, false)) throw SolverError(no_state_message(m, bad, it, "chord"));
-    if (!C.analysed) {
-      C.lu.analyse(C.S.rows(), band_order(m, C.S));
-      C.analysed = true;
-    }
-    if (!C.lu.factorize(C.S.rows()))
-      throw SolverError(fmt::format("solver (chord): the stiffness matrix is singular at iteration {} (no "
-                                    "pivot at unknown {} of the band LU)", it, C.lu.pivot_row()));
-    if (trace_env)
-      fmt::print(stderr, "  chord: factorised K ({} non-zeros) at iteration {}: bands {} + {}, {:.0f} MB\n",
-                 C.S.nonzeros(), it, C.lu.lower(), C.lu.upper(), C.lu.bytes() / 1e6);
-    C.stale = false;
+    factorize_chord(C, m, it, trace_env != nullptr);
     ++r.factorizations;
     t_fact += seconds_since(tf);
   };
@@ -361,8 +376,36 @@ SolveResult solve_chord(Model& m, const SolverConfig& opt, double lambda) {
 }
 }  // namespace solver_detail
 
-void mark_factor_stale(Model& m) {
-  if (m.solver_cache.chord) m.solver_cache.chord->stale = true;
+const ChordOrigin* carry_chord_factor(Model& m) {
+  ChordFactor* C = m.solver_cache.chord.get();
+  if (!C || C->stale) return nullptr;
+  if (!C->carryable) {
+    C->stale = true;
+    return nullptr;
+  }
+  return &C->origin;
+}
+
+void restore_chord_factor(Model& m, ChordOrigin origin) {
+  const std::size_t nb = m.bonds.size();
+  if (origin.u.size() != m.points() || origin.z.size() != nb || origin.intact.size() != nb)
+    throw SolverError("solver (chord): the kept factor's state does not match the model's size");
+  // m at the factorisation: the bonds broken since then revived (a bond is never revived
+  // otherwise, so none can be intact now and broken then), its shapes refreshed, u and z as then.
+  Model at = m;
+  for (std::uint32_t e = 0; e < nb; ++e) {
+    if (origin.intact[e] == at.bs.intact[e]) continue;
+    if (!origin.intact[e])
+      throw SolverError(fmt::format("solver (chord): the kept factor's state has bond {} broken, which is "
+                                    "intact now", e));
+    fade_bond(at, e, 1.0);
+  }
+  refresh_shapes(at);
+  at.u = std::move(origin.u);
+  at.bs.z = std::move(origin.z);
+  auto C = std::make_shared<ChordFactor>(at);
+  factorize_chord(*C, at, 0, std::getenv("PDF_TRACE") != nullptr);
+  m.solver_cache.chord = std::move(C);
 }
 
 

@@ -46,8 +46,8 @@ last=$(ls "$tmp/full"/damage_*.vtu | tail -1); last=${last##*/}
 for f in damage_00007.vtu "$last"; do  # step 7 was redone after the resume (checkpoint at 6)
   cmp -s "$tmp/full/$f" "$tmp/res/$f" || fail "VTU $f of a redone step differs"
 done
-# The same with chord, whose factorisation is not in the checkpoint: it refactorises after every
-# checkpoint step, so the resumed run still repeats the uninterrupted one exactly.
+# The same with chord named (auto chose it above) and no VTU: the checkpoint carries what chord's
+# factor was computed from, the resumed run rebuilds it and repeats the uninterrupted run exactly.
 fch="$fres --set solver.method=chord --set output.vtu=false"
 "$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/cfull" $fch --quiet || fail "uninterrupted chord run"
 PDF_KILL_AT_STEP=7 "$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/cres" $fch --quiet 2>/dev/null

@@ -81,3 +81,47 @@ TEST_CASE("pre-notch breaks exactly the bonds crossing the notch line") {
     if (std::abs(m.cloud.X[i].y() - yc) > m.bonds.delta || m.cloud.X[i].x() > c.geometry.notch_length + m.bonds.delta)
       CHECK(D[i] == 0.0);
 }
+
+TEST_CASE("the kernel's vectorised material law gives the scalar law's bits, fallbacks included") {
+  // A non-affine field; half the bonds start from the previous evaluation's z (the batch path,
+  // one Newton evaluation), the other half from z = 1 or a non-finite z (solve_plane_stress
+  // iterates: the fallback). Every bond's t and z must equal the scalar law applied to its F.
+  pdf::Config c = small_sheet(30, 12, 0.004);
+  pdf::Model m = pdf::build_model(c);
+  for (std::size_t i = 0; i < m.points(); ++i) {
+    const pdf::Vec2& X = m.cloud.X[i];
+    m.u[i] = pdf::Vec2(0.2 * X.x() + 30.0 * X.y() * X.y(), 0.6 * X.y() + 0.05 * std::sin(900.0 * X.x()) * X.y());
+  }
+  REQUIRE(pdf::compute_forces(m).ok);  // z near the root everywhere
+  m.u[7] *= 1.0001;                     // move the state a little, so the warm starts differ
+  std::vector<double> z0 = m.bs.z;
+  std::size_t fallback = 0;
+  for (std::uint32_t e = 0; e < m.bonds.size(); e += 2) {
+    z0[e] = e % 4 == 0 ? 1.0 : NAN;
+    ++fallback;
+  }
+  m.bs.z = z0;
+  REQUIRE(pdf::compute_forces(m).ok);
+  std::size_t checked = 0, mismatched = 0;
+  for (std::uint32_t e = 0; e < m.bonds.size(); ++e) {
+    if (!m.bs.active[e]) continue;
+    const pdf::Mat2 Fm = pdf::bond_deformation_gradient(m, e);
+    const pdf::Tensor2 F{Fm(0, 0), Fm(0, 1), Fm(1, 0), Fm(1, 1)};
+    const double J = F.det();
+    const pdf::PlaneStressState st = pdf::solve_plane_stress(m.mat, J, F.squared_norm(), z0[e]);
+    REQUIRE(st.status == pdf::MaterialStatus::ok);
+    const pdf::Vec2 t = pdf::pk1_stress(m.mat, F, J, st.z) * m.bs.a[e];
+    mismatched += st.z != m.bs.z[e] || t != m.bs.t[e];
+    ++checked;
+  }
+  CHECK(fallback > 1000);
+  CHECK(checked > 4000);
+  CHECK(mismatched == 0);
+
+  // A bond without a plane-stress state (J <= 0) is reported, and its force is zero.
+  for (std::size_t i = 0; i < m.points(); ++i) m.u[i] = pdf::Vec2(-2.0 * m.cloud.X[i].x(), 0.0);
+  const pdf::ForceStatus fs = pdf::compute_forces(m);
+  CHECK(!fs.ok);
+  REQUIRE(fs.bad_bond < m.bonds.size());
+  CHECK(m.bs.t[fs.bad_bond] == pdf::Vec2::Zero());
+}

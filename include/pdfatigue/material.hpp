@@ -18,6 +18,7 @@
 #pragma once
 
 #include <algorithm>
+#include <cfloat>
 #include <cmath>
 
 #include <Eigen/Dense>
@@ -41,42 +42,56 @@ struct PlaneStressState {
   double c33(double J) const { return z * z * z / (J * J); }
 };
 
+// One evaluation of Eq. 13 (corrected) at z for J = det F and trC = tr(F^T F): g(z), 1 / g'(z),
+// the Newton step d = g / g' and the Halley finish z - d (1 + d g'' / 2g'), whose error is
+// O(d^3) ~ 1e-15 z for |d| <= 1e-5 z (`close`). Branch free, so a loop over bonds vectorises
+// (src/kernel.cpp); J <= 0 gives meaningless numbers, which the callers test for first.
+struct PlaneStressStep {
+  double g, idg, d, halley;
+  bool close;
+};
+inline PlaneStressStep plane_stress_step(const NeoHookean& m, double J, double trC, double z) {
+  const double aJ = 2.0 / 3.0 * m.mu / (J * J), b = 0.25 * m.K, tc3 = m.mu * trC / 3.0;
+  const double iz = 1.0 / z, z2 = z * z, iz3 = iz * iz * iz;
+  PlaneStressStep s;
+  s.g = aJ * z2 - tc3 * iz + b * (z2 * z - iz3);
+  const double dg = 2.0 * aJ * z + tc3 * iz * iz + 3.0 * b * (z2 + iz3 * iz);
+  s.idg = 1.0 / dg;
+  s.d = s.g * s.idg;
+  const double d2g = 2.0 * aJ - 2.0 * tc3 * iz3 + 6.0 * b * (z - 2.0 * iz3 * iz * iz);
+  s.halley = z - s.d * (1.0 + 0.5 * s.d * d2g * s.idg);
+  s.close = std::abs(s.d) <= 1e-5 * z;
+  return s;
+}
+
+// The starting guess of solve_plane_stress: z0, or the incompressible z = 1 if z0 is <= 0 or
+// not finite.
+inline double plane_stress_start(double z0) { return (z0 > 0.0) & (z0 <= DBL_MAX) ? z0 : 1.0; }
+
 // Solves Eq. 13 (corrected) for z, given J = det F and trC = tr(F^T F). g(z) is strictly
 // increasing on z > 0 and runs from -inf to +inf, so the root is unique. Newton steps are kept
 // inside a bracket that every evaluation shrinks; a step that leaves the bracket is replaced by
 // bisection (or by halving/doubling while one side is still open). `z0` is the starting guess
-// (the bond's previous z; anything <= 0 or non-finite starts from the incompressible z = 1).
+// (the bond's previous z; see plane_stress_start). Close to the root (the usual case: z0 is the
+// bond's z of the previous force evaluation) it finishes with the Halley step; the root may
+// sit on a bracket end, so that is tested before bracketing.
 inline PlaneStressState solve_plane_stress(const NeoHookean& m, double J, double trC, double z0) {
   PlaneStressState st;
   if (!(J > 0.0) || !std::isfinite(J) || !std::isfinite(trC)) {
     st.status = MaterialStatus::non_positive_jacobian;
     return st;
   }
-  const double aJ = 2.0 / 3.0 * m.mu / (J * J), b = 0.25 * m.K, tc3 = m.mu * trC / 3.0;
   double lo = 0.0, hi = HUGE_VAL;
-  double z = (z0 > 0.0 && std::isfinite(z0)) ? z0 : 1.0;
+  double z = plane_stress_start(z0);
   for (int it = 1; it <= 100; ++it) {
-    const double iz = 1.0 / z, z2 = z * z, iz3 = iz * iz * iz;
-    const double g = aJ * z2 - tc3 * iz + b * (z2 * z - iz3);
-    const double dg = 2.0 * aJ * z + tc3 * iz * iz + 3.0 * b * (z2 + iz3 * iz);
-    if (g == 0.0) {
-      st.z = z;
+    const PlaneStressStep s = plane_stress_step(m, J, trC, z);
+    if (s.g == 0.0 || s.close) {
+      st.z = s.g == 0.0 ? z : s.halley;
       st.iterations = it;
       return st;
     }
-    const double idg = 1.0 / dg;
-    const double d = g * idg;
-    // Close to the root (the usual case: z0 is the bond's z of the previous force evaluation),
-    // finish with one Halley step, z - d (1 + d g'' / 2g'), whose error is O(d^3) ~ 1e-15 z for
-    // |d| <= 1e-5 z. The root may sit on a bracket end, so test before bracketing.
-    if (std::abs(d) <= 1e-5 * z) {
-      const double d2g = 2.0 * aJ - 2.0 * tc3 * iz3 + 6.0 * b * (z - 2.0 * iz3 * iz * iz);
-      st.z = z - d * (1.0 + 0.5 * d * d2g * idg);
-      st.iterations = it;
-      return st;
-    }
-    if (g > 0.0) hi = z; else lo = z;
-    double next = z - d;
+    if (s.g > 0.0) hi = z; else lo = z;
+    double next = z - s.d;
     if (!(next > lo && next < hi)) {
       if (hi == HUGE_VAL) next = 2.0 * z;
       else if (lo == 0.0) next = 0.5 * z;

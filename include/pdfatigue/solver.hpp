@@ -18,10 +18,8 @@
 // also gives its fixed failure rules: divergence_factor and stall_iterations do not apply). Same
 // convergence test, no ramp. A chord solve depends on the model's earlier solves through the
 // kept factor, deterministically (the same history gives the same numbers on any number of
-// threads); the fatigue loop marks the factor stale at every checkpoint, so a resumed run,
-// which starts without one, repeats the uninterrupted run bit for bit. (A run extended from
-// its final checkpoint matches an uninterrupted longer run to the tolerance only, unless that
-// checkpoint fell on an output.checkpoint_every step.)
+// threads); a checkpoint carries the state the factor was computed from (ChordOrigin), and a
+// resumed run rebuilds the same factor from it, so it repeats the uninterrupted run bit for bit.
 // Fictitious density (stability of the unit step, Gershgorin bound on the tangent of the
 // kernel): rho_i = safety * 1/4 * sum_j |K_ij| <= safety * 1/2 * sum_b V_j (C_b S_b + C_rev S_rev)
 // with S_b = |a_b| sum_m |K_b^-1 g_m| (model.hpp) and C_b the largest column norm of the
@@ -36,7 +34,9 @@
 // restore their last equilibrium). Call from outside any parallel region.
 #pragma once
 
+#include <cstdint>
 #include <string>
+#include <vector>
 
 #include "pdfatigue/model.hpp"
 
@@ -95,8 +95,25 @@ SolveResult solve_with_recovery(Model& m, std::vector<Vec2> u_eq, double lambda,
 SolveResult solve_by_continuation(Model& m, std::vector<Vec2> u_eq, double lambda,
                                   const std::vector<std::uint32_t>& bonds, int& restarts);
 
-// The chord solver refactorises at the start of its next solve (no-op without a factor).
-void mark_factor_stale(Model& m);
+// What chord's factor K0 was computed from: u (every point), the plane-stress z the assembly
+// started from, and the intact flags at the factorisation. K0 is a function of these alone
+// (Stiffness::assemble, refresh_shapes), so a checkpoint that stores them lets a resumed run
+// rebuild K0 to the bit (restore_chord_factor) instead of refactorising at the current state.
+struct ChordOrigin {
+  std::vector<Vec2> u;
+  std::vector<double> z;
+  std::vector<std::uint8_t> intact;
+};
+
+// The chord factor a checkpoint of m carries: the origin of a current factor, or nullptr when
+// there is none. A factor that cannot be rebuilt from an origin (factorised while bonds were
+// fading, in a continuation cut) is marked stale, so the run refactorises at its next solve
+// just as its resume will.
+const ChordOrigin* carry_chord_factor(Model& m);
+// Rebuilds chord's factor from `origin` (from carry_chord_factor on a model in m's current
+// state: its intact bonds include m's) and keeps it in m.solver_cache. Throws SolverError if the
+// origin does not fit m or its stiffness is singular.
+void restore_chord_factor(Model& m, ChordOrigin origin);
 
 // Relative residual and reaction of the current state (evaluates forces once).
 SolveResult evaluate_residual(Model& m);
