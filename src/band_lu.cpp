@@ -50,35 +50,48 @@ void BandLU::analyse(const Matrix& K, std::vector<int> order) {
       p_ = std::max(p_, d);
       q_ = std::max(q_, -d);
     }
+  p_ = std::max(p_, 1);  // the elimination fills row k + p at step k (an empty subdiagonal costs nothing)
   w_ = p_ + q_ + 1;
-  band_.assign(static_cast<std::size_t>(n_) * w_, 0.0);
-  lu_.assign(band_.size(), 0.0f);
+  window_.assign(static_cast<std::size_t>(p_ + 1) * w_, 0.0);
+  lu_.assign(static_cast<std::size_t>(n_) * w_, 0.0f);
   y_.assign(n_, 0.0f);
 }
 
 bool BandLU::factorize(const Matrix& K) {
-  // Band row by band row: clear it, then scatter the matrix row that lands there (cache-warm).
+  // Check the pattern and find the largest diagonal entry first: the elimination below fills
+  // the rows as it reaches them, inside its parallel region, where nothing may throw.
   double diag = 0.0;
-  for (int i = 0; i < n_; ++i) {
-    double* row = &band_[static_cast<std::size_t>(i) * w_];
-    std::fill(row, row + w_, 0.0);
-    const int r = inverse_[i];
+  for (int r = 0; r < n_; ++r)
     for (Matrix::InnerIterator it(K, r); it; ++it) {
-      const int j = order_[it.col()];
-      if (j - i > q_ || i - j > p_)
+      const int d = order_[r] - order_[it.col()];
+      if (d > p_ || -d > q_)
         throw std::invalid_argument(fmt::format("BandLU::factorize: entry ({}, {}) lies outside the band of "
                                                 "analyse() ({} below, {} above)", r, it.col(), p_, q_));
-      row[j - i + p_] = it.value();
-      if (i == j) diag = std::max(diag, std::abs(it.value()));
+      if (d == 0) diag = std::max(diag, std::abs(it.value()));
     }
-  }
   const double tiny = 1e-12 * diag;
+  const int slots = p_ + 1;
+  // Row i (new numbering) lives in window slot i % (p + 1) from its fill until its pivot step
+  // is over: cleared, then the matrix row that lands there scattered into it.
+  auto fill = [&](int i) {
+    double* row = &window_[static_cast<std::size_t>(i % slots) * w_];
+    std::fill(row, row + w_, 0.0);
+    for (Matrix::InnerIterator it(K, inverse_[i]); it; ++it) row[order_[it.col()] - i + p_] = it.value();
+  };
+  auto keep = [&](int i) {  // row i is final: into the single-precision factors
+    const double* row = &window_[static_cast<std::size_t>(i % slots) * w_];
+    std::copy(row, row + w_, &lu_[static_cast<std::size_t>(i) * w_]);
+  };
+  for (int i = 0; i < std::min(n_, p_); ++i) fill(i);
   int bad = -1;
   // Right-looking elimination: step k scales column k below the pivot and updates the rows
-  // k+1 .. k+p over columns k+1 .. k+q, each row a unit-stride axpy with row k.
+  // k+1 .. k+p over columns k+1 .. k+q, each row a unit-stride axpy with row k. Row k + p is
+  // first updated at step k; the thread that does so first moves row k - 1 (done at step k - 1)
+  // out of the slot they share and fills row k + p into it. Only p + 1 rows are live at a time,
+  // so the working set (2 MB on the paper's grid) stays in cache.
 #pragma omp parallel
   for (int k = 0; k < n_; ++k) {
-    const double* rk = &band_[static_cast<std::size_t>(k) * w_ + p_];  // rk[d] = a(k, k + d)
+    const double* rk = &window_[static_cast<std::size_t>(k % slots) * w_ + p_];  // rk[d] = a(k, k + d)
     const double pivot = rk[0];
     if (!(std::isfinite(pivot) && std::abs(pivot) > tiny)) {  // every thread sees it and leaves the loop
 #pragma omp single
@@ -88,7 +101,11 @@ bool BandLU::factorize(const Matrix& K) {
     const int last = std::min(n_ - 1, k + p_), len = std::min(n_ - 1, k + q_) - k;
 #pragma omp for schedule(static)
     for (int i = k + 1; i <= last; ++i) {
-      double* ri = &band_[static_cast<std::size_t>(i) * w_ + p_ + (k - i)];  // ri[d] = a(i, k + d)
+      if (i == k + p_) {
+        if (k > 0) keep(k - 1);
+        fill(i);
+      }
+      double* ri = &window_[static_cast<std::size_t>(i % slots) * w_ + p_ + (k - i)];  // ri[d] = a(i, k + d)
       if (ri[0] == 0.0) continue;
       const double l = ri[0] / pivot;
       ri[0] = l;
@@ -97,7 +114,7 @@ bool BandLU::factorize(const Matrix& K) {
   }
   bad_row_ = bad < 0 ? -1 : inverse_[bad];
   if (bad >= 0) return false;
-  std::copy(band_.begin(), band_.end(), lu_.begin());
+  for (int i = std::max(0, n_ - 1 - p_); i < n_; ++i) keep(i);
   return true;
 }
 

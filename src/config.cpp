@@ -15,6 +15,7 @@
 #define TOML_EXCEPTIONS 1
 #include <toml++/toml.h>
 
+#include "pdfatigue/band_lu.hpp"
 #include "pdfatigue/errors.hpp"
 
 namespace pdf {
@@ -275,15 +276,16 @@ std::vector<KeySpec> schema(Config& c) {
            "relaxation only: under auto that solve is made by adr)"),
       choice("solver", "method", &s.method, {"auto", "adr", "damped_explicit", "newton", "chord"},
              "quasi-static solver: auto is chord when its band factor needs at most "
-             "solver.chord_max_mb, else adr (chord on the paper's 150 x 30 grid, adr from about "
-             "225 x 45 up); adr: adaptive dynamic relaxation; damped_explicit: the paper's damped "
+             "solver.chord_max_mb, else adr (chord on the paper's 150 x 30 grid and up to about "
+             "310 x 62, adr from about 320 x 64 up); adr: adaptive dynamic relaxation; damped_explicit: the paper's damped "
              "explicit dynamics (Eq. 6); newton: Newton's method with the assembled tangent and a "
              "sparse LU (a reference for tight tolerances); chord: one band LU factorisation of "
              "that tangent kept over many solves, its steps accelerated by Anderson mixing "
              "(README: when each pays)"),
       num("solver", "chord_max_mb", &s.chord_max_mb, 0, 1e7, false, "MB",
-          "auto: the largest band factor (double + single precision copies) for which auto picks "
-          "chord; 78 MB on the paper's grid, growing as nx * ny^2"),
+          "auto: the largest band factor (single-precision factors and the double-precision rows "
+          "being eliminated) for which auto picks chord; 28 MB on the paper's grid, 216 MB at 300 x "
+          "60, growing as nx * ny^2"),
       num("solver", "tolerance", &s.tolerance, 0, 1, true, "-",
           "stop when |net force on free points| <= tolerance * |grip reaction|"),
       inum("solver", "max_iterations", &s.max_iterations, 1, 100000000,
@@ -423,11 +425,11 @@ double estimate_memory_bytes(const Config& c) {
 
 double estimate_chord_bytes(const Config& c) {
   // chord_factor_bytes (solver.hpp) on the grid: both bands 2 * (2 delta / dx columns) * (points
-  // across) + 1, over 2 nx ny unknowns, in double and single precision.
-  const double dofs = 2.0 * c.geometry.nx * c.geometry.ny;
-  const double band =
-      2.0 * std::floor(2.0 * c.peridynamics.horizon_factor + 1e-9) * std::min(c.geometry.nx, c.geometry.ny) + 1.0;
-  const double bytes = dofs * (2.0 * band + 1.0) * 12.0;
+  // across) + 1, over 2 nx ny unknowns.
+  const auto dofs = static_cast<std::size_t>(2) * c.geometry.nx * c.geometry.ny;
+  const auto band = static_cast<std::size_t>(
+      2 * static_cast<long>(std::floor(2.0 * c.peridynamics.horizon_factor + 1e-9)) * std::min(c.geometry.nx, c.geometry.ny) + 1);
+  const double bytes = static_cast<double>(BandLU::bytes(dofs, band, band));
   const SolverMethod k = c.solver.method_kind;
   if (k == SolverMethod::chord) return bytes;
   if (k == SolverMethod::automatic && bytes <= c.solver.chord_max_mb * 1e6) return bytes;

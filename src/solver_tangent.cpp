@@ -196,7 +196,7 @@ std::size_t chord_factor_bytes(const Model& m) {
     }
   }
   const std::size_t n = 2 * static_cast<std::size_t>(free), band = 2 * static_cast<std::size_t>(reach) + 1;
-  return n * (2 * band + 1) * (sizeof(double) + sizeof(float));
+  return BandLU::bytes(n, band, band);
 }
 
 namespace {

@@ -43,7 +43,7 @@ Shuffled banded(int n, int below, int above) {
 TEST_CASE("band LU: finds the band of a reordered matrix, solves to single precision, same bits on 1 and 2 threads") {
   Eigen::VectorXd x(400);
   for (int i = 0; i < 400; ++i) x[i] = std::sin(0.1 * i) + 0.5;
-  for (const auto& [below, above] : {std::pair{13, 13}, std::pair{13, 5}, std::pair{4, 21}}) {
+  for (const auto& [below, above] : {std::pair{13, 13}, std::pair{13, 5}, std::pair{4, 21}, std::pair{0, 7}}) {
     CAPTURE(below);
     CAPTURE(above);
     const Shuffled s = banded(400, below, above);
@@ -53,7 +53,7 @@ TEST_CASE("band LU: finds the band of a reordered matrix, solves to single preci
       omp_set_num_threads(t);
       pdf::BandLU lu;
       lu.analyse(s.K, s.order);
-      CHECK(lu.lower() == below);
+      CHECK(lu.lower() == std::max(below, 1));  // at least 1 (band_lu.cpp's window)
       CHECK(lu.upper() == above);
       REQUIRE(lu.factorize(s.K));
       got[t - 1] = lu.solve(b);
@@ -94,7 +94,8 @@ TEST_CASE("auto: chord when its band factor fits solver.chord_max_mb, adr when n
   for (std::size_t i = 0; i < m.points(); ++i) free += m.is_free(i);
   const std::size_t rows = free / c.geometry.nx, n = 2 * free, band = 2 * 6 * rows + 1;
   CHECK(free % c.geometry.nx == 0);
-  CHECK(pdf::chord_factor_bytes(m) == n * (2 * band + 1) * 12);
+  // Single-precision factors, plus band + 1 rows of the double-precision window.
+  CHECK(pdf::chord_factor_bytes(m) == n * (2 * band + 1) * 4 + (band + 1) * (2 * band + 1) * 8);
   CHECK(pdf::resolve_method(m, c.solver) == pdf::SolverMethod::chord);
   CHECK(pdf::resolve_method(m, c.solver, 100) == pdf::SolverMethod::adr);
   const pdf::SolveResult s = pdf::solve_initial(m);

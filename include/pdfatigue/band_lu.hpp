@@ -9,9 +9,11 @@
 //
 // No pivoting: fine for a stiffness whose symmetric part is positive definite (a stable
 // equilibrium), where every pivot is nonzero; factorize() reports a pivot that is zero,
-// non-finite or below 1e-12 of the largest diagonal entry. The factors are kept in double and
-// in a single-precision copy, and solve() uses the copy: half the memory traffic of the
-// triangular solves, at a relative accuracy of ~1e-6, which is what a preconditioner needs.
+// non-finite or below 1e-12 of the largest diagonal entry. The elimination runs in double
+// precision on a window of the p + 1 rows it is working on; each row, once final, is kept in
+// single precision, which solve() uses: half the memory of double factors (26 MB on the paper's
+// grid) and half the traffic of the triangular solves, at a relative accuracy of ~1e-6, which is
+// what a preconditioner needs.
 //
 // Results do not depend on the thread count: factorize() splits the rows of each elimination
 // step over threads, and every entry sees the same sequence of updates; solve() is serial, its
@@ -45,17 +47,24 @@ class BandLU {
   Eigen::VectorXd solve(const Eigen::VectorXd& b) const;
 
   int size() const { return n_; }
-  int lower() const { return p_; }
+  int lower() const { return p_; }  // at least 1
   int upper() const { return q_; }
   int pivot_row() const { return bad_row_; }
-  std::size_t bytes() const { return band_.size() * sizeof(double) + lu_.size() * sizeof(float); }
+  std::size_t bytes() const { return window_.size() * sizeof(double) + lu_.size() * sizeof(float); }
+  // What analyse() allocates for n unknowns and bandwidths p, q: the single-precision factors
+  // and the double-precision rows being eliminated.
+  static std::size_t bytes(std::size_t n, std::size_t p, std::size_t q) {
+    return n * (p + q + 1) * sizeof(float) + (p + 1) * (p + q + 1) * sizeof(double);
+  }
 
  private:
   int n_ = 0, p_ = 0, q_ = 0, w_ = 0;  // rows; bandwidths; row stride p + q + 1
   int bad_row_ = -1;
   std::vector<int> order_, inverse_;  // new index of each unknown; unknown at each new index
-  std::vector<double> band_;          // row i (new numbering): columns i - p .. i + q
-  std::vector<float> lu_;             // the factors L (unit diagonal, not stored) and U, same layout
+  std::vector<double> window_;        // p + 1 rows being eliminated: row i in slot i % (p + 1),
+                                      // columns i - p .. i + q
+  std::vector<float> lu_;             // the factors L (unit diagonal, not stored) and U, row i:
+                                      // columns i - p .. i + q
   mutable std::vector<float> y_;      // solve()'s work vector
 };
 
