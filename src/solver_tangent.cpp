@@ -139,6 +139,10 @@ struct ChordFactor {
   bool stale = true;      // factorise at the start of the next solve
   ChordOrigin origin;     // the state lu was factorised at, when `carryable`
   bool carryable = false;  // lu is a function of `origin` (no bond was fading)
+  // The solves made entirely on lu since it was factorised: their number, their iterations
+  // and the fewest any of them took (the refactorisation rule of solve_chord).
+  int solves = 0, best = 0;
+  long iterations = 0;
 };
 
 namespace {
@@ -218,12 +222,25 @@ void factorize_chord(ChordFactor& C, const Model& m, int it, bool trace) {
     fmt::print(stderr, "  chord: factorised K ({} non-zeros) at iteration {}: bands {} + {}, {:.0f} MB\n",
                C.S.nonzeros(), it, C.lu.lower(), C.lu.upper(), C.lu.bytes() / 1e6);
   C.stale = false;
+  C.solves = 0;
+  C.iterations = 0;
   if (m.fading.empty()) {
     C.origin.u = m.u;
     C.origin.z = m.bs.z;
     C.origin.intact = m.bs.intact;
     C.carryable = true;
   }
+}
+
+// What a factorisation costs in chord iterations (a force evaluation and a triangular solve),
+// from the operation counts with per-operation costs measured on this machine's 2 vCPUs (the
+// paper's grid: 0.1 s against 4.6 ms, 22 iterations; 300 x 60: ~58). Computed from sizes only,
+// so the refactorisation rule, and with it the results, do not depend on timings or threads.
+double factor_cost_in_iterations(const BandLU& lu, std::size_t active_bonds) {
+  const double n = lu.size(), p = lu.lower(), q = lu.upper();
+  const double factor_s = 0.085e-9 * n * p * q;                               // multiply-adds
+  const double iteration_s = 17e-9 * active_bonds + 0.34e-9 * n * (p + q);  // kernel + solve
+  return factor_s / iteration_s;
 }
 
 constexpr int kAndersonDepth = 5;     // iterates mixed
@@ -243,8 +260,10 @@ namespace solver_detail {
 // takes care of what K0 misses (the bonds broken since u0, the nonlinearity). A step that turns
 // a bond inside out or more than doubles the residual is halved, up to 10 times.
 // K0 outlives the solve (m.solver_cache). It is rebuilt at the current state when there is
-// none or it is stale: after a solve that took more than kRefactorAfter iterations on it, or
-// after a failed solve; a checkpoint carries it (carry_chord_factor). Within a solve it is rebuilt (at
+// none or it is stale: after a solve that took more than kRefactorAfter iterations on it, once
+// the solves on it have taken a factorisation's worth of iterations more than the fewest any of
+// them took (factor_cost_in_iterations), or after a failed solve; a checkpoint carries it
+// (carry_chord_factor). Within a solve it is rebuilt (at
 // the best state so far, with a new history) when the residual is NaN or tenfold above its best
 // value after the halvings, or has not halved in kPatience iterations; the kMaxFreshFactors-th
 // such failure, or kMaxChordIterations (or solver.max_iterations), ends the solve with a
@@ -364,7 +383,17 @@ SolveResult solve_chord(Model& m, const SolverConfig& opt, double lambda) {
     C.stale = true;  // a factor that failed this solve is not trusted with the next
     throw;
   }
-  // A factor that needed many iterations lags the crack: the next solve starts with a new one.
+  // A factor lags the crack more with every bond broken since it was made. The next solve
+  // starts with a new one when this one needed more than kRefactorAfter iterations, or when the
+  // iterations its solves took beyond the fewest any of them took add up to what a
+  // factorisation costs (factor_cost_in_iterations): past that, refactorising is cheaper.
+  if (r.factorizations == 0) {
+    C.best = C.solves == 0 ? since : std::min(C.best, since);
+    ++C.solves;
+    C.iterations += since;
+    const double excess = static_cast<double>(C.iterations - static_cast<long>(C.solves) * C.best);
+    if (excess >= factor_cost_in_iterations(C.lu, evaluate.active)) C.stale = true;
+  }
   if (since > kRefactorAfter) C.stale = true;
   if (trace_env)
     fmt::print(stderr, "  chord: {} iterations, {} factorisations ({:.3f} s), triangular solves {:.3f} s, kernel {:.3f} s\n",
@@ -375,6 +404,14 @@ SolveResult solve_chord(Model& m, const SolverConfig& opt, double lambda) {
   return r;
 }
 }  // namespace solver_detail
+
+double chord_refactor_iterations(const Model& m) {
+  const ChordFactor* C = m.solver_cache.chord.get();
+  if (!C || !C->analysed) return NAN;
+  std::size_t active = 0;
+  for (auto a : m.bs.active) active += a;
+  return factor_cost_in_iterations(C->lu, active);
+}
 
 const ChordOrigin* carry_chord_factor(Model& m) {
   ChordFactor* C = m.solver_cache.chord.get();

@@ -182,3 +182,45 @@ TEST_CASE("chord: a solve that cannot converge throws, names the solver, and lea
   CHECK(s.factorizations >= 1);
   CHECK(s.residual <= c.solver.tolerance);
 }
+
+TEST_CASE("chord: refactorises once its solves' iterations beyond the fewest add up to a factorisation's cost") {
+  // Crack advances re-solved at the default tolerance: replay the rule of solve_chord from the
+  // results and check that each solve factorises exactly when the rule said so after the one
+  // before (more than 8 iterations, or the excess reaching chord_refactor_iterations).
+  pdf::Config c = small_notched_sheet();
+  c.loading.lambda_bulk = 1.5;
+  c.solver.method = "chord";
+  c.solver.method_kind = pdf::SolverMethod::chord;
+  pdf::Model h = pdf::build_model(c);
+  pdf::SolveResult s = pdf::solve_initial(h);
+  const double cost = pdf::chord_refactor_iterations(h);
+  REQUIRE(std::isfinite(cost));
+  CHECK(cost > 1.0);
+  const double x_tip = (std::floor(c.geometry.notch_length / h.cloud.dx) + 0.5) * h.cloud.dx;
+  int solves = 0, best = 0, by_excess = 0, refactorised = 0;
+  long iterations = 0;
+  bool stale = s.iterations > 8;
+  for (int k = 0; k < 12; ++k) {
+    REQUIRE(break_across(h, x_tip + k * h.cloud.dx) == 3);
+    int r = 0;
+    s = pdf::solve_with_recovery(h, h.u, c.loading.lambda_bulk, 0, r);
+    CAPTURE(k);
+    REQUIRE(s.residual <= c.solver.tolerance);
+    CHECK((s.factorizations > 0) == stale);
+    refactorised += s.factorizations > 0;
+    if (s.factorizations > 0) {
+      solves = 0;
+      iterations = 0;
+      stale = s.iterations > 8;
+      continue;
+    }
+    best = solves == 0 ? s.iterations : std::min(best, s.iterations);
+    ++solves;
+    iterations += s.iterations;
+    const bool excess = static_cast<double>(iterations - static_cast<long>(solves) * best) >= cost;
+    by_excess += excess && s.iterations <= 8;
+    stale = excess || s.iterations > 8;
+  }
+  CHECK(by_excess >= 1);  // the rule, not the 8-iteration cap, made a refactorisation
+  CHECK(refactorised < 12);
+}

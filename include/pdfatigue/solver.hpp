@@ -13,8 +13,10 @@
 // test, no fictitious density, no ramp (src/solver_tangent.cpp).
 // A fourth, chord, keeps one band LU factorisation (band_lu.hpp) of that tangent over many solves (in
 // m.solver_cache) and iterates u <- u + K0^-1 f(u) with Anderson mixing over the last 5
-// iterates, halving steps that more than double the residual; K0 is refactorised when a solve
-// needs more than 8 iterations on it (for the next solve) or stops converging (solver_tangent.cpp, which
+// iterates, halving steps that more than double the residual; K0 is refactorised for the next
+// solve when a solve needs more than 8 iterations on it, or when its solves' iterations beyond
+// the fewest any of them took add up to what a factorisation costs (chord_refactor_iterations),
+// and within a solve that stops converging (solver_tangent.cpp, which
 // also gives its fixed failure rules: divergence_factor and stall_iterations do not apply). Same
 // convergence test, no ramp. A chord solve depends on the model's earlier solves through the
 // kept factor, deterministically (the same history gives the same numbers on any number of
@@ -94,6 +96,10 @@ SolveResult solve_with_recovery(Model& m, std::vector<Vec2> u_eq, double lambda,
 // converged cuts only.
 SolveResult solve_by_continuation(Model& m, std::vector<Vec2> u_eq, double lambda,
                                   const std::vector<std::uint32_t>& bonds, int& restarts);
+
+// chord's refactorisation threshold on m (solver_tangent.cpp): what a factorisation of its kept
+// factor costs, in iterations; NaN without a factor. For tests and traces.
+double chord_refactor_iterations(const Model& m);
 
 // What chord's factor K0 was computed from: u (every point), the plane-stress z the assembly
 // started from, and the intact flags at the factorisation. K0 is a function of these alone
