@@ -5,8 +5,9 @@
 # short crack extension (default 1 mm, ~26 re-solves after breaking) with each solver.method
 # at each solver.tolerance, plus one reference run (newton at a tight tolerance). Per run: the
 # first solve's iterations and wall time, the fatigue part's iterations and wall time, N at the
-# end and its error against the reference, and the fatigue wall time of damped_explicit (same
-# tolerance, same fictitious density) over that of the run ("x vs damped_explicit").
+# end and its error against the reference, and the wall time of damped_explicit (same
+# tolerance, same fictitious density) over that of the run, for the fatigue part ("x vs
+# damped_explicit") and for the whole run, first solve included ("whole run").
 #
 # A method may carry a fictitious density: damped_explicit@1 is damped_explicit with
 # solver.density_safety = 1 (the classic dynamic-relaxation bound; the default is 0.5).
@@ -18,7 +19,8 @@
 #                                the default tolerances, ~20 min with 1e-4 1e-5 1e-6)
 #   SOLVERS_METHODS="adr damped_explicit damped_explicit@1 newton chord"
 #   SOLVERS_TOLS="1e-4 1e-6"
-#   SOLVERS_REF_TOL=1e-9         the reference run: newton at this tolerance
+#   SOLVERS_REF_METHOD=newton    the reference run: this method ...
+#   SOLVERS_REF_TOL=1e-9         ... at this tolerance (for long runs: chord at 1e-7)
 #   SOLVERS_DA=0.001             fatigue.target_crack_extension [m]
 #   OMP_NUM_THREADS=$(nproc)
 #   SOLVERS_OUT=perf/results     writes solvers.csv and solvers.md there (runs under OUT/solvers/)
@@ -29,6 +31,8 @@ PDFATIGUE=${PDFATIGUE:-build/pdfatigue}
 METHODS=${SOLVERS_METHODS:-"adr damped_explicit damped_explicit@1 newton chord"}
 TOLS=${SOLVERS_TOLS:-"1e-4 1e-6"}
 REF_TOL=${SOLVERS_REF_TOL:-1e-9}
+REF_METHOD=${SOLVERS_REF_METHOD:-newton}
+export SOLVERS_REF_METHOD=$REF_METHOD SOLVERS_REF_TOL=$REF_TOL
 DA=${SOLVERS_DA:-0.001}
 OUT=${SOLVERS_OUT:-perf/results}
 export OMP_NUM_THREADS=${OMP_NUM_THREADS:-$(nproc)}
@@ -53,7 +57,7 @@ run() {  # run LABEL METHOD DENSITY TOL
     || echo "  exit $? (see $d.stderr)" >&2
 }
 
-run reference newton "" "$REF_TOL"
+run reference "$REF_METHOD" "" "$REF_TOL"
 labels=()
 for tol in $TOLS; do
   for spec in $METHODS; do
@@ -91,33 +95,35 @@ for it in items:
     table.append((spec, tol, r))
 base = {tol: r for spec, tol, r in table if spec == "damped_explicit"}
 header = ["solver", "tolerance", "first_solve_iterations", "first_solve_s", "fatigue_iterations",
-          "fatigue_s", "steps", "N_end", "err_N_vs_reference_pct", "fatigue_speedup_vs_damped_explicit"]
+          "fatigue_s", "steps", "N_end", "err_N_vs_reference_pct", "fatigue_speedup_vs_damped_explicit",
+          "whole_run_speedup_vs_damped_explicit"]
 lines = []
 for spec, tol, r in table:
     if r is None:
-        lines.append([spec, tol] + [""] * 7 + ["failed"])
+        lines.append([spec, tol] + [""] * 8 + ["failed"])
         continue
     err = 100.0 * (r["N"] / ref["N"] - 1.0) if ref else float("nan")
     b = base.get(tol)
     sp = b["fat_s"] / r["fat_s"] if b and r["fat_s"] > 0 else float("nan")
+    whole = (b["first_s"] + b["fat_s"]) / (r["first_s"] + r["fat_s"]) if b else float("nan")
     lines.append([spec, tol, r["first_it"], f'{r["first_s"]:.2f}', r["fat_it"], f'{r["fat_s"]:.2f}',
-                  r["steps"], f'{r["N"]:.2f}', f"{err:+.3f}", f"{sp:.2f}"])
+                  r["steps"], f'{r["N"]:.2f}', f"{err:+.3f}", f"{sp:.2f}", f"{whole:.2f}"])
 with open(os.path.join(out, "solvers.csv"), "w", newline="") as f:
     w = csv.writer(f)
     w.writerow(header)
     w.writerows(lines)
 md = []
 if ref:
-    md.append(f"Reference: newton at tolerance {os.environ.get('SOLVERS_REF_TOL', '1e-9')}: N = {ref['N']:.2f} at da = "
-              f"{ref['da']:.3f} mm after {ref['steps']} steps ({ref['fat_it']} Newton steps, {ref['fat_s']:.1f} s). "
-              f"{threads} thread(s).\n")
-md.append("| solver | tolerance | first solve: it., s | fatigue: it., s | steps | N at the end | error vs reference | x vs damped_explicit |")
-md.append("|---|---|---|---|---|---|---|---|")
+    md.append(f"Reference: {os.environ['SOLVERS_REF_METHOD']} at tolerance {os.environ['SOLVERS_REF_TOL']}: N = "
+              f"{ref['N']:.2f} at da = {ref['da']:.3f} mm after {ref['steps']} steps ({ref['fat_it']} iterations, "
+              f"{ref['fat_s']:.1f} s). {threads} thread(s).\n")
+md.append("| solver | tolerance | first solve: it., s | fatigue: it., s | steps | N at the end | error vs reference | x vs damped_explicit | whole run |")
+md.append("|---|---|---|---|---|---|---|---|---|")
 for l in lines:
     if l[-1] == "failed":
-        md.append(f"| {l[0]} | {l[1]} | failed | | | | | |")
+        md.append(f"| {l[0]} | {l[1]} | failed | | | | | | |")
         continue
-    md.append(f"| {l[0]} | {l[1]} | {l[2]}, {l[3]} | {l[4]}, {l[5]} | {l[6]} | {l[7]} | {l[8]} % | {l[9]}x |")
+    md.append(f"| {l[0]} | {l[1]} | {l[2]}, {l[3]} | {l[4]}, {l[5]} | {l[6]} | {l[7]} | {l[8]} % | {l[9]}x | {l[10]}x |")
 open(os.path.join(out, "solvers.md"), "w").write("\n".join(md) + "\n")
 print("\n".join(md))
 EOF
