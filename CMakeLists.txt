@@ -22,6 +22,10 @@ find_package(fmt REQUIRED)
 find_package(doctest REQUIRED)
 
 add_compile_options(-Wall -Wextra)
+# No fused multiply-adds anywhere (GCC's default in ISO mode, Clang's is on): every product and
+# sum rounds on its own, so vectorised and scalar paths, and the AVX2 and SSE2 clones, agree to
+# the bit.
+add_compile_options(-ffp-contract=off)
 if(PDF_NATIVE)
   add_compile_options(-march=native)
 endif()
@@ -54,7 +58,7 @@ add_library(pdfcore
 target_include_directories(pdfcore PUBLIC include ${CMAKE_BINARY_DIR}/generated)
 # The kernel's material loop (src/kernel.cpp, material_batch) vectorises only if the compiler may
 # evaluate its divisions unconditionally; no floating-point trap is enabled, and the results are
-# the same bits (no reassociation, no contraction: that would be -ffast-math).
+# the same bits (it permits no reassociation; contraction is off above).
 set_source_files_properties(src/kernel.cpp PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
 # Eigen's OpenMP-parallel dense products split their sums by thread count; results must not.
 target_compile_definitions(pdfcore PUBLIC EIGEN_DONT_PARALLELIZE)

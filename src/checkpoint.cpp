@@ -1,5 +1,6 @@
 #include "checkpoint.hpp"
 
+#include <cmath>
 #include <cstring>
 #include <fstream>
 #include <sstream>
@@ -132,6 +133,9 @@ void write_checkpoint(const fs::path& file, const Model& m, const FatigueState& 
     w.vec(chord->u);
     w.vec(chord->z);
     w.vec(chord->intact);
+    w.pod(chord->solves);
+    w.pod(chord->iterations);
+    w.pod(chord->best);
   }
   write_file_atomic(file, b);
 }
@@ -150,8 +154,8 @@ std::optional<ChordOrigin> read_checkpoint(const fs::path& file, Model& m, Fatig
   try {
     if (b.size() < sizeof kMagic || std::memcmp(p, kMagic, sizeof kMagic) != 0)
       throw std::runtime_error(b.size() >= sizeof kMagic && std::memcmp(p, kMagic, sizeof kMagic - 1) == 0
-                                   ? fmt::format("it was written by another pdfatigue (checkpoint format {}, this one "
-                                                 "reads {}); rerun without --resume", p[7], kMagic[7])
+                                   ? fmt::format("it was written by another pdfatigue (checkpoint format {:?}, this one "
+                                                 "reads {:?}); rerun without --resume", p[7], kMagic[7])
                                    : "not a pdfatigue checkpoint");
     p += sizeof kMagic;
     Reader r{p, end};
@@ -184,11 +188,21 @@ std::optional<ChordOrigin> read_checkpoint(const fs::path& file, Model& m, Fatig
       r.vec(chord->u);
       r.vec(chord->z);
       r.vec(chord->intact);
+      chord->solves = r.pod<std::int64_t>();
+      chord->iterations = r.pod<std::int64_t>();
+      chord->best = r.pod<std::int64_t>();
       if (chord->u.size() != m.points() || chord->z.size() != m.bonds.size() || chord->intact.size() != m.bonds.size())
         throw std::runtime_error("its chord factor state does not match the model's size");
       for (std::uint32_t e = 0; e < m.bonds.size(); ++e)
-        if (intact[e] && !chord->intact[e])
-          throw std::runtime_error("its chord factor state has a bond broken that is intact at the checkpoint");
+        if (chord->intact[e] > 1 || (intact[e] && !chord->intact[e]))
+          throw std::runtime_error("its chord factor state has a bond flag that is not 0/1 or broken where the "
+                                   "checkpoint has it intact");
+      for (const Vec2& x : chord->u)
+        if (!x.allFinite()) throw std::runtime_error("its chord factor state has a non-finite displacement");
+      for (const double x : chord->z)
+        if (!std::isfinite(x)) throw std::runtime_error("its chord factor state has a non-finite z");
+      if (chord->solves < 0 || chord->iterations < 0 || chord->best < 0)
+        throw std::runtime_error("its chord factor state has negative counts");
     }
     if (p != end) throw std::runtime_error("trailing bytes");
     for (std::uint32_t e = 0; e < m.bonds.size(); ++e)

@@ -230,9 +230,9 @@ FatigueRun run_fatigue(Model& m, const FatigueOutput& out) {
   };
   auto checkpoint = [&] {
     // The checkpoint carries chord's factor (its origin), so the resumed run goes on with the
-    // same one; carry_chord_factor runs with or without files, so results do not depend on output.
-    const ChordOrigin* chord = carry_chord_factor(m);
+    // same one; writing a checkpoint leaves the solver's state alone.
     if (!files) return;
+    const ChordOrigin* chord = carry_chord_factor(m);
     h.kernel_s = run.kernel_s;
     h.bond_steps = run.bond_steps;
     h.initial_solver_iterations = run.initial_solver_iterations;

@@ -137,12 +137,9 @@ struct ChordFactor {
   BandLU lu;
   bool analysed = false;
   bool stale = true;      // factorise at the start of the next solve
-  ChordOrigin origin;     // the state lu was factorised at, when `carryable`
+  ChordOrigin origin;      // the state lu was factorised at (when `carryable`), and the
+                           // counts of the refactorisation rule (solve_chord)
   bool carryable = false;  // lu is a function of `origin` (no bond was fading)
-  // The solves made entirely on lu since it was factorised: their number, their iterations
-  // and the fewest any of them took (the refactorisation rule of solve_chord).
-  int solves = 0, best = 0;
-  long iterations = 0;
 };
 
 namespace {
@@ -222,8 +219,7 @@ void factorize_chord(ChordFactor& C, const Model& m, int it, bool trace) {
     fmt::print(stderr, "  chord: factorised K ({} non-zeros) at iteration {}: bands {} + {}, {:.0f} MB\n",
                C.S.nonzeros(), it, C.lu.lower(), C.lu.upper(), C.lu.bytes() / 1e6);
   C.stale = false;
-  C.solves = 0;
-  C.iterations = 0;
+  C.origin.solves = C.origin.iterations = C.origin.best = 0;
   if (m.fading.empty()) {
     C.origin.u = m.u;
     C.origin.z = m.bs.z;
@@ -387,14 +383,18 @@ SolveResult solve_chord(Model& m, const SolverConfig& opt, double lambda) {
   // starts with a new one when this one needed more than kRefactorAfter iterations, or when the
   // iterations its solves took beyond the fewest any of them took add up to what a
   // factorisation costs (factor_cost_in_iterations): past that, refactorising is cheaper.
+  ChordOrigin& o = C.origin;
   if (r.factorizations == 0) {
-    C.best = C.solves == 0 ? since : std::min(C.best, since);
-    ++C.solves;
-    C.iterations += since;
-    const double excess = static_cast<double>(C.iterations - static_cast<long>(C.solves) * C.best);
+    o.best = o.solves == 0 ? since : std::min<std::int64_t>(o.best, since);
+    ++o.solves;
+    o.iterations += since;
+    const double excess = static_cast<double>(o.iterations - o.solves * o.best);
     if (excess >= factor_cost_in_iterations(C.lu, evaluate.active)) C.stale = true;
   }
   if (since > kRefactorAfter) C.stale = true;
+  // A factor of a state with fading bonds (a continuation cut) is not kept beyond its solve:
+  // it is of a transitional sheet, and a checkpoint could not carry it.
+  if (!C.carryable) C.stale = true;
   if (trace_env)
     fmt::print(stderr, "  chord: {} iterations, {} factorisations ({:.3f} s), triangular solves {:.3f} s, kernel {:.3f} s\n",
                r.iterations, r.factorizations, t_fact, t_solve, r.kernel_s);
@@ -413,14 +413,9 @@ double chord_refactor_iterations(const Model& m) {
   return factor_cost_in_iterations(C->lu, active);
 }
 
-const ChordOrigin* carry_chord_factor(Model& m) {
-  ChordFactor* C = m.solver_cache.chord.get();
-  if (!C || C->stale) return nullptr;
-  if (!C->carryable) {
-    C->stale = true;
-    return nullptr;
-  }
-  return &C->origin;
+const ChordOrigin* carry_chord_factor(const Model& m) {
+  const ChordFactor* C = m.solver_cache.chord.get();
+  return C && !C->stale && C->carryable ? &C->origin : nullptr;
 }
 
 void restore_chord_factor(Model& m, ChordOrigin origin) {
@@ -442,6 +437,9 @@ void restore_chord_factor(Model& m, ChordOrigin origin) {
   at.bs.z = std::move(origin.z);
   auto C = std::make_shared<ChordFactor>(at);
   factorize_chord(*C, at, 0, std::getenv("PDF_TRACE") != nullptr);
+  C->origin.solves = origin.solves;
+  C->origin.iterations = origin.iterations;
+  C->origin.best = origin.best;
   m.solver_cache.chord = std::move(C);
 }
 

@@ -4,9 +4,11 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
 
 #include <omp.h>
 
+#include "pdfatigue/errors.hpp"
 #include "pdfatigue/fatigue.hpp"
 #include "pdfatigue/material.hpp"
 #include "pdfatigue/solver.hpp"
@@ -267,4 +269,41 @@ TEST_CASE("fatigue with the chord solver: identical for 1 and 2 threads, and the
   const double rel = r1.records.back().cycles / base.records.back().cycles - 1.0;
   CAPTURE(rel);
   CHECK(std::abs(rel) < 0.02);
+}
+
+TEST_CASE("fatigue with chord: a run stopped at any step and resumed repeats the uninterrupted run bit for bit") {
+  // The checkpoint carries chord's factor (what it was computed from, and the counts of the
+  // refactorisation rule). fatigue.max_steps stops a run with a checkpoint at an arbitrary step,
+  // mid-way through a factor's life; resuming with the full budget must give the same records.
+  pdf::Config c = small_fatigue();
+  c.solver.method = "chord";
+  c.solver.method_kind = pdf::SolverMethod::chord;
+  c.output.checkpoint_every = 0;  // only the stop's own checkpoint
+  const auto full = run(c);
+  REQUIRE(full.stop_reason == "target_crack_extension");
+  const int steps = full.records.back().step;
+  REQUIRE(steps >= 8);
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "pdfatigue_test_resume_chord";
+  int factor_carried = 0;
+  for (int stop = 2; stop < steps; stop += 3) {
+    CAPTURE(stop);
+    std::filesystem::remove_all(dir);
+    std::filesystem::create_directories(dir);
+    pdf::Config cs = c;
+    cs.fatigue.max_steps = stop;
+    pdf::Model a = pdf::build_model(cs);
+    CHECK_THROWS_AS(pdf::run_fatigue(a, {dir}), pdf::SolverError);  // "grew only ... in max_steps"
+    factor_carried += pdf::carry_chord_factor(a) != nullptr;
+    pdf::Model b = pdf::build_model(c);
+    const auto resumed = pdf::run_fatigue(b, {dir, false, true});
+    REQUIRE(resumed.records.size() == full.records.size());
+    for (std::size_t k = 0; k < full.records.size(); ++k) {
+      CAPTURE(k);
+      CHECK(resumed.records[k].cycles == full.records[k].cycles);
+      CHECK(resumed.records[k].solver_iterations == full.records[k].solver_iterations);
+      CHECK(resumed.records[k].residual == full.records[k].residual);
+    }
+  }
+  CHECK(factor_carried >= 2);  // most stops fall inside a factor's life, not on a stale factor
+  std::filesystem::remove_all(dir);
 }

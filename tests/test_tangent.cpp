@@ -193,34 +193,42 @@ TEST_CASE("chord: refactorises once its solves' iterations beyond the fewest add
   c.solver.method_kind = pdf::SolverMethod::chord;
   pdf::Model h = pdf::build_model(c);
   pdf::SolveResult s = pdf::solve_initial(h);
-  const double cost = pdf::chord_refactor_iterations(h);
-  REQUIRE(std::isfinite(cost));
-  CHECK(cost > 1.0);
+  REQUIRE(std::isfinite(pdf::chord_refactor_iterations(h)));
+  CHECK(pdf::chord_refactor_iterations(h) > 1.0);
   const double x_tip = (std::floor(c.geometry.notch_length / h.cloud.dx) + 0.5) * h.cloud.dx;
-  int solves = 0, best = 0, by_excess = 0, refactorised = 0;
+  int solves = 0, best = 0, by_excess = 0, refactorised = 0, checked = 0;
   long iterations = 0;
-  bool stale = s.iterations > 8;
+  // After a solve that factorised, the rule counts only the iterations since its last
+  // factorisation, which the result does not give when it took more than 8: then skip a check.
+  bool known = s.iterations <= 8, stale = false;
   for (int k = 0; k < 12; ++k) {
     REQUIRE(break_across(h, x_tip + k * h.cloud.dx) == 3);
     int r = 0;
     s = pdf::solve_with_recovery(h, h.u, c.loading.lambda_bulk, 0, r);
     CAPTURE(k);
     REQUIRE(s.residual <= c.solver.tolerance);
-    CHECK((s.factorizations > 0) == stale);
+    if (known) {
+      CHECK((s.factorizations > 0) == stale);
+      ++checked;
+    }
     refactorised += s.factorizations > 0;
     if (s.factorizations > 0) {
       solves = 0;
       iterations = 0;
-      stale = s.iterations > 8;
+      known = s.iterations <= 8;
+      stale = false;
       continue;
     }
     best = solves == 0 ? s.iterations : std::min(best, s.iterations);
     ++solves;
     iterations += s.iterations;
+    const double cost = pdf::chord_refactor_iterations(h);  // this solve's active bonds
     const bool excess = static_cast<double>(iterations - static_cast<long>(solves) * best) >= cost;
     by_excess += excess && s.iterations <= 8;
+    known = true;
     stale = excess || s.iterations > 8;
   }
+  CHECK(checked >= 10);
   CHECK(by_excess >= 1);  // the rule, not the 8-iteration cap, made a refactorisation
   CHECK(refactorised < 12);
 }

@@ -11,8 +11,8 @@
 // equilibrium), where every pivot is nonzero; factorize() reports a pivot that is zero,
 // non-finite or below 1e-12 of the largest diagonal entry. The elimination runs in double
 // precision on a window of the p + 1 rows it is working on; each row, once final, is kept in
-// single precision, which solve() uses: half the memory of double factors (26 MB on the paper's
-// grid) and half the traffic of the triangular solves, at a relative accuracy of ~1e-6, which is
+// single precision, which solve() uses: half the memory of double factors (28 MB in all on the
+// paper's grid) and half the traffic of the triangular solves, at a relative accuracy of ~1e-6, which is
 // what a preconditioner needs.
 //
 // Results do not depend on the thread count: factorize() splits the rows of each elimination
@@ -40,7 +40,7 @@ class BandLU {
 
   // Factorises K (the pattern given to analyse; an entry outside its band throws
   // std::invalid_argument). Returns false on a bad pivot; pivot_row() then names its row (in
-  // K's numbering).
+  // K's numbering), and the factors are partly overwritten: factorise again before solve().
   bool factorize(const Matrix& K);
 
   // x = K^-1 b with the single-precision factors (relative accuracy ~1e-6).

@@ -105,20 +105,22 @@ double chord_refactor_iterations(const Model& m);
 // started from, and the intact flags at the factorisation. K0 is a function of these alone
 // (Stiffness::assemble, refresh_shapes), so a checkpoint that stores them lets a resumed run
 // rebuild K0 to the bit (restore_chord_factor) instead of refactorising at the current state.
+// With them go the counts the refactorisation rule keeps for K0 (solver_tangent.cpp): the
+// solves made entirely on it, their iterations, and the fewest any of them took.
 struct ChordOrigin {
   std::vector<Vec2> u;
   std::vector<double> z;
   std::vector<std::uint8_t> intact;
+  std::int64_t solves = 0, iterations = 0, best = 0;
 };
 
 // The chord factor a checkpoint of m carries: the origin of a current factor, or nullptr when
-// there is none. A factor that cannot be rebuilt from an origin (factorised while bonds were
-// fading, in a continuation cut) is marked stale, so the run refactorises at its next solve
-// just as its resume will.
-const ChordOrigin* carry_chord_factor(Model& m);
+// there is none. (A factor made while bonds fade, in a continuation cut, is used only within
+// its solve, so every current factor can be carried.)
+const ChordOrigin* carry_chord_factor(const Model& m);
 // Rebuilds chord's factor from `origin` (from carry_chord_factor on a model in m's current
-// state: its intact bonds include m's) and keeps it in m.solver_cache. Throws SolverError if the
-// origin does not fit m or its stiffness is singular.
+// state: its intact bonds include m's) and keeps it in m.solver_cache, with the origin's counts.
+// Throws SolverError if the origin does not fit m or its stiffness is singular.
 void restore_chord_factor(Model& m, ChordOrigin origin);
 
 // Relative residual and reaction of the current state (evaluates forces once).
