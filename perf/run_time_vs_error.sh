@@ -4,7 +4,7 @@
 # What it measures: `pdfatigue run input/fatigue_paper.toml --set output.vtu=false
 #   --set fatigue.target_crack_extension=$RTE_DA` swept one parameter at a time from the default
 #   (solver.tolerance 1e-4, fatigue.bonds_per_step 2, 150 x 30, solver.method auto, which is
-#   chord at 150 x 30 and below and adr at 300 x 60):
+#   chord on all three grids):
 #     tolerance   solver.tolerance       1e-3 3e-4 1e-4 3e-5 1e-5
 #     bps         fatigue.bonds_per_step 1 2 3 5
 #     resolution  geometry.nx x ny       75x15 150x30 300x60
@@ -31,9 +31,9 @@
 #   re-used when their cmd.txt matches the command (so an interrupted sweep resumes; a run that
 #   failed is not retried either), unless RTE_FORCE=1. Rebuilt the binary? Use RTE_FORCE=1.
 #
-# Full size: about 30-60 min on this 2-core machine with OMP_NUM_THREADS=2, maybe more: the
-#   default 150 x 30 run to 10 mm takes ~1-2 min; 300 x 60 (4x the points, 2x the steps, more
-#   iterations per solve) and damped_explicit (~20x the iterations of adr at 75 x 15) dominate.
+# Full size: about 5 min on this 2-core machine with OMP_NUM_THREADS=2 (one sweep, this
+#   session): the default 150 x 30 run to 10 mm takes ~10 s; 300 x 60 (4x the points, 2x the
+#   steps; ~140 s) and damped_explicit (~25x chord's iterations; ~65 s) dominate.
 #   RTE_DRY=1 prints the commands without running anything.
 #
 # Options (env vars):
