@@ -174,6 +174,12 @@ std::optional<ChordOrigin> read_checkpoint(const fs::path& file, Model& m, Fatig
     r.vec(intact);
     if (u.size() != m.points() || z.size() != m.bonds.size() || intact.size() != m.bonds.size() || run.records.empty())
       throw std::runtime_error("it does not match the model's size");
+    for (const Vec2& x : u)
+      if (!x.allFinite()) throw std::runtime_error("it holds a non-finite displacement");
+    for (const double x : z)
+      if (!std::isfinite(x)) throw std::runtime_error("it holds a non-finite z");
+    for (const std::uint8_t f : intact)
+      if (f > 1) throw std::runtime_error("it holds a bond flag that is not 0/1");
     st.load(p, end);
     const auto n_entries = r.pod<std::uint64_t>();
     if (n_entries > static_cast<std::size_t>(end - p) / (sizeof(double) + 8)) throw std::runtime_error("checkpoint is truncated");
@@ -201,8 +207,11 @@ std::optional<ChordOrigin> read_checkpoint(const fs::path& file, Model& m, Fatig
         if (!x.allFinite()) throw std::runtime_error("its chord factor state has a non-finite displacement");
       for (const double x : chord->z)
         if (!std::isfinite(x)) throw std::runtime_error("its chord factor state has a non-finite z");
-      if (chord->solves < 0 || chord->iterations < 0 || chord->best < 0)
-        throw std::runtime_error("its chord factor state has negative counts");
+      // The counts of a real run: at most ~1e9 iterations, the fewest per solve times the
+      // solves at most all of them (keeps the rule's arithmetic far from overflow).
+      if (chord->solves < 0 || chord->best < 0 || chord->iterations < 0 || chord->iterations > 1000000000 ||
+          chord->solves > chord->iterations + 1 || chord->best * chord->solves > chord->iterations)
+        throw std::runtime_error("its chord factor state has counts no run can have");
     }
     if (p != end) throw std::runtime_error("trailing bytes");
     for (std::uint32_t e = 0; e < m.bonds.size(); ++e)

@@ -2,8 +2,8 @@
 // so a resumed run repeats the uninterrupted one bit for bit. Layout: magic and format
 // version, the scene identity (every key but the stopping keys and [output]), sizes, the run
 // header, the records, u, z, the intact flags, FatigueState::save(), the PVD entries, and the
-// origin of the chord solver's factor (a flag, then u, z and intact flags at the factorisation;
-// solver.hpp's ChordOrigin). Same machine and build only (raw little-endian PODs).
+// origin of the chord solver's factor (a flag, then u, z and intact flags at the factorisation
+// and the refactorisation rule's counts; solver.hpp's ChordOrigin). Same machine and build only (raw little-endian PODs).
 #pragma once
 
 #include <cstdint>

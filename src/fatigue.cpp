@@ -247,8 +247,14 @@ FatigueRun run_fatigue(Model& m, const FatigueOutput& out) {
 
   run.solver_method = method_name(resolve_method(m, m.cfg.solver));
   if (out.resume) {
-    if (std::optional<ChordOrigin> chord = read_checkpoint(ckpt, m, st, run, h, pvd))
-      restore_chord_factor(m, std::move(*chord));
+    if (std::optional<ChordOrigin> chord = read_checkpoint(ckpt, m, st, run, h, pvd)) {
+      try {
+        restore_chord_factor(m, std::move(*chord));
+      } catch (const SolverError& e) {  // a state that solved once cannot fail now: corrupt bytes
+        throw InputError(fmt::format("--resume: cannot use checkpoint {}: its chord factor cannot be rebuilt ({})",
+                                     ckpt.string(), e.what()));
+      }
+    }
     run.kernel_s = h.kernel_s;
     run.bond_steps = h.bond_steps;
     run.initial_solver_iterations = h.initial_solver_iterations;

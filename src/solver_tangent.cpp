@@ -258,8 +258,8 @@ namespace solver_detail {
 // K0 outlives the solve (m.solver_cache). It is rebuilt at the current state when there is
 // none or it is stale: after a solve that took more than kRefactorAfter iterations on it, once
 // the solves on it have taken a factorisation's worth of iterations more than the fewest any of
-// them took (factor_cost_in_iterations), or after a failed solve; a checkpoint carries it
-// (carry_chord_factor). Within a solve it is rebuilt (at
+// them took (factor_cost_in_iterations), after a failed solve, or when it was made while bonds
+// fade (a continuation cut); a checkpoint carries it (carry_chord_factor). Within a solve it is rebuilt (at
 // the best state so far, with a new history) when the residual is NaN or tenfold above its best
 // value after the halvings, or has not halved in kPatience iterations; the kMaxFreshFactors-th
 // such failure, or kMaxChordIterations (or solver.max_iterations), ends the solve with a

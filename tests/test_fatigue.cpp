@@ -7,6 +7,7 @@
 #include <filesystem>
 
 #include <omp.h>
+#include <unistd.h>
 
 #include "pdfatigue/errors.hpp"
 #include "pdfatigue/fatigue.hpp"
@@ -283,7 +284,8 @@ TEST_CASE("fatigue with chord: a run stopped at any step and resumed repeats the
   REQUIRE(full.stop_reason == "target_crack_extension");
   const int steps = full.records.back().step;
   REQUIRE(steps >= 8);
-  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "pdfatigue_test_resume_chord";
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("pdfatigue_test_resume_chord_" + std::to_string(::getpid()));
   int factor_carried = 0;
   for (int stop = 2; stop < steps; stop += 3) {
     CAPTURE(stop);
@@ -293,7 +295,8 @@ TEST_CASE("fatigue with chord: a run stopped at any step and resumed repeats the
     cs.fatigue.max_steps = stop;
     pdf::Model a = pdf::build_model(cs);
     CHECK_THROWS_AS(pdf::run_fatigue(a, {dir}), pdf::SolverError);  // "grew only ... in max_steps"
-    factor_carried += pdf::carry_chord_factor(a) != nullptr;
+    const pdf::ChordOrigin* carried = pdf::carry_chord_factor(a);
+    factor_carried += carried != nullptr && carried->solves >= 1;  // mid-way through a factor's life
     pdf::Model b = pdf::build_model(c);
     const auto resumed = pdf::run_fatigue(b, {dir, false, true});
     REQUIRE(resumed.records.size() == full.records.size());
