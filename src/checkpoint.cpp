@@ -77,6 +77,17 @@ std::string scene_identity(const Config& c) {
   return j.dump();
 }
 
+// A stored state (u, z, intact flags) that a run could have: finite, flags 0 or 1.
+void check_state(const std::vector<Vec2>& u, const std::vector<double>& z, const std::vector<std::uint8_t>& intact,
+                 const char* what) {
+  for (const Vec2& x : u)
+    if (!x.allFinite()) throw std::runtime_error(fmt::format("{} holds a non-finite displacement", what));
+  for (const double x : z)
+    if (!std::isfinite(x)) throw std::runtime_error(fmt::format("{} holds a non-finite z", what));
+  for (const std::uint8_t f : intact)
+    if (f > 1) throw std::runtime_error(fmt::format("{} holds a bond flag that is not 0/1", what));
+}
+
 }  // namespace
 
 void FatigueState::save(std::string& out) const {
@@ -174,12 +185,7 @@ std::optional<ChordOrigin> read_checkpoint(const fs::path& file, Model& m, Fatig
     r.vec(intact);
     if (u.size() != m.points() || z.size() != m.bonds.size() || intact.size() != m.bonds.size() || run.records.empty())
       throw std::runtime_error("it does not match the model's size");
-    for (const Vec2& x : u)
-      if (!x.allFinite()) throw std::runtime_error("it holds a non-finite displacement");
-    for (const double x : z)
-      if (!std::isfinite(x)) throw std::runtime_error("it holds a non-finite z");
-    for (const std::uint8_t f : intact)
-      if (f > 1) throw std::runtime_error("it holds a bond flag that is not 0/1");
+    check_state(u, z, intact, "it");
     st.load(p, end);
     const auto n_entries = r.pod<std::uint64_t>();
     if (n_entries > static_cast<std::size_t>(end - p) / (sizeof(double) + 8)) throw std::runtime_error("checkpoint is truncated");
@@ -199,14 +205,10 @@ std::optional<ChordOrigin> read_checkpoint(const fs::path& file, Model& m, Fatig
       chord->best = r.pod<std::int64_t>();
       if (chord->u.size() != m.points() || chord->z.size() != m.bonds.size() || chord->intact.size() != m.bonds.size())
         throw std::runtime_error("its chord factor state does not match the model's size");
+      check_state(chord->u, chord->z, chord->intact, "its chord factor state");
       for (std::uint32_t e = 0; e < m.bonds.size(); ++e)
-        if (chord->intact[e] > 1 || (intact[e] && !chord->intact[e]))
-          throw std::runtime_error("its chord factor state has a bond flag that is not 0/1 or broken where the "
-                                   "checkpoint has it intact");
-      for (const Vec2& x : chord->u)
-        if (!x.allFinite()) throw std::runtime_error("its chord factor state has a non-finite displacement");
-      for (const double x : chord->z)
-        if (!std::isfinite(x)) throw std::runtime_error("its chord factor state has a non-finite z");
+        if (intact[e] && !chord->intact[e])
+          throw std::runtime_error("its chord factor state has a bond broken that the checkpoint has intact");
       // The counts of a real run: at most ~1e9 iterations, the fewest per solve times the
       // solves at most all of them (keeps the rule's arithmetic far from overflow).
       if (chord->solves < 0 || chord->best < 0 || chord->iterations < 0 || chord->iterations > 1000000000 ||
