@@ -10,15 +10,16 @@
 // No pivoting: fine for a stiffness whose symmetric part is positive definite (a stable
 // equilibrium), where every pivot is nonzero; factorize() reports a pivot that is zero,
 // non-finite or below 1e-12 of the largest diagonal entry. The elimination runs in double
-// precision on a window of the p + 1 rows it is working on; each row, once final, is kept in
-// single precision, which solve() uses: half the memory of double factors (28 MB in all on the
-// paper's grid) and half the traffic of the triangular solves, at a relative accuracy of ~1e-6, which is
-// what a preconditioner needs.
+// precision on a window of the p + 1 rows it is working on; the factors are kept in single
+// precision, L and U each by columns, which solve() uses: half the memory of double factors
+// (28 MB in all on the paper's grid) and half the traffic of the triangular solves, at a
+// relative accuracy of ~1e-6, which is what a preconditioner needs.
 //
 // Results do not depend on the thread count: factorize() splits the rows of each elimination
-// step over threads, and every entry sees the same sequence of updates; solve() is serial, its
-// inner products summed in fixed lanes (the same rounding whatever the vector width or the
-// alignment of the data).
+// step over threads, and every entry sees the same sequence of updates; solve() is serial and
+// goes column by column (an axpy per unknown, no reduction on the chain from one unknown to the
+// next), each entry rounded on its own, so the bits do not depend on the vector width or the
+// alignment of the data either.
 #pragma once
 
 #include <cstddef>
@@ -50,7 +51,7 @@ class BandLU {
   int lower() const { return p_; }  // at least 1
   int upper() const { return q_; }
   int pivot_row() const { return bad_row_; }
-  std::size_t bytes() const { return window_.size() * sizeof(double) + lu_.size() * sizeof(float); }
+  std::size_t bytes() const { return window_.size() * sizeof(double) + (l_.size() + u_.size()) * sizeof(float); }
   // What analyse() allocates for n unknowns and bandwidths p, q: the single-precision factors
   // and the double-precision rows being eliminated.
   static std::size_t bytes(std::size_t n, std::size_t p, std::size_t q) {
@@ -63,8 +64,9 @@ class BandLU {
   std::vector<int> order_, inverse_;  // new index of each unknown; unknown at each new index
   std::vector<double> window_;        // p + 1 rows being eliminated: row i in slot i % (p + 1),
                                       // columns i - p .. i + q
-  std::vector<float> lu_;             // the factors L (unit diagonal, not stored) and U, row i:
-                                      // columns i - p .. i + q
+  std::vector<float> l_;              // L by columns (unit diagonal, not stored): column k's
+                                      // rows k + 1 .. k + p at k p
+  std::vector<float> u_;              // U by columns: column j's rows j - q .. j at j (q + 1)
   mutable std::vector<float> y_;      // solve()'s work vector
 };
 
