@@ -64,8 +64,9 @@ struct Reader {
     return x;
   }
 };
-// Format 2: FatigueRecord with continuation_cuts; 3: the chord factor's origin.
-constexpr char kMagic[8] = {'P', 'D', 'F', 'C', 'K', 'P', 'T', '3'};
+// Format 2: FatigueRecord with continuation_cuts; 3: the chord factor's origin; 4: with its
+// Anderson history.
+constexpr char kMagic[8] = {'P', 'D', 'F', 'C', 'K', 'P', 'T', '4'};
 
 // The scene a checkpoint belongs to: everything but the stopping keys and [output].
 std::string scene_identity(const Config& c) {
@@ -147,6 +148,11 @@ void write_checkpoint(const fs::path& file, const Model& m, const FatigueState& 
     w.pod(chord->solves);
     w.pod(chord->iterations);
     w.pod(chord->best);
+    w.pod<std::uint64_t>(chord->du.size());
+    for (std::size_t j = 0; j < chord->du.size(); ++j) {
+      w.vec(chord->du[j]);
+      w.vec(chord->dg[j]);
+    }
   }
   write_file_atomic(file, b);
 }
@@ -214,6 +220,17 @@ std::optional<ChordOrigin> read_checkpoint(const fs::path& file, Model& m, Fatig
       if (chord->solves < 0 || chord->best < 0 || chord->iterations < 0 || chord->iterations > 1000000000 ||
           chord->solves > chord->iterations + 1 || chord->best * chord->solves > chord->iterations)
         throw std::runtime_error("its chord factor state has counts no run can have");
+      const auto pairs = r.pod<std::uint64_t>();
+      if (pairs > 16) throw std::runtime_error("its chord factor state has an Anderson history no run can have");
+      chord->du.resize(pairs);
+      chord->dg.resize(pairs);
+      for (std::size_t j = 0; j < pairs; ++j) {
+        r.vec(chord->du[j]);
+        r.vec(chord->dg[j]);
+        for (const auto* v : {&chord->du[j], &chord->dg[j]})
+          for (const double x : *v)
+            if (!std::isfinite(x)) throw std::runtime_error("its chord factor state holds a non-finite Anderson history");
+      }
     }
     if (p != end) throw std::runtime_error("trailing bytes");
     for (std::uint32_t e = 0; e < m.bonds.size(); ++e)

@@ -220,6 +220,8 @@ void factorize_chord(ChordFactor& C, const Model& m, int it, bool trace) {
                C.S.nonzeros(), it, C.lu.lower(), C.lu.upper(), C.lu.bytes() / 1e6);
   C.stale = false;
   C.origin.solves = C.origin.iterations = C.origin.best = 0;
+  C.origin.du.clear();
+  C.origin.dg.clear();
   if (m.fading.empty()) {
     C.origin.u = m.u;
     C.origin.z = m.bs.z;
@@ -294,7 +296,14 @@ SolveResult solve_chord(Model& m, const SolverConfig& opt, double lambda) {
   double res = evaluate();
   if (!std::isfinite(res)) throw SolverError(no_state_message(m, bad, 0, "chord"));
   if (C.stale && res > opt.tolerance) factorize(0);
-  std::vector<Eigen::VectorXd> dU, dG;  // the last kAndersonDepth differences of u and g
+  // The last kAndersonDepth differences of u and g; on a kept factor, the history of the solves
+  // before this one: the crack-opening directions they found recur, and the mixing reuses them
+  // (the main job: 1,455 iterations against 1,677 with each solve starting afresh).
+  std::vector<Eigen::VectorXd> dU, dG;
+  for (std::size_t j = 0; j < C.origin.du.size(); ++j) {
+    dU.push_back(Eigen::Map<const Eigen::VectorXd>(C.origin.du[j].data(), nd));
+    dG.push_back(Eigen::Map<const Eigen::VectorXd>(C.origin.dg[j].data(), nd));
+  }
   Eigen::VectorXd u(nd), f(nd), g(nd), u_prev, g_prev, u_best;
   gather(m.u, u);
   u_best = u;
@@ -384,6 +393,12 @@ SolveResult solve_chord(Model& m, const SolverConfig& opt, double lambda) {
   // iterations its solves took beyond the fewest any of them took add up to what a
   // factorisation costs (factor_cost_in_iterations): past that, refactorising is cheaper.
   ChordOrigin& o = C.origin;
+  o.du.assign(dU.size(), {});
+  o.dg.assign(dG.size(), {});
+  for (std::size_t j = 0; j < dU.size(); ++j) {
+    o.du[j].assign(dU[j].data(), dU[j].data() + nd);
+    o.dg[j].assign(dG[j].data(), dG[j].data() + nd);
+  }
   if (r.factorizations == 0) {
     o.best = o.solves == 0 ? since : std::min<std::int64_t>(o.best, since);
     ++o.solves;
@@ -440,6 +455,14 @@ void restore_chord_factor(Model& m, ChordOrigin origin) {
   C->origin.solves = origin.solves;
   C->origin.iterations = origin.iterations;
   C->origin.best = origin.best;
+  const std::size_t nd = static_cast<std::size_t>(C->S.size());
+  if (origin.du.size() != origin.dg.size() || origin.du.size() > static_cast<std::size_t>(kAndersonDepth))
+    throw SolverError("solver (chord): the kept factor's Anderson history has a wrong number of pairs");
+  for (std::size_t j = 0; j < origin.du.size(); ++j)
+    if (origin.du[j].size() != nd || origin.dg[j].size() != nd)
+      throw SolverError("solver (chord): the kept factor's Anderson history does not match the free dofs");
+  C->origin.du = std::move(origin.du);
+  C->origin.dg = std::move(origin.dg);
   m.solver_cache.chord = std::move(C);
 }
 

@@ -106,12 +106,15 @@ double chord_refactor_iterations(const Model& m);
 // (Stiffness::assemble, refresh_shapes), so a checkpoint that stores them lets a resumed run
 // rebuild K0 to the bit (restore_chord_factor) instead of refactorising at the current state.
 // With them go the counts the refactorisation rule keeps for K0 (solver_tangent.cpp): the
-// solves made entirely on it, their iterations, and the fewest any of them took.
+// solves made entirely on it, their iterations, and the fewest any of them took, and the
+// Anderson history the next solve starts from: the last differences of the iterates (du) and
+// of K0^-1 f (dg) over the free dofs, at most 5 pairs, from the solves on K0.
 struct ChordOrigin {
   std::vector<Vec2> u;
   std::vector<double> z;
   std::vector<std::uint8_t> intact;
   std::int64_t solves = 0, iterations = 0, best = 0;
+  std::vector<std::vector<double>> du, dg;
 };
 
 // The chord factor a checkpoint of m carries: the origin of a current factor, or nullptr when
