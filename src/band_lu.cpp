@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include <fmt/format.h>
+#include <omp.h>
 
 #include "simd.hpp"
 
@@ -31,11 +32,117 @@ PDF_SIMD_CLONES void axpy_float(float* __restrict y, const float* __restrict x, 
 }
 }  // namespace
 
+// ---- one band --------------------------------------------------------------------------
+
+std::size_t BandLU::Part::bytes(std::size_t n, std::size_t p, std::size_t q, std::size_t pivots) {
+  const std::size_t s = n - pivots, slots = std::max(p, s) + 1;
+  return (slots * (p + q + 1) + s * s) * sizeof(double) + (pivots * p + n * (q + 1)) * sizeof(float);
+}
+
+void BandLU::Part::allocate() {
+  p = std::max(p, 1);  // the elimination fills row k + p at step k (an empty subdiagonal costs nothing)
+  w = p + q + 1;
+  slots = std::max(p, n - pivots) + 1;
+  window.assign(static_cast<std::size_t>(slots) * w, 0.0);
+  l.assign(static_cast<std::size_t>(pivots) * p, 0.0f);
+  u.assign(static_cast<std::size_t>(n) * (q + 1), 0.0f);
+  schur.assign(static_cast<std::size_t>(n - pivots) * (n - pivots), 0.0);
+}
+
+// Right-looking elimination of the first `pivots` unknowns: step k scales column k below the
+// pivot into L and updates the rows k+1 .. k+p over columns k+1 .. k+q, each row a unit-stride
+// axpy with row k. Row k + p is filled (fill(i, row): row i's entries, row[j - i + p] = a(i, j),
+// into a cleared row) when step k first reaches it, into the slot of row k - 1, whose U row is
+// kept first. Only p + 1 rows are live at a time (2 MB on the paper's grid), so the working
+// set stays in cache. The rows beyond the pivots end up as the Schur complement.
+template <class Fill>
+int BandLU::Part::eliminate(Fill fill, double tiny) {
+  auto row_at = [&](int i) { return &window[static_cast<std::size_t>(i % slots) * w]; };  // [j - i + p] = a(i, j)
+  auto load = [&](int i) {
+    double* row = row_at(i);
+    std::fill(row, row + w, 0.0);
+    fill(i, row);
+  };
+  auto keep = [&](int i) {  // row i of U is final: into the columns i .. i + q of u
+    const double* row = row_at(i) + p;  // row[d] = u(i, i + d)
+    const int len = std::min(n - 1, i + q) - i;
+    float* col = &u[static_cast<std::size_t>(i) * (q + 1) + q];  // col[d * q] = u(i, i + d)
+    for (int d = 0; d <= len; ++d) col[static_cast<std::size_t>(d) * q] = static_cast<float>(row[d]);
+  };
+  int filled = std::min(n, p);
+  for (int i = 0; i < filled; ++i) load(i);
+  for (int k = 0; k < pivots; ++k) {
+    const double* rk = row_at(k) + p;  // rk[d] = a(k, k + d)
+    if (!(std::isfinite(rk[0]) && std::abs(rk[0]) > tiny)) return k;
+    if (k + p < n) {
+      if (k > 0) keep(k - 1);
+      load(k + p);
+      filled = k + p + 1;
+    }
+    const int last = std::min(n - 1, k + p), len = std::min(n - 1, k + q) - k;
+    for (int i = k + 1; i <= last; ++i) {
+      double* ri = row_at(i) + (k - i + p);  // ri[d] = a(i, k + d)
+      float& lik = l[static_cast<std::size_t>(k) * p + (i - k - 1)];
+      lik = 0.0f;
+      if (ri[0] == 0.0) continue;
+      const double m = ri[0] / rk[0];
+      lik = static_cast<float>(m);
+      axpy_from_1(ri, rk, m, len);
+    }
+  }
+  // The U rows not kept yet, then the rest of the rows (no pivot reached them) and the Schur
+  // complement: rows and columns pivots .. n - 1 (zero outside the band).
+  for (int i = std::max(0, std::min(pivots, filled - p) - 1); i < pivots; ++i) keep(i);
+  for (int i = filled; i < n; ++i) load(i);
+  const int s = n - pivots;
+  for (int a = 0; a < s; ++a) {
+    const int i = pivots + a;
+    const double* row = row_at(i);
+    for (int b = 0; b < s; ++b) {
+      const int d = pivots + b - i;
+      schur[static_cast<std::size_t>(a) * s + b] = d >= -p && d <= q ? row[d + p] : 0.0;
+    }
+  }
+  return -1;
+}
+
+void BandLU::Part::forward(float* y) const {
+  for (int k = 0; k < pivots; ++k)
+    if (y[k] != 0.0f) axpy_float(y + k + 1, &l[static_cast<std::size_t>(k) * p], y[k], std::min(p, n - 1 - k));
+}
+
+void BandLU::Part::backward(float* y) const {
+  for (int j = n - 1; j >= 0; --j) {
+    const float* col = &u[static_cast<std::size_t>(j) * (q + 1)];  // col[t] = u(j - q + t, j)
+    if (j < pivots) y[j] /= col[q];
+    const int first = std::max(0, j - q), last = std::min(j - 1, pivots - 1);  // the U rows column j reaches
+    if (y[j] != 0.0f && last >= first) axpy_float(y + first, col + q - (j - first), y[j], last - first + 1);
+  }
+}
+
+// ---- the whole matrix --------------------------------------------------------------------
+
+namespace {
+constexpr int kSplitFactor = 4;  // split when the band has at least this many separators' worth of unknowns
+}
+
+std::size_t BandLU::bytes(std::size_t n, std::size_t p, std::size_t q) {
+  p = std::max<std::size_t>(p, 1);
+  const std::size_t s = std::max(p, q);
+  if (n < kSplitFactor * (s + 1)) return Part::bytes(n, p, q, n);
+  const std::size_t m = (n - s) / 2;
+  return Part::bytes(m + s, p, q, m) + Part::bytes(n - m, q, p, n - m - s) + Part::bytes(s, s - 1, s - 1, s);
+}
+
+std::size_t BandLU::bytes() const {
+  std::size_t b = 0;
+  for (const Part& part : parts_) b += part.bytes();
+  return b;
+}
+
 void BandLU::analyse(const Matrix& K, std::vector<int> order) {
   n_ = static_cast<int>(K.rows());
   order_ = std::move(order);
-  inverse_.assign(n_, 0);
-  for (int i = 0; i < n_; ++i) inverse_[order_[i]] = i;
   p_ = q_ = 0;
   for (int r = 0; r < n_; ++r)
     for (Matrix::InnerIterator it(K, r); it; ++it) {
@@ -43,17 +150,51 @@ void BandLU::analyse(const Matrix& K, std::vector<int> order) {
       p_ = std::max(p_, d);
       q_ = std::max(q_, -d);
     }
-  p_ = std::max(p_, 1);  // the elimination fills row k + p at step k (an empty subdiagonal costs nothing)
-  w_ = p_ + q_ + 1;
-  window_.assign(static_cast<std::size_t>(p_ + 1) * w_, 0.0);
-  l_.assign(static_cast<std::size_t>(n_) * p_, 0.0f);
-  u_.assign(static_cast<std::size_t>(n_) * (q_ + 1), 0.0f);
-  y_.assign(n_, 0.0f);
+  p_ = std::max(p_, 1);
+  std::vector<int> inverse(n_);
+  for (int i = 0; i < n_; ++i) inverse[order_[i]] = i;
+  s_ = std::max(p_, q_);
+  parts_.clear();
+  if (n_ < kSplitFactor * (s_ + 1)) {  // one band
+    m_ = n_;
+    s_ = 0;
+    Part& a = parts_.emplace_back();
+    a.n = a.pivots = n_;
+    a.p = p_;
+    a.q = q_;
+    a.unknown = inverse;
+    a.allocate();
+  } else {  // 0 .. m + s - 1 eliminated up to m; n - 1 down to m, eliminated down to m + s; S
+    m_ = (n_ - s_) / 2;
+    Part& a = parts_.emplace_back();
+    a.n = m_ + s_;
+    a.pivots = m_;
+    a.p = p_;
+    a.q = q_;
+    a.unknown.assign(inverse.begin(), inverse.begin() + a.n);
+    a.allocate();
+    Part& b = parts_.emplace_back();
+    b.n = n_ - m_;
+    b.pivots = n_ - m_ - s_;
+    b.p = q_;  // reversed: the bands swap
+    b.q = p_;
+    b.unknown.assign(inverse.rbegin(), inverse.rbegin() + b.n);
+    b.allocate();
+    Part& c = parts_.emplace_back();
+    c.n = c.pivots = s_;
+    c.p = c.q = s_ - 1;
+    c.unknown.assign(inverse.begin() + m_, inverse.begin() + m_ + s_);
+    c.allocate();
+  }
+  y0_.assign(parts_[0].n, 0.0f);
+  if (split()) {
+    y1_.assign(parts_[1].n, 0.0f);
+    y2_.assign(s_, 0.0f);
+  }
 }
 
 bool BandLU::factorize(const Matrix& K) {
-  // Check the pattern and find the largest diagonal entry first: the elimination below fills
-  // the rows as it reaches them, inside its parallel region, where nothing may throw.
+  // Check the pattern and find the largest diagonal entry first.
   double diag = 0.0;
   for (int r = 0; r < n_; ++r)
     for (Matrix::InnerIterator it(K, r); it; ++it) {
@@ -64,80 +205,101 @@ bool BandLU::factorize(const Matrix& K) {
       if (d == 0) diag = std::max(diag, std::abs(it.value()));
     }
   const double tiny = 1e-12 * diag;
-  const int slots = p_ + 1;
-  // Row i (new numbering) lives in window slot i % (p + 1) from its fill until its pivot step
-  // is over: cleared, then the matrix row that lands there scattered into it.
-  auto row_at = [&](int i) { return &window_[static_cast<std::size_t>(i % slots) * w_]; };  // [j - i + p] = a(i, j)
-  auto fill = [&](int i) {
-    double* row = row_at(i);
-    std::fill(row, row + w_, 0.0);
-    for (Matrix::InnerIterator it(K, inverse_[i]); it; ++it) row[order_[it.col()] - i + p_] = it.value();
-  };
-  auto keep = [&](int i) {  // row i of U is final: into the columns i .. i + q of u_
-    const double* row = row_at(i) + p_;  // row[d] = u(i, i + d)
-    const int len = std::min(n_ - 1, i + q_) - i;
-    float* col = &u_[static_cast<std::size_t>(i) * (q_ + 1) + q_];  // col[d * q] = u(i, i + d)
-    for (int d = 0; d <= len; ++d) col[static_cast<std::size_t>(d) * q_] = static_cast<float>(row[d]);
-  };
-  // Eliminates pivot k from row i (k < i <= k + p): the multiplier into column k of L, and row
-  // i's columns k + 1 .. k + q less the multiplier times row k.
-  auto eliminate = [&](int k, int i) {
-    double* ri = row_at(i) + (k - i + p_);  // ri[d] = a(i, k + d)
-    const double* rk = row_at(k) + p_;      // rk[d] = a(k, k + d)
-    float& lik = l_[static_cast<std::size_t>(k) * p_ + (i - k - 1)];
-    lik = 0.0f;
-    if (ri[0] == 0.0) return;
-    const double l = ri[0] / rk[0];
-    lik = static_cast<float>(l);
-    axpy_from_1(ri, rk, l, std::min(n_ - 1, k + q_) - k);
-  };
-  for (int i = 0; i < std::min(n_, p_); ++i) fill(i);
-  int bad = -1;
-  // Right-looking elimination: step k scales column k below the pivot into L and updates the
-  // rows k+1 .. k+p over columns k+1 .. k+q, each row a unit-stride axpy with row k. Row k + p
-  // is first updated at step k; the thread that does so first moves row k - 1 (done at step
-  // k - 1) out of the slot they share and fills row k + p into it. Only p + 1 rows are live at
-  // a time, so the working set (2 MB on the paper's grid) stays in cache.
-#pragma omp parallel
-  for (int k = 0; k < n_; ++k) {
-    const double pivot = row_at(k)[p_];
-    if (!(std::isfinite(pivot) && std::abs(pivot) > tiny)) {  // every thread sees it and leaves the loop
-#pragma omp single
-      bad = k;
-      break;
-    }
-    const int last = std::min(n_ - 1, k + p_);
-#pragma omp for schedule(static)
-    for (int i = k + 1; i <= last; ++i) {
-      if (i == k + p_) {
-        if (k > 0) keep(k - 1);
-        fill(i);
-      }
-      eliminate(k, i);
-    }
+  bad_row_ = -1;
+  if (!split()) {
+    Part& a = parts_[0];
+    const int bad = a.eliminate([&](int i, double* row) {
+      for (Matrix::InnerIterator it(K, a.unknown[i]); it; ++it) row[order_[it.col()] - i + a.p] = it.value();
+    }, tiny);
+    if (bad >= 0) bad_row_ = a.unknown[bad];
+    return bad < 0;
   }
-  if (bad < 0)
-    for (int i = std::max(0, n_ - 1 - p_); i < n_; ++i) keep(i);
-  bad_row_ = bad < 0 ? -1 : inverse_[bad];
-  return bad < 0;
+  // The halves, each on a thread of its own where there are two; new index v is index v of the
+  // first half, and index n - 1 - v of the second.
+  int bad[2] = {-1, -1};
+  const bool two = omp_get_max_threads() >= 2 && !omp_in_parallel();
+#pragma omp parallel for num_threads(2) schedule(static, 1) if (two)
+  for (int h = 0; h < 2; ++h) {
+    Part& a = parts_[h];
+    bad[h] = a.eliminate([&](int i, double* row) {
+      for (Matrix::InnerIterator it(K, a.unknown[i]); it; ++it) {
+        const int v = order_[it.col()], j = h == 0 ? v : n_ - 1 - v;
+        if (j < a.n) row[j - i + a.p] = it.value();
+      }
+    }, tiny);
+  }
+  for (int h = 0; h < 2; ++h)
+    if (bad[h] >= 0) {
+      bad_row_ = parts_[h].unknown[bad[h]];
+      return false;
+    }
+  // S: what each half leaves on it, less the matrix's own S block, which both include.
+  const Part &a = parts_[0], &b = parts_[1];
+  Part& c = parts_[2];
+  std::vector<double> S(static_cast<std::size_t>(s_) * s_);
+  for (int x = 0; x < s_; ++x)
+    for (int y = 0; y < s_; ++y)
+      S[static_cast<std::size_t>(x) * s_ + y] = a.schur[static_cast<std::size_t>(x) * s_ + y] +
+                                               b.schur[static_cast<std::size_t>(s_ - 1 - x) * s_ + (s_ - 1 - y)];
+  for (int x = 0; x < s_; ++x)
+    for (Matrix::InnerIterator it(K, c.unknown[x]); it; ++it) {
+      const int y = order_[it.col()] - m_;
+      if (y >= 0 && y < s_) S[static_cast<std::size_t>(x) * s_ + y] -= it.value();
+    }
+  const int bad_s = c.eliminate([&](int i, double* row) {
+    for (int y = 0; y < s_; ++y) row[y - i + c.p] = S[static_cast<std::size_t>(i) * s_ + y];
+  }, tiny);
+  if (bad_s >= 0) bad_row_ = c.unknown[bad_s];
+  return bad_s < 0;
 }
 
 Eigen::VectorXd BandLU::solve(const Eigen::VectorXd& b) const {
-  // Both triangles column by column: once y[k] is final, it is subtracted from the rows that
-  // column k of L (or of U) reaches. No reduction sits on the dependency chain from one unknown
-  // to the next, and each y[i] takes its updates in the order of k.
-  float* y = y_.data();
-  for (int i = 0; i < n_; ++i) y[order_[i]] = static_cast<float>(b[i]);
-  for (int k = 0; k < n_; ++k)  // L y = b
-    if (y[k] != 0.0f) axpy_float(y + k + 1, &l_[static_cast<std::size_t>(k) * p_], y[k], std::min(p_, n_ - 1 - k));
-  for (int j = n_ - 1; j >= 0; --j) {  // U x = y
-    const float* col = &u_[static_cast<std::size_t>(j) * (q_ + 1)];  // col[t] = u(j - q + t, j)
-    y[j] /= col[q_];
-    const int len = std::min(q_, j);
-    if (y[j] != 0.0f) axpy_float(y + j - len, col + q_ - len, y[j], len);
-  }
   Eigen::VectorXd x(n_);
-  for (int i = 0; i < n_; ++i) x[i] = y[order_[i]];
+  if (!split()) {
+    const Part& a = parts_[0];
+    float* y = y0_.data();
+    for (int i = 0; i < n_; ++i) y[i] = static_cast<float>(b[a.unknown[i]]);
+    a.forward(y);
+    a.backward(y);
+    for (int i = 0; i < n_; ++i) x[a.unknown[i]] = y[i];
+    return x;
+  }
+  // Both halves' forward sweeps (S's rows start at zero and gather what each half leaves on
+  // them), S's own solve, both halves' backward sweeps from S's solution.
+  const Part &a = parts_[0], &c = parts_[2];
+  float* y[2] = {y0_.data(), y1_.data()};
+  float* z = y2_.data();
+  const bool two = omp_get_max_threads() >= 2 && !omp_in_parallel();
+#pragma omp parallel num_threads(2) if (two)
+  {
+    const int me = omp_get_num_threads() == 2 ? omp_get_thread_num() : -1;
+    for (int h = 0; h < 2; ++h) {
+      if (me >= 0 && me != h) continue;
+      const Part& part = parts_[h];
+      for (int i = 0; i < part.pivots; ++i) y[h][i] = static_cast<float>(b[part.unknown[i]]);
+      std::fill(y[h] + part.pivots, y[h] + part.n, 0.0f);
+      part.forward(y[h]);
+    }
+#pragma omp barrier
+#pragma omp single
+    {
+      for (int t = 0; t < s_; ++t)
+        z[t] = static_cast<float>(b[c.unknown[t]]) + y[0][a.pivots + t] + y[1][parts_[1].n - 1 - t];
+      c.forward(z);
+      c.backward(z);
+      for (int t = 0; t < s_; ++t) {
+        y[0][a.pivots + t] = z[t];
+        y[1][parts_[1].n - 1 - t] = z[t];
+      }
+    }  // implied barrier
+    for (int h = 0; h < 2; ++h) {
+      if (me >= 0 && me != h) continue;
+      const Part& part = parts_[h];
+      part.backward(y[h]);
+      for (int i = 0; i < part.pivots; ++i) x[part.unknown[i]] = y[h][i];
+    }
+  }
+  for (int t = 0; t < s_; ++t) x[c.unknown[t]] = z[t];
   return x;
 }
 

@@ -232,12 +232,12 @@ void factorize_chord(ChordFactor& C, const Model& m, int it, bool trace) {
 
 // What a factorisation costs in chord iterations (a force evaluation and a triangular solve),
 // from the operation counts with per-operation costs measured on this machine's 2 vCPUs (the
-// paper's grid: 0.1 s against 4.6 ms, 22 iterations; 300 x 60: ~58). Computed from sizes only,
+// paper's grid: 0.094 s with the assembly against 2.1 + 1.1 ms, 29 iterations). Computed from sizes only,
 // so the refactorisation rule, and with it the results, do not depend on timings or threads.
 double factor_cost_in_iterations(const BandLU& lu, std::size_t active_bonds) {
   const double n = lu.size(), p = lu.lower(), q = lu.upper();
-  const double factor_s = 0.085e-9 * n * p * q;                               // multiply-adds
-  const double iteration_s = 17e-9 * active_bonds + 0.34e-9 * n * (p + q);  // kernel + solve
+  const double factor_s = 0.080e-9 * n * p * q;                               // multiply-adds
+  const double iteration_s = 17e-9 * active_bonds + 0.17e-9 * n * (p + q);  // kernel + solve
   return factor_s / iteration_s;
 }
 

@@ -41,38 +41,52 @@ Shuffled banded(int n, int below, int above) {
 }  // namespace
 
 TEST_CASE("band LU: finds the band of a reordered matrix, solves to single precision, same bits on 1 and 2 threads") {
-  Eigen::VectorXd x(400);
-  for (int i = 0; i < 400; ++i) x[i] = std::sin(0.1 * i) + 0.5;
-  for (const auto& [below, above] : {std::pair{13, 13}, std::pair{13, 5}, std::pair{4, 21}, std::pair{0, 7}}) {
-    CAPTURE(below);
-    CAPTURE(above);
-    const Shuffled s = banded(400, below, above);
-    const Eigen::VectorXd b = s.K * x;
-    Eigen::VectorXd got[2];
-    for (int t = 1; t <= 2; ++t) {
-      omp_set_num_threads(t);
-      pdf::BandLU lu;
-      lu.analyse(s.K, s.order);
-      CHECK(lu.lower() == std::max(below, 1));  // at least 1 (band_lu.cpp's window)
-      CHECK(lu.upper() == above);
-      REQUIRE(lu.factorize(s.K));
-      got[t - 1] = lu.solve(b);
+  // 400 unknowns are split in two at a separator (twisted factorisation), 50 mostly one band.
+  for (const int n : {400, 50})
+    for (const auto& [below, above] : {std::pair{13, 13}, std::pair{13, 5}, std::pair{4, 21}, std::pair{0, 7}}) {
+      CAPTURE(n);
+      CAPTURE(below);
+      CAPTURE(above);
+      Eigen::VectorXd x(n);
+      for (int i = 0; i < n; ++i) x[i] = std::sin(0.1 * i) + 0.5;
+      const Shuffled s = banded(n, below, above);
+      const Eigen::VectorXd b = s.K * x;
+      Eigen::VectorXd got[2];
+      for (int t = 1; t <= 2; ++t) {
+        omp_set_num_threads(t);
+        pdf::BandLU lu;
+        lu.analyse(s.K, s.order);
+        CHECK(lu.lower() == std::max(below, 1));  // at least 1 (band_lu.cpp's window)
+        CHECK(lu.upper() == above);
+        CHECK(lu.split() == (n >= 4 * (std::max({below, 1, above}) + 1)));
+        REQUIRE(lu.factorize(s.K));
+        CHECK(lu.bytes() == pdf::BandLU::bytes(n, below, above));
+        got[t - 1] = lu.solve(b);
+      }
+      omp_set_num_threads(2);
+      CHECK((got[0] - x).norm() <= 1e-5 * x.norm());
+      CHECK(got[0] == got[1]);
     }
-    omp_set_num_threads(2);
-    CHECK((got[0] - x).norm() <= 1e-5 * x.norm());
-    CHECK(got[0] == got[1]);
-  }
   const Shuffled s = banded(400, 13, 13);
-  // A zero pivot is reported with its row, in the matrix's own numbering.
-  Eigen::SparseMatrix<double> Z = s.K;  // row and column 17 zeroed in place (same pattern)
-  for (int c = 0; c < Z.outerSize(); ++c)
-    for (Eigen::SparseMatrix<double>::InnerIterator it(Z, c); it; ++it)
-      if (it.row() == 17 || c == 17) it.valueRef() = 0.0;
+  // A zero pivot is reported with its row, in the matrix's own numbering: in the first half, in
+  // the second (eliminated from the far end) and in the separator (band positions 193 .. 205).
+  for (const int position : {40, 350, 199}) {
+    CAPTURE(position);
+    int row = 0;
+    for (int i = 0; i < 400; ++i)
+      if (s.order[i] == position) row = i;
+    Eigen::SparseMatrix<double> Z = s.K;  // row and column `row` zeroed in place (same pattern)
+    for (int c = 0; c < Z.outerSize(); ++c)
+      for (Eigen::SparseMatrix<double>::InnerIterator it(Z, c); it; ++it)
+        if (it.row() == row || c == row) it.valueRef() = 0.0;
+    pdf::BandLU lu;
+    lu.analyse(s.K, s.order);
+    CHECK_FALSE(lu.factorize(Z));
+    CHECK(lu.pivot_row() == row);
+  }
+  // A matrix with an entry outside the analysed band is refused, not written out of bounds.
   pdf::BandLU lu;
   lu.analyse(s.K, s.order);
-  CHECK_FALSE(lu.factorize(Z));
-  CHECK(lu.pivot_row() == 17);
-  // A matrix with an entry outside the analysed band is refused, not written out of bounds.
   Eigen::SparseMatrix<double> W = s.K;
   int first = 0, last = 0;  // the unknowns at band positions 0 and 399
   for (int i = 0; i < 400; ++i) {
@@ -94,8 +108,13 @@ TEST_CASE("auto: chord when its band factor fits solver.chord_max_mb, adr when n
   for (std::size_t i = 0; i < m.points(); ++i) free += m.is_free(i);
   const std::size_t rows = free / c.geometry.nx, n = 2 * free, band = 2 * 6 * rows + 1;
   CHECK(free % c.geometry.nx == 0);
-  // Single-precision factors, plus band + 1 rows of the double-precision window.
-  CHECK(pdf::chord_factor_bytes(m) == n * (2 * band + 1) * 4 + (band + 1) * (2 * band + 1) * 8);
+  // The band predicted from the grid; the factors are single precision, n (2 band + 1) floats,
+  // plus the double-precision windows and the separator's Schur complements (split in two here:
+  // n >= 4 (band + 1)), a few band^2 doubles.
+  CHECK(n >= 4 * (band + 1));
+  CHECK(pdf::chord_factor_bytes(m) == pdf::BandLU::bytes(n, band, band));
+  CHECK(pdf::chord_factor_bytes(m) >= n * (2 * band + 1) * 4);
+  CHECK(pdf::chord_factor_bytes(m) <= n * (2 * band + 1) * 4 + 8 * band * (2 * band + 1) * 8);
   CHECK(pdf::resolve_method(m, c.solver) == pdf::SolverMethod::chord);
   CHECK(pdf::resolve_method(m, c.solver, 100) == pdf::SolverMethod::adr);
   const pdf::SolveResult s = pdf::solve_initial(m);

@@ -15,11 +15,17 @@
 // (28 MB in all on the paper's grid) and half the traffic of the triangular solves, at a
 // relative accuracy of ~1e-6, which is what a preconditioner needs.
 //
-// Results do not depend on the thread count: factorize() splits the rows of each elimination
-// step over threads, and every entry sees the same sequence of updates; solve() is serial and
-// goes column by column (an axpy per unknown, no reduction on the chain from one unknown to the
-// next), each entry rounded on its own, so the bits do not depend on the vector width or the
-// alignment of the data either.
+// A long band is split in two at a separator S of max(p, q) unknowns in the middle: the unknowns
+// before S and those after it do not couple, so each half is eliminated on its own (the second
+// from its far end) down to S, on a thread of its own, and S's Schur complement, the sum of what
+// both halves leave on it, is factorised densely (twisted factorisation). The triangular solves
+// then run both halves at once as well, each thread reading half the factors, with the small
+// solve on S between them. Each half is solved column by column (an axpy per unknown, no
+// reduction on the chain from one unknown to the next, each entry rounded on its own).
+//
+// Results do not depend on the thread count: the split is a function of the band alone, and
+// each half does the same operations in the same order on one thread or two; nor on the vector
+// width or the alignment of the data.
 #pragma once
 
 #include <cstddef>
@@ -36,7 +42,7 @@ class BandLU {
   using Matrix = Eigen::Ref<const Eigen::SparseMatrix<double, Eigen::RowMajor, int>>;
 
   // order[i]: the new index of unknown i (a permutation of 0..n-1). Sets the bandwidths from
-  // K's pattern; call once per pattern.
+  // K's pattern and the split (below); call once per pattern.
   void analyse(const Matrix& K, std::vector<int> order);
 
   // Factorises K (the pattern given to analyse; an entry outside its band throws
@@ -50,24 +56,37 @@ class BandLU {
   int size() const { return n_; }
   int lower() const { return p_; }  // at least 1
   int upper() const { return q_; }
+  bool split() const { return parts_.size() == 3; }
   int pivot_row() const { return bad_row_; }
-  std::size_t bytes() const { return window_.size() * sizeof(double) + (l_.size() + u_.size()) * sizeof(float); }
-  // What analyse() allocates for n unknowns and bandwidths p, q: the single-precision factors
-  // and the double-precision rows being eliminated.
-  static std::size_t bytes(std::size_t n, std::size_t p, std::size_t q) {
-    return n * (p + q + 1) * sizeof(float) + (p + 1) * (p + q + 1) * sizeof(double);
-  }
+  std::size_t bytes() const;
+  // What analyse() allocates for n unknowns and bandwidths p, q.
+  static std::size_t bytes(std::size_t n, std::size_t p, std::size_t q);
+
+  // One band eliminated in a window (band_lu.cpp): its unknowns in their own numbering, the
+  // first `pivots` of them eliminated, the rest left as a dense Schur complement.
+  struct Part {
+    int n = 0, p = 0, q = 0, w = 0, pivots = 0, slots = 0;
+    std::vector<int> unknown;   // K's unknown at each index of the part
+    std::vector<double> window; // rows being eliminated, row i in slot i % slots: columns i - p .. i + q
+    std::vector<float> l;       // L by columns: column k's rows k + 1 .. k + p at k p (k < pivots)
+    std::vector<float> u;       // U by columns: column j's rows j - q .. j at j (q + 1)
+    std::vector<double> schur;  // the trailing n - pivots rows and columns after the elimination
+    void allocate();
+    static std::size_t bytes(std::size_t n, std::size_t p, std::size_t q, std::size_t pivots);
+    std::size_t bytes() const { return bytes(n, p, q, pivots); }
+    template <class Fill>
+    int eliminate(Fill fill, double tiny);  // -1, or the index of a bad pivot
+    void forward(float* y) const;           // L y = b over the pivots' columns
+    void backward(float* y) const;          // U x = y, x given beyond the pivots
+  };
 
  private:
-  int n_ = 0, p_ = 0, q_ = 0, w_ = 0;  // rows; bandwidths; row stride p + q + 1
+  int n_ = 0, p_ = 0, q_ = 0;  // rows; bandwidths
+  int m_ = 0, s_ = 0;          // split: the separator's first index and size (band order)
   int bad_row_ = -1;
-  std::vector<int> order_, inverse_;  // new index of each unknown; unknown at each new index
-  std::vector<double> window_;        // p + 1 rows being eliminated: row i in slot i % (p + 1),
-                                      // columns i - p .. i + q
-  std::vector<float> l_;              // L by columns (unit diagonal, not stored): column k's
-                                      // rows k + 1 .. k + p at k p
-  std::vector<float> u_;              // U by columns: column j's rows j - q .. j at j (q + 1)
-  mutable std::vector<float> y_;      // solve()'s work vector
+  std::vector<int> order_;  // new index of each unknown
+  std::vector<Part> parts_;  // one band, or: first half, second half (in reverse), separator
+  mutable std::vector<float> y0_, y1_, y2_;  // solve()'s work vectors
 };
 
 }  // namespace pdf
