@@ -14,11 +14,11 @@
 namespace pdf {
 
 namespace {
-// The inner loops are compiled for AVX2 and SSE2 (simd.hpp): the AVX2 factorisation is
-// ~1.7x faster (0.075 s against 0.12 s on the paper's tangent), with the same bits.
+// The inner loops are compiled for AVX-512, AVX2 and SSE2 (simd.hpp), with the same bits: the
+// AVX2 factorisation is ~1.7x faster than SSE2's, AVX-512's ~10 % faster than AVX2's.
 
 // y[d] -= l x[d] for d = 1 .. len.
-PDF_SIMD_CLONES void axpy_from_1(double* __restrict y, const double* __restrict x, double l, int len) {
+PDF_SIMD_CLONES_WIDE void axpy_from_1(double* __restrict y, const double* __restrict x, double l, int len) {
 #pragma omp simd
   for (int d = 1; d <= len; ++d) y[d] -= l * x[d];
 }
@@ -26,7 +26,7 @@ PDF_SIMD_CLONES void axpy_from_1(double* __restrict y, const double* __restrict 
 // y[d] -= l x[d] for d = 0 .. len - 1, in single precision: the triangular solves' column
 // updates. Each y[d] is rounded on its own, so the bits do not depend on the vector width or on
 // the alignment of x and y.
-PDF_SIMD_CLONES void axpy_float(float* __restrict y, const float* __restrict x, float l, int len) {
+PDF_SIMD_CLONES_WIDE void axpy_float(float* __restrict y, const float* __restrict x, float l, int len) {
 #pragma omp simd
   for (int d = 0; d < len; ++d) y[d] -= l * x[d];
 }
