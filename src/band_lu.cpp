@@ -35,6 +35,7 @@ PDF_SIMD_CLONES_WIDE void axpy_float(float* __restrict y, const float* __restric
 // ---- one band --------------------------------------------------------------------------
 
 std::size_t BandLU::Part::bytes(std::size_t n, std::size_t p, std::size_t q, std::size_t pivots) {
+  p = std::max<std::size_t>(p, 1);  // as allocate()
   const std::size_t s = n - pivots, slots = std::max(p, s) + 1;
   return (slots * (p + q + 1) + s * s) * sizeof(double) + (pivots * p + n * (q + 1)) * sizeof(float);
 }
@@ -52,9 +53,10 @@ void BandLU::Part::allocate() {
 // Right-looking elimination of the first `pivots` unknowns: step k scales column k below the
 // pivot into L and updates the rows k+1 .. k+p over columns k+1 .. k+q, each row a unit-stride
 // axpy with row k. Row k + p is filled (fill(i, row): row i's entries, row[j - i + p] = a(i, j),
-// into a cleared row) when step k first reaches it, into the slot of row k - 1, whose U row is
-// kept first. Only p + 1 rows are live at a time (2 MB on the paper's grid), so the working
-// set stays in cache. The rows beyond the pivots end up as the Schur complement.
+// into a cleared row) when step k first reaches it, into slot (k + p) % slots, whose last row
+// (k + p - slots <= k - 1) has had its U row kept. Only p + 1 rows are live at a time (1 MB in
+// each half on the paper's grid), so the working set stays in cache; the slots beyond p + 1
+// hold the rows left to the Schur complement at the end.
 template <class Fill>
 int BandLU::Part::eliminate(Fill fill, double tiny) {
   auto row_at = [&](int i) { return &window[static_cast<std::size_t>(i % slots) * w]; };  // [j - i + p] = a(i, j)
@@ -194,6 +196,7 @@ void BandLU::analyse(const Matrix& K, std::vector<int> order) {
 }
 
 bool BandLU::factorize(const Matrix& K) {
+  if (parts_.empty()) throw std::logic_error("BandLU::factorize before analyse");
   // Check the pattern and find the largest diagonal entry first.
   double diag = 0.0;
   for (int r = 0; r < n_; ++r)
@@ -254,6 +257,7 @@ bool BandLU::factorize(const Matrix& K) {
 }
 
 Eigen::VectorXd BandLU::solve(const Eigen::VectorXd& b) const {
+  if (parts_.empty()) throw std::logic_error("BandLU::solve before analyse");
   Eigen::VectorXd x(n_);
   if (!split()) {
     const Part& a = parts_[0];

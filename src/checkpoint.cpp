@@ -222,11 +222,15 @@ std::optional<ChordOrigin> read_checkpoint(const fs::path& file, Model& m, Fatig
         throw std::runtime_error("its chord factor state has counts no run can have");
       const auto pairs = r.pod<std::uint64_t>();
       if (pairs > 16) throw std::runtime_error("its chord factor state has an Anderson history no run can have");
+      std::size_t dofs = 0;
+      for (std::size_t i = 0; i < m.points(); ++i) dofs += 2 * m.is_free(i);
       chord->du.resize(pairs);
       chord->dg.resize(pairs);
       for (std::size_t j = 0; j < pairs; ++j) {
         r.vec(chord->du[j]);
         r.vec(chord->dg[j]);
+        if (chord->du[j].size() != dofs || chord->dg[j].size() != dofs)
+          throw std::runtime_error("its chord factor state has an Anderson history that does not match the model's size");
         for (const auto* v : {&chord->du[j], &chord->dg[j]})
           for (const double x : *v)
             if (!std::isfinite(x)) throw std::runtime_error("its chord factor state holds a non-finite Anderson history");

@@ -277,15 +277,15 @@ std::vector<KeySpec> schema(Config& c) {
       choice("solver", "method", &s.method, {"auto", "adr", "damped_explicit", "newton", "chord"},
              "quasi-static solver: auto is chord when its band factor needs at most "
              "solver.chord_max_mb, else adr (chord on the paper's 150 x 30 grid and up to about "
-             "310 x 62, adr from about 320 x 64 up); adr: adaptive dynamic relaxation; damped_explicit: the paper's damped "
+             "300 x 60, adr from about 305 x 61 up); adr: adaptive dynamic relaxation; damped_explicit: the paper's damped "
              "explicit dynamics (Eq. 6); newton: Newton's method with the assembled tangent and a "
              "sparse LU (a reference for tight tolerances); chord: one band LU factorisation of "
              "that tangent kept over many solves, its steps accelerated by Anderson mixing "
              "(README: when each pays)"),
       num("solver", "chord_max_mb", &s.chord_max_mb, 0, 1e7, false, "MB",
-          "auto: the largest band factor (single-precision factors and the double-precision rows "
-          "being eliminated) for which auto picks chord; 28 MB on the paper's grid, 216 MB at 300 x "
-          "60, growing as nx * ny^2"),
+          "auto: the largest band factor (single-precision factors, the double-precision rows "
+          "being eliminated and the separator's Schur blocks) for which auto picks chord; 35 MB on "
+          "the paper's grid, 245 MB at 300 x 60, growing as nx * ny^2"),
       num("solver", "tolerance", &s.tolerance, 0, 1, true, "-",
           "stop when |net force on free points| <= tolerance * |grip reaction|"),
       inum("solver", "max_iterations", &s.max_iterations, 1, 100000000,

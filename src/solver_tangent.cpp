@@ -298,7 +298,8 @@ SolveResult solve_chord(Model& m, const SolverConfig& opt, double lambda) {
   if (C.stale && res > opt.tolerance) factorize(0);
   // The last kAndersonDepth differences of u and g; on a kept factor, the history of the solves
   // before this one: the crack-opening directions they found recur, and the mixing reuses them
-  // (the main job: 1,455 iterations against 1,677 with each solve starting afresh).
+  // (the main job: 1,455 iterations against 1,677 with each solve starting afresh, at the
+  // refactorisation costs of then).
   std::vector<Eigen::VectorXd> dU, dG;
   for (std::size_t j = 0; j < C.origin.du.size(); ++j) {
     dU.push_back(Eigen::Map<const Eigen::VectorXd>(C.origin.du[j].data(), nd));
@@ -451,16 +452,16 @@ void restore_chord_factor(Model& m, ChordOrigin origin) {
   at.u = std::move(origin.u);
   at.bs.z = std::move(origin.z);
   auto C = std::make_shared<ChordFactor>(at);
-  factorize_chord(*C, at, 0, std::getenv("PDF_TRACE") != nullptr);
-  C->origin.solves = origin.solves;
-  C->origin.iterations = origin.iterations;
-  C->origin.best = origin.best;
   const std::size_t nd = static_cast<std::size_t>(C->S.size());
   if (origin.du.size() != origin.dg.size() || origin.du.size() > static_cast<std::size_t>(kAndersonDepth))
     throw SolverError("solver (chord): the kept factor's Anderson history has a wrong number of pairs");
   for (std::size_t j = 0; j < origin.du.size(); ++j)
     if (origin.du[j].size() != nd || origin.dg[j].size() != nd)
       throw SolverError("solver (chord): the kept factor's Anderson history does not match the free dofs");
+  factorize_chord(*C, at, 0, std::getenv("PDF_TRACE") != nullptr);
+  C->origin.solves = origin.solves;
+  C->origin.iterations = origin.iterations;
+  C->origin.best = origin.best;
   C->origin.du = std::move(origin.du);
   C->origin.dg = std::move(origin.dg);
   m.solver_cache.chord = std::move(C);

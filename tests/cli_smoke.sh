@@ -55,6 +55,13 @@ PDF_KILL_AT_STEP=7 "$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/cres" 
 "$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/cres" $fch --quiet --resume || fail "chord resume"
 cut -d, -f1-9,11 "$tmp/cfull/crack_growth.csv" > "$tmp/a.csv"; cut -d, -f1-9,11 "$tmp/cres/crack_growth.csv" > "$tmp/b.csv"
 cmp -s "$tmp/a.csv" "$tmp/b.csv" || fail "resumed chord run differs from the uninterrupted one"
+# A checkpoint whose chord Anderson history (its last bytes; at step 3 the factor of step 1 has
+# had two solves) holds a NaN is refused (exit 2).
+PDF_KILL_AT_STEP=4 "$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/cbad" $fch --quiet 2>/dev/null
+size=$(wc -c < "$tmp/cbad/checkpoint.bin")
+printf '\000\000\000\000\000\000\370\177' | dd of="$tmp/cbad/checkpoint.bin" bs=1 seek=$((size - 8)) conv=notrunc 2>/dev/null
+"$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/cbad" $fch --quiet --resume 2>"$tmp/err"
+[ $? -eq 2 ] && grep -q "non-finite Anderson history" "$tmp/err" || fail "checkpoint with a NaN chord history accepted"
 "$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/none" $fres --quiet --resume 2>"$tmp/err"
 [ $? -eq 2 ] && grep -q "checkpoint" "$tmp/err" && [ ! -e "$tmp/none" ] || fail "resume without a checkpoint"
 echo "cli smoke: ok"

@@ -297,6 +297,7 @@ TEST_CASE("fatigue with chord: a run stopped at any step and resumed repeats the
     CHECK_THROWS_AS(pdf::run_fatigue(a, {dir}), pdf::SolverError);  // "grew only ... in max_steps"
     const pdf::ChordOrigin* carried = pdf::carry_chord_factor(a);
     factor_carried += carried != nullptr && carried->solves >= 1;  // mid-way through a factor's life
+    if (carried != nullptr && carried->solves >= 1) CHECK(!carried->du.empty());  // with an Anderson history
     pdf::Model b = pdf::build_model(c);
     const auto resumed = pdf::run_fatigue(b, {dir, false, true});
     REQUIRE(resumed.records.size() == full.records.size());

@@ -10,10 +10,11 @@
 // No pivoting: fine for a stiffness whose symmetric part is positive definite (a stable
 // equilibrium), where every pivot is nonzero; factorize() reports a pivot that is zero,
 // non-finite or below 1e-12 of the largest diagonal entry. The elimination runs in double
-// precision on a window of the p + 1 rows it is working on; the factors are kept in single
-// precision, L and U each by columns, which solve() uses: half the memory of double factors
-// (28 MB in all on the paper's grid) and half the traffic of the triangular solves, at a
-// relative accuracy of ~1e-6, which is what a preconditioner needs.
+// precision on a window of the rows it is working on (p + 1 of them, more where the rows left
+// to the Schur complement below need it); the factors are kept in single precision, L and U
+// each by columns, which solve() uses: half the memory of double factors (35 MB in all on the
+// paper's grid, with the windows and the separator's Schur blocks) and half the traffic of the
+// triangular solves, at a relative accuracy of ~1e-6, which is what a preconditioner needs.
 //
 // A long band is split in two at a separator S of max(p, q) unknowns in the middle: the unknowns
 // before S and those after it do not couple, so each half is eliminated on its own (the second
@@ -42,10 +43,10 @@ class BandLU {
   using Matrix = Eigen::Ref<const Eigen::SparseMatrix<double, Eigen::RowMajor, int>>;
 
   // order[i]: the new index of unknown i (a permutation of 0..n-1). Sets the bandwidths from
-  // K's pattern and the split (below); call once per pattern.
+  // K's pattern and the split (above); call once per pattern.
   void analyse(const Matrix& K, std::vector<int> order);
 
-  // Factorises K (the pattern given to analyse; an entry outside its band throws
+  // Factorises K (after analyse(); the pattern given to it; an entry outside its band throws
   // std::invalid_argument). Returns false on a bad pivot; pivot_row() then names its row (in
   // K's numbering), and the factors are partly overwritten: factorise again before solve().
   bool factorize(const Matrix& K);
