@@ -20,6 +20,9 @@
 #   SCALING_GRIDS="150x30 600x120"     nx x ny grids (length/height stay 5; nx = 5 ny)
 #   SCALING_THREADS="1 2 4 8 16"       thread counts; those above `nproc` are skipped
 #   SCALING_STEPS=200                  timed steps per bench
+#   SCALING_REPEAT=3                   the thread counts are run in turn this many times and each
+#                                      one's fastest run is kept (this VM's second core comes and
+#                                      goes: single runs of 600 x 120 gave 1.52x to 1.95x)
 #   SCALING_FATIGUE=0                  1: also the 600 x 120 fatigue run
 #   SCALING_DA=0.002                   its fatigue.target_crack_extension (m); at or below 2 mm
 #                                      fatigue.fit_from is set to half of it (else exit 2)
@@ -34,6 +37,7 @@ PDFATIGUE=${PDFATIGUE:-build/pdfatigue}
 GRIDS=${SCALING_GRIDS:-"150x30 600x120"}
 THREADS=${SCALING_THREADS:-"1 2 4 8 16"}
 STEPS=${SCALING_STEPS:-200}
+REPEAT=${SCALING_REPEAT:-3}
 OUTROOT=${SCALING_OUT:-perf/results}
 RUNS=$OUTROOT/scaling
 NPROC=$(nproc)
@@ -75,21 +79,35 @@ if awk -v l="$load" 'BEGIN{exit !(l > 0.5)}'; then
 fi
 for g in $GRIDS; do
   nx=${g%x*}; ny=${g#*x}
+  declare -A best=()
+  for ((rep = 1; rep <= REPEAT; rep++)); do
+    for t in $THREADS; do
+      if [ "$t" -gt "$NPROC" ]; then
+        [ "$rep" -gt 1 ] || echo "[$g] skipping $t threads (nproc = $NPROC)" >&2
+        continue
+      fi
+      d=$RUNS/${g}_t${t}_r$rep
+      mkdir -p "$d"
+      echo "[$g] $t thread(s), $STEPS steps, run $rep of $REPEAT ..." >&2
+      OMP_NUM_THREADS=$t nice -n 19 /usr/bin/time -v -o "$d/time.txt" \
+        "$PDFATIGUE" bench input/pure_shear_notched.toml --steps "$STEPS" --out "$d" --quiet \
+        --set output.vtu=false --set geometry.nx="$nx" --set geometry.ny="$ny" 2> "$d/stderr.txt" \
+        || { echo "error: bench failed on $g, $t threads:" >&2; cat "$d/stderr.txt" >&2; exit 3; }
+      b=$d/bench.json
+      read -r pts bonds steps wall rate nsb thr <<<"$(json "$b" '" ".join(str(d["results"][k]) for k in
+        ("points","bonds","steps","wall_s","point_steps_per_s","ns_per_bond_step","threads"))')"
+      [ "$thr" = "$t" ] || echo "warning: asked for $t threads, bench.json says $thr" >&2
+      rss=$(rss_kb "$d/time.txt")
+      old=${best[$t]:-}
+      if [ -z "$old" ] || awk -v a="$rate" -v b="${old%% *}" 'BEGIN{exit !(a > b)}'; then
+        best[$t]="$rate $pts $bonds $steps $wall $nsb $rss"
+      fi
+    done
+  done
   base=""
   for t in $THREADS; do
-    if [ "$t" -gt "$NPROC" ]; then echo "[$g] skipping $t threads (nproc = $NPROC)" >&2; continue; fi
-    d=$RUNS/${g}_t$t
-    mkdir -p "$d"
-    echo "[$g] $t thread(s), $STEPS steps ..." >&2
-    OMP_NUM_THREADS=$t nice -n 19 /usr/bin/time -v -o "$d/time.txt" \
-      "$PDFATIGUE" bench input/pure_shear_notched.toml --steps "$STEPS" --out "$d" --quiet \
-      --set output.vtu=false --set geometry.nx="$nx" --set geometry.ny="$ny" 2> "$d/stderr.txt" \
-      || { echo "error: bench failed on $g, $t threads:" >&2; cat "$d/stderr.txt" >&2; exit 3; }
-    b=$d/bench.json
-    read -r pts bonds steps wall rate nsb thr <<<"$(json "$b" '" ".join(str(d["results"][k]) for k in
-      ("points","bonds","steps","wall_s","point_steps_per_s","ns_per_bond_step","threads"))')"
-    [ "$thr" = "$t" ] || echo "warning: asked for $t threads, bench.json says $thr" >&2
-    rss=$(rss_kb "$d/time.txt")
+    [ -n "${best[$t]:-}" ] || continue
+    read -r rate pts bonds steps wall nsb rss <<<"${best[$t]}"
     [ -n "$base" ] || base=$rate
     awk -v OFS=, -v csv="$csv" -v md="$md" -v g="$g" -v t="$t" -v pts="$pts" -v bonds="$bonds" \
         -v steps="$steps" -v wall="$wall" -v rate="$rate" -v nsb="$nsb" -v base="$base" -v rss="$rss" 'BEGIN{
@@ -99,7 +117,9 @@ for g in $GRIDS; do
              g, t, pts, bonds, rate, nsb, sp, 100 * eff, mb, bpb >> md
     }'
   done
+  unset best
 done
+echo "Each thread count's fastest of $REPEAT runs in turn ($STEPS steps each)." >> "$md"
 echo
 cat "$md"
 echo
