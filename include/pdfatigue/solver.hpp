@@ -13,9 +13,10 @@
 // test, no fictitious density, no ramp (src/solver_tangent.cpp).
 // A fourth, chord, keeps one band LU factorisation (band_lu.hpp) of that tangent over many solves (in
 // m.solver_cache) and iterates u <- u + K0^-1 f(u) with Anderson mixing over the last 5
-// iterates (on a kept K0, from the solves before too), halving steps that more than double the residual; K0 is refactorised for the next
-// solve when a solve needs more than 8 iterations on it, or when its solves' iterations beyond
-// the fewest any of them took add up to what a factorisation costs (chord_refactor_iterations),
+// iterates (on a kept K0, from the solves before too), halving steps that more than double
+// the residual; K0 is refactorised for the next solve when a solve needs more than 8
+// iterations on it, or when its solves' iterations beyond the fewest any of them took add up
+// to what a factorisation costs (chord_refactor_iterations),
 // and within a solve that stops converging (solver_tangent.cpp, which
 // also gives its fixed failure rules: divergence_factor and stall_iterations do not apply). Same
 // convergence test, no ramp. A chord solve depends on the model's earlier solves through the
