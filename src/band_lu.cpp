@@ -209,28 +209,27 @@ bool BandLU::factorize(const Matrix& K) {
     }
   const double tiny = 1e-12 * diag;
   bad_row_ = -1;
-  if (!split()) {
-    Part& a = parts_[0];
-    const int bad = a.eliminate([&](int i, double* row) {
-      for (Matrix::InnerIterator it(K, a.unknown[i]); it; ++it) row[order_[it.col()] - i + a.p] = it.value();
-    }, tiny);
-    if (bad >= 0) bad_row_ = a.unknown[bad];
-    return bad < 0;
-  }
-  // The halves, each on a thread of its own where there are two; new index v is index v of the
-  // first half, and index n - 1 - v of the second.
-  int bad[2] = {-1, -1};
-  const bool two = omp_get_max_threads() >= 2 && !omp_in_parallel();
-#pragma omp parallel for num_threads(2) schedule(static, 1) if (two)
-  for (int h = 0; h < 2; ++h) {
+  // Eliminates part h (the one band, or a half) from K's rows: new index v is index v of the one
+  // band and of the first half, and index n - 1 - v of the second half.
+  auto eliminate_part = [&](int h) {
     Part& a = parts_[h];
-    bad[h] = a.eliminate([&](int i, double* row) {
+    return a.eliminate([&](int i, double* row) {
       for (Matrix::InnerIterator it(K, a.unknown[i]); it; ++it) {
         const int v = order_[it.col()], j = h == 0 ? v : n_ - 1 - v;
         if (j < a.n) row[j - i + a.p] = it.value();
       }
     }, tiny);
+  };
+  if (!split()) {
+    const int bad = eliminate_part(0);
+    if (bad >= 0) bad_row_ = parts_[0].unknown[bad];
+    return bad < 0;
   }
+  // The halves, each on a thread of its own where there are two.
+  int bad[2] = {-1, -1};
+  const bool two = omp_get_max_threads() >= 2 && !omp_in_parallel();
+#pragma omp parallel for num_threads(2) schedule(static, 1) if (two)
+  for (int h = 0; h < 2; ++h) bad[h] = eliminate_part(h);
   for (int h = 0; h < 2; ++h)
     if (bad[h] >= 0) {
       bad_row_ = parts_[h].unknown[bad[h]];
