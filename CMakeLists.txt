@@ -52,6 +52,8 @@ add_library(pdfcore
   src/summary.cpp
   src/run.cpp
   src/calibration.cpp
+  src/side_by_side.cpp
+  src/fatigue_fit.cpp
   src/fatigue.cpp
   src/checkpoint.cpp
   src/bench.cpp)

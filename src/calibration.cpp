@@ -7,12 +7,12 @@
 #include <numeric>
 
 #include <fmt/format.h>
-#include <omp.h>
 
 #include "pdfatigue/errors.hpp"
 #include "pdfatigue/material.hpp"
 #include "pdfatigue/output.hpp"
 #include "pdfatigue/run.hpp"
+#include "pdfatigue/side_by_side.hpp"
 #include "pdfatigue/solver.hpp"
 #include "pdfatigue/version.hpp"
 
@@ -144,6 +144,31 @@ double threshold_stretch(double mu, double height, double g_threshold) {
   return 0.5 * (lo + hi);
 }
 
+double threshold_load(const Config& c) {
+  const auto& cal = c.calibration;
+  return cal.threshold_load > 0.0 ? cal.threshold_load
+                                  : threshold_stretch(c.material.shear_modulus, c.geometry.height, cal.fatigue_threshold);
+}
+
+StudyResult tip_stretch_at(const Config& cfg, double lambda_bulk, bool quiet) {
+  Config c = cfg;
+  c.loading.lambda_bulk = lambda_bulk;
+  Model m = build_model(c);
+  return tip_stretch_study(m, c.calibration, [&](const TipRecord& r) {
+    if (!quiet && r.iteration % 20 == 0)
+      fmt::print(stderr, "  lambda_bulk {:.4f}: iteration {:4d}, tip stretch {:.3f}, tip at {:.2f} mm\n",
+                 lambda_bulk, r.iteration, r.tip_stretch, 1e3 * r.tip_x);
+  });
+}
+
+double tip_energy(const Config& c, const StudyResult& s, PeriodicMean* pm) {
+  std::vector<double> series;
+  for (const auto& r : s.records) series.push_back(r.tip_stretch);
+  const PeriodicMean p = periodic_mean(series, lattice_period(s.records, c.dx()));
+  if (pm) *pm = p;
+  return bond_energy_density(c.material.shear_modulus, p.mean);
+}
+
 void write_tip_csv(const std::string& file, const StudyResult& s) {
   std::string t = "iteration,tip_stretch,max_stretch,tip_x_mm,bonds_broken,solver_iterations,retries\n";
   for (const auto& r : s.records)
@@ -177,45 +202,27 @@ nlohmann::json calibrate(const CalibrateOptions& opt) {
   prepare_output_dir(out);
   const auto& cal = cfg.calibration;
   const double mu = cfg.material.shear_modulus, H = cfg.geometry.height;
-  const double lam_th = cal.threshold_load > 0.0 ? cal.threshold_load : threshold_stretch(mu, H, cal.fatigue_threshold);
+  const double lam_th = threshold_load(cfg);
   std::vector<double> loads = {lam_th};
   loads.insert(loads.end(), cal.loads.begin(), cal.loads.end());
   const int nl = static_cast<int>(loads.size());
 
-  // Loads are independent: run them side by side, one thread each (a study's solves are short
-  // and serial phases - bond selection, density, shape refresh - do not scale), with the
-  // remaining threads shared out. Each study is deterministic for any thread count.
-  const int threads = omp_get_max_threads();
-  const int outer = std::min(nl, threads);
-  const int inner = std::max(1, threads / outer);
+  // Loads are independent: run them side by side, one thread each where there are enough (a
+  // study's solves are short and serial phases - bond selection, density, shape refresh - do
+  // not scale). Each study is deterministic for any thread count.
   std::vector<StudyResult> studies(nl);
-  std::vector<std::string> errors(nl);
-  omp_set_max_active_levels(2);
-#pragma omp parallel for num_threads(outer) schedule(dynamic, 1)
-  for (int k = 0; k < nl; ++k) {
-    omp_set_num_threads(inner);
+  const SideBySide placed = run_side_by_side(nl, [&](int k) {
     try {
-      Config c = cfg;
-      c.loading.lambda_bulk = loads[k];
-      Model m = build_model(c);
-      studies[k] = tip_stretch_study(m, cal, [&](const TipRecord& r) {
-        if (!opt.quiet && r.iteration % 20 == 0)
-          fmt::print(stderr, "  lambda_bulk {:.4f}: iteration {:4d}, tip stretch {:.3f}, tip at {:.2f} mm\n",
-                     loads[k], r.iteration, r.tip_stretch, 1e3 * r.tip_x);
-      });
+      studies[k] = tip_stretch_at(cfg, loads[k], opt.quiet);
       const fs::path dir = out / fmt::format("lambda_{:.4f}", loads[k]);
       fs::create_directories(dir);
       write_tip_csv((dir / "tip_stretch.csv").string(), studies[k]);
     } catch (const std::exception& e) {
-      errors[k] = fmt::format("lambda_bulk {:.4f}: {}", loads[k], e.what());
+      throw SolverError(fmt::format("lambda_bulk {:.4f}: {}", loads[k], e.what()));
     }
-  }
-  omp_set_num_threads(threads);
-  for (const auto& e : errors)
-    if (!e.empty()) throw SolverError(e);
+  });
 
   // Table 1.
-  const double dx = cfg.dx();
   nlohmann::json rows = nlohmann::json::array();
   std::string csv =
       "lambda_bulk,lambda_tip,eps_bulk,eps_tip,eps_tip_minus_eps_inf,dadN_mm_per_cycle,"
@@ -224,11 +231,8 @@ nlohmann::json calibrate(const CalibrateOptions& opt) {
   std::vector<double> lam_tip(nl), eps_tip(nl);
   std::vector<PeriodicMean> pms(nl);
   for (int k = 0; k < nl; ++k) {
-    std::vector<double> series;
-    for (const auto& r : studies[k].records) series.push_back(r.tip_stretch);
-    pms[k] = periodic_mean(series, lattice_period(studies[k].records, dx));
+    eps_tip[k] = tip_energy(cfg, studies[k], &pms[k]);
     lam_tip[k] = pms[k].mean;
-    eps_tip[k] = bond_energy_density(mu, lam_tip[k]);
   }
   const double eps_inf = eps_tip[0];
   std::vector<double> lx, ly;
@@ -290,8 +294,8 @@ nlohmann::json calibrate(const CalibrateOptions& opt) {
   res["B"] = std::isfinite(Bfit) ? nlohmann::json(Bfit) : nlohmann::json(nullptr);
   res["B_R2"] = std::isfinite(r2) ? nlohmann::json(r2) : nlohmann::json(nullptr);
   res["table1"] = rows;
-  res["parallel_loads"] = outer;
-  res["threads_per_load"] = inner;
+  res["parallel_loads"] = placed.parallel;
+  res["threads_per_load"] = placed.threads_per_job;
   res["wall_s"] = std::chrono::duration<double>(Clock::now() - t0).count();
   write_summary(out, cfg, res);
   if (!opt.quiet) {

@@ -65,8 +65,8 @@ struct Reader {
   }
 };
 // Format 2: FatigueRecord with continuation_cuts; 3: the chord factor's origin; 4: with its
-// Anderson history.
-constexpr char kMagic[8] = {'P', 'D', 'F', 'C', 'K', 'P', 'T', '4'};
+// Anderson history; 5: FatigueState's cycle count in units of 1/A.
+constexpr char kMagic[8] = {'P', 'D', 'F', 'C', 'K', 'P', 'T', '5'};
 
 // The scene a checkpoint belongs to: everything but the stopping keys and [output].
 std::string scene_identity(const Config& c) {

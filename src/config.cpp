@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <nlohmann/json.hpp>
 #include <unistd.h>
 
@@ -48,6 +49,9 @@ std::string range_text(const KeySpec& k) {
   if (std::holds_alternative<bool*>(k.target)) return "true or false";
   if (std::holds_alternative<std::vector<double>*>(k.target))
     return fmt::format("a list of numbers in [{:g}, {:g}]", k.lo, k.hi);
+  if (std::holds_alternative<std::vector<std::array<double, 2>>*>(k.target))
+    return fmt::format("a list of pairs [a, b], a in {}{:g}, {:g}], b in {}{:g}, {:g}]", k.lo_open ? "(" : "[", k.lo,
+                       k.hi, k.lo2_open ? "(" : "[", k.lo2, k.hi2);
   auto f = [](double v) { return std::isinf(v) ? std::string("inf") : fmt::format("{:g}", v); };
   const bool is_int = std::holds_alternative<int*>(k.target);
   return fmt::format("{}{}{}, {}]", is_int ? "an integer in " : "", k.lo_open ? "(" : "[",
@@ -104,6 +108,21 @@ void assign(const KeySpec& k, const toml::node& v, const std::string& where) {
       out.push_back(x);
     }
     **pv = out;
+  } else if (auto* pp = std::get_if<std::vector<std::array<double, 2>>*>(&k.target)) {
+    const auto* arr = v.as_array();
+    if (!arr) fail("is not an array of pairs");
+    auto in = [](double x, double lo, double hi, bool open) { return std::isfinite(x) && x >= lo && x <= hi && !(open && x == lo); };
+    std::vector<std::array<double, 2>> out;
+    for (const auto& e : *arr) {
+      const auto* pair = e.as_array();
+      if (!pair || pair->size() != 2 || !(*pair)[0].is_number() || !(*pair)[1].is_number())
+        fail("holds an entry that is not a pair of numbers [a, b]");
+      const std::array<double, 2> x{as_double((*pair)[0]), as_double((*pair)[1])};
+      if (!in(x[0], k.lo, k.hi, k.lo_open) || !in(x[1], k.lo2, k.hi2, k.lo2_open))
+        fail(fmt::format("holds the pair [{:g}, {:g}], out of range", x[0], x[1]));
+      out.push_back(x);
+    }
+    **pp = out;
   } else if (auto* ps = std::get_if<std::string*>(&k.target)) {
     if (!v.is_string()) fail("is not a string");
     const auto x = *v.value<std::string>();
@@ -329,6 +348,19 @@ std::vector<KeySpec> schema(Config& c) {
           "G_th of Eq. 4"),
       num("calibration", "rate_slope", &cal.rate_slope, 0, 1, true, "mm/cycle per J/m^2",
           "experimental da/dN = rate_slope (G - G_th) (Eq. 4 corrected: 1.99e-4, NOTES.md)"),
+      KeySpec{"calibration", "experiment", &cal.experiment, 1.0, 10.0, true, {}, "-, mm/cycle",
+              "calibrate-fatigue: measured crack growth rates as [lambda_bulk, da/dN] pairs; [] = "
+              "Eq. 4 (rate_slope, fatigue_threshold) at calibration.loads",
+              0.0, 1e6, true},
+      KeySpec{"calibration", "fit_loads", &cal.fit_loads, 1.0, 10.0, true, {}, "-",
+              "calibrate-fatigue: the loads (at least two, each with data) whose simulated da/dN is "
+              "fitted to the experiment by A and B; every other load with data is predicted"},
+      num("calibration", "fit_extension", &cal.fit_extension, 0, 10, true, "m",
+          "calibrate-fatigue: each fatigue run of the fit grows the crack this far; its da/dN is "
+          "the slope over da >= fatigue.fit_from"),
+      num("calibration", "fit_tolerance", &cal.fit_tolerance, 1e-6, 0.1, false, "-",
+          "calibrate-fatigue: the fit of B stops once an iteration moves B by less than this "
+          "share of B"),
       flag("fatigue", "enabled", &fa.enabled,
            "`run` performs the fatigue loop of Sec. 5.3 (otherwise one equilibrium solve)"),
       num("fatigue", "A", &fa.A, 0, 1e6, true, "(J/m^3)^-B per cycle",
@@ -390,6 +422,35 @@ nlohmann::json scene_json(const Config& c0) {
   return j;
 }
 
+std::string scene_toml(const Config& c0, const std::string& header) {
+  Config c = c0;
+  std::string out = header, section;
+  for (const auto& k : schema(c)) {
+    if (k.section != section) {
+      section = k.section;
+      out += fmt::format("\n[{}]\n", section);
+    }
+    std::string v;
+    std::visit(
+        [&](auto* p) {
+          using T = std::decay_t<decltype(*p)>;
+          if constexpr (std::is_same_v<T, std::string>) v = "\"" + *p + "\"";
+          else if constexpr (std::is_same_v<T, bool>) v = *p ? "true" : "false";
+          else if constexpr (std::is_same_v<T, int>) v = fmt::format("{}", *p);
+          else if constexpr (std::is_same_v<T, double>) v = fmt::format("{}", *p);
+          else if constexpr (std::is_same_v<T, std::vector<double>>) v = fmt::format("[{}]", fmt::join(*p, ", "));
+          else {
+            v = "[";
+            for (std::size_t q = 0; q < p->size(); ++q) v += fmt::format("{}[{}, {}]", q ? ", " : "", (*p)[q][0], (*p)[q][1]);
+            v += "]";
+          }
+        },
+        k.target);
+    out += fmt::format("{} = {}\n", k.name, v);
+  }
+  return out;
+}
+
 std::string schema_markdown() {
   Config c;
   std::string out = "| key | unit | default | accepted | meaning |\n|---|---|---|---|---|\n";
@@ -403,6 +464,11 @@ std::string schema_markdown() {
           else if constexpr (std::is_same_v<T, std::vector<double>>) {
             def = "[";
             for (std::size_t q = 0; q < p->size(); ++q) def += fmt::format("{}{:g}", q ? ", " : "", (*p)[q]);
+            def += "]";
+          } else if constexpr (std::is_same_v<T, std::vector<std::array<double, 2>>>) {
+            def = "[";
+            for (std::size_t q = 0; q < p->size(); ++q)
+              def += fmt::format("{}[{:g}, {:g}]", q ? ", " : "", (*p)[q][0], (*p)[q][1]);
             def += "]";
           }
           else def = fmt::format("{:g}", static_cast<double>(*p));

@@ -41,6 +41,7 @@ FatigueState::FatigueState(const Model& m)
       family_volume_(m.points(), 0.0),
       near_(m.points(), 0),
       over_(m.points(), 0) {
+  A_ = m.cfg.fatigue.A;
   const Bonds& B = m.bonds;
   for (std::size_t i = 0; i < m.points(); ++i)
     for (std::uint32_t e = B.offset[i]; e < B.offset[i + 1]; ++e) {
@@ -90,8 +91,9 @@ bool FatigueState::advance(Model& m, FatigueRecord& rec) {
     const double l = bond_stretch(m, e);
     const double eps = bond_energy_density(mu, l);
     if (!(l > 1.0 && eps > fc.eps_inf)) continue;  // stretched bonds only: compression never fatigues
-    const double rate = fc.A * std::pow(eps - fc.eps_inf, fc.B);  // Eq. 14
-    cand_.push_back({life_[e] / rate, rate, e});                   // Eq. 18
+    // Eq. 14 and 18 per unit A: A only sets the unit of N (see fatigue.hpp).
+    const double rate = std::pow(eps - fc.eps_inf, fc.B);
+    cand_.push_back({life_[e] / rate, rate, e});
   }
   phase2_.resize(keep);
   if (cand_.empty()) return false;
@@ -101,13 +103,13 @@ bool FatigueState::advance(Model& m, FatigueRecord& rec) {
     return a.remaining < b.remaining || (a.remaining == b.remaining && a.bond < b.bond);
   };
   std::nth_element(cand_.begin(), cand_.begin() + (k - 1), cand_.end(), less);
-  const double dN = cand_[k - 1].remaining;
+  const double dN = cand_[k - 1].remaining;  // in units of 1/A cycles
 
   rec = FatigueRecord{};
   rec.step = ++step_;
-  rec.dN = dN;
+  rec.dN = dN / fc.A;
   cycles_ += dN;
-  rec.cycles = cycles_;
+  rec.cycles = cycles_ / fc.A;
   // Break in bond order so the damage bookkeeping (and thus phase II) is order independent.
   std::vector<std::uint32_t>& broken = broken_;
   broken.clear();

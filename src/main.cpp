@@ -11,6 +11,7 @@
 #include "pdfatigue/config.hpp"
 #include "pdfatigue/errors.hpp"
 #include "pdfatigue/fatigue.hpp"
+#include "pdfatigue/fatigue_fit.hpp"
 #include "pdfatigue/run.hpp"
 #include "pdfatigue/version.hpp"
 
@@ -51,6 +52,13 @@ int main(int argc, char** argv) {
   auto* cmd_cala = add_scene_command(app, "calibrate-A", "Eq. 15: run the fatigue scene with its A as the trial, fit da/dN, write the A that gives the experimental rate (Eq. 4)",
                                      cala, "fatigue scene file (TOML)", "_calibrate_A", "no result on stdout, no progress on stderr");
 
+  pdf::CalibrateOptions calf;
+  auto* cmd_calf = add_scene_command(app, "calibrate-fatigue", "fit the fatigue law's A and B (Eq. 14) so that simulated da/dN matches the measured rates at calibration.fit_loads; predict the other loads; writes DIR/fatigue_fit.json and DIR/calibrated.toml",
+                                     calf, "fatigue scene file (TOML) with a notch", "_fit", "no table on stdout, no progress on stderr");
+  pdf::CalibrateOptions calall;
+  auto* cmd_calall = add_scene_command(app, "calibrate-all", "the whole calibration at the scene's grid: eps_inf from the crack-tip study at the threshold load, then calibrate-fatigue; writes DIR/calibrated.toml",
+                                       calall, "fatigue scene file (TOML) with a notch", "_calibrated", "no table on stdout, no progress on stderr");
+
   pdf::BenchOptions ben;
   auto* cmd_bench = add_scene_command(app, "bench", "time the explicit step (F, P, forces, update) on a scene; writes DIR/bench.json",
                                       ben, "scene file (TOML)", "_bench", "no result line on stdout");
@@ -67,6 +75,14 @@ int main(int argc, char** argv) {
     if (*cmd_cal) {
       default_out(cal, "");
       pdf::calibrate(cal);
+    }
+    if (*cmd_calf) {
+      default_out(calf, "_fit");
+      pdf::calibrate_fatigue(calf);
+    }
+    if (*cmd_calall) {
+      default_out(calall, "_calibrated");
+      pdf::calibrate_all(calall);
     }
     if (*cmd_bench) {
       default_out(ben, "_bench");

@@ -63,6 +63,16 @@ int lattice_period(const std::vector<TipRecord>& r, double dx);
 // Stretch at which G = H W(lambda) (Eq. 2-3) equals g_threshold.
 double threshold_stretch(double mu, double height, double g_threshold);
 
+// The threshold row's load: calibration.threshold_load, or where H W = fatigue_threshold.
+double threshold_load(const Config& c);
+
+// The study on a fresh model of the scene at `lambda_bulk` (progress on stderr unless quiet).
+StudyResult tip_stretch_at(const Config& c, double lambda_bulk, bool quiet);
+
+// The crack-tip energy eps(lambda_tip) (Sec. 5.2) of a study: the periodic mean of its tip
+// stretches (returned in *pm if given) put into mu/2 (l^2 + 2/l - 3) [J/m^3].
+double tip_energy(const Config& c, const StudyResult& s, PeriodicMean* pm = nullptr);
+
 // Writes tip_stretch.csv for one study.
 void write_tip_csv(const std::string& file, const StudyResult& s);
 

@@ -5,6 +5,7 @@
 // SI units throughout (m, Pa, J/m^3). Loading is single threaded; the result is immutable.
 #pragma once
 
+#include <array>
 #include <string>
 #include <utility>
 #include <variant>
@@ -81,6 +82,12 @@ struct CalibrationConfig {
   double fatigue_threshold = 7.03;   // G_th [J/m^2] (Eq. 4)
   double rate_slope = 1.99e-4;       // da/dN = rate_slope (G - G_th) [mm/cycle per J/m^2]
                                      // (Eq. 4 corrected, NOTES.md item 2)
+  // The fatigue-law fit (calibrate-fatigue, fatigue_fit.hpp).
+  std::vector<std::array<double, 2>> experiment;  // (lambda_bulk, da/dN [mm/cycle]) pairs;
+                                                  // empty: Eq. 4 at `loads`
+  std::vector<double> fit_loads = {1.55, 1.65};   // loads A and B are fitted at; others predicted
+  double fit_extension = 0.006;      // each fit run grows the crack this far [m]
+  double fit_tolerance = 1e-3;       // the fit stops once B moves less than this (relative)
 };
 
 struct FatigueConfig {
@@ -118,11 +125,14 @@ struct Config {
 // One schema entry. `target` points into a Config instance.
 struct KeySpec {
   std::string section, name;
-  std::variant<double*, int*, bool*, std::string*, std::vector<double>*> target;
-  double lo = 0, hi = 0;           // accepted closed range for numbers
+  std::variant<double*, int*, bool*, std::string*, std::vector<double>*,
+               std::vector<std::array<double, 2>>*> target;
+  double lo = 0, hi = 0;           // accepted closed range for numbers (a pair's first entry)
   bool lo_open = false;            // lo excluded (e.g. > 0)
   std::vector<std::string> choices;  // accepted values for strings
   std::string unit, doc;
+  double lo2 = 0, hi2 = 0;         // pairs: the second entry's range
+  bool lo2_open = false;
   std::string full() const { return section + "." + name; }
 };
 
@@ -137,6 +147,10 @@ Config load_scene_from_string(const std::string& text, const std::string& source
 
 // Every key with its resolved value, grouped by section, same names as the file.
 nlohmann::json scene_json(const Config& c);
+
+// The resolved scene as a TOML file that load_scene reads back to the same Config (every key,
+// doubles in their shortest exact form), preceded by `header` (comment lines).
+std::string scene_toml(const Config& c, const std::string& header);
 
 // Markdown table of all keys (for input/README.md).
 std::string schema_markdown();

@@ -3,6 +3,11 @@
 // State: one remaining life phi per bond pair (Eq. 14; stored on both directions, always equal),
 // starting at 1, never increasing; the cycle count N (real valued).
 //
+// A is a unit of time: the loop runs on rates per unit A, (eps - eps_inf)^B, and on cycles
+// times A, and divides by A only to report N and dN. So which bonds break, in which order, and
+// every life do not depend on A at all, and N (hence da/dN) is exactly proportional to 1/A (A).
+// The fatigue-law fit (fatigue_fit.hpp) relies on this.
+//
 // One fatigue step, from an equilibrium at lambda_bulk:
 //   1. every candidate pair - intact, both end points in the sheet (not grips), at least one
 //      direction carrying force (as in the crack-tip study), stretched (l > 1) - that is in
@@ -61,7 +66,7 @@ class FatigueState {
   // (the crack is arrested); nothing changed.
   bool advance(Model& m, FatigueRecord& rec);
 
-  double cycles() const { return cycles_; }
+  double cycles() const { return cycles_ / A_; }
   double life(std::uint32_t bond) const { return life_[bond]; }
   bool in_phase2(std::uint32_t bond) const { return phase2_flag_[bond] != 0; }
   const std::vector<std::uint8_t>& near() const { return near_; }
@@ -88,7 +93,8 @@ class FatigueState {
   std::vector<double> broken_volume_, family_volume_;
   std::vector<std::uint8_t> near_;         // point has D >= D0 or a family member has
   std::vector<std::uint8_t> over_;         // point has D >= D0
-  double cycles_ = 0.0;
+  double A_ = 1.0;       // fatigue.A: N = cycles_ / A_
+  double cycles_ = 0.0;  // N times A
   int step_ = 0;
   std::vector<std::uint32_t> broken_;      // bonds (one per pair) broken by the last advance()
   // Scratch, reused every step.
