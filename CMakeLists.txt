@@ -83,6 +83,7 @@ add_executable(pdftests
   tests/test_sheet.cpp
   tests/test_calibration.cpp
   tests/test_fatigue.cpp
+  tests/test_fatigue_fit.cpp
   tests/test_stability.cpp
   tests/test_tangent.cpp
   tests/test_band_auto.cpp)
@@ -91,3 +92,4 @@ vtk_module_autoinit(TARGETS pdftests MODULES VTK::IOXML VTK::CommonCore VTK::Com
 target_compile_definitions(pdftests PRIVATE PDF_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 add_test(NAME pdftests COMMAND pdftests)
 add_test(NAME cli_smoke COMMAND ${CMAKE_SOURCE_DIR}/tests/cli_smoke.sh $<TARGET_FILE:pdfatigue> ${CMAKE_SOURCE_DIR})
+add_test(NAME cli_calibrate COMMAND ${CMAKE_SOURCE_DIR}/tests/cli_calibrate.sh $<TARGET_FILE:pdfatigue> ${CMAKE_SOURCE_DIR})

@@ -207,11 +207,16 @@ PowerLawFit fit_power_law(const std::function<std::vector<double>(double)>& simu
     std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return std::abs(phi[a]) < std::abs(phi[b]); });
     const FitEvaluation &e1 = h[order[0]], &e2 = h[order[1]];
     const double p1 = phi[order[0]], p2 = phi[order[1]];
-    const double Bnew = clamp_step(e1.B, e1.B - p1 * (e1.B - e2.B) / (p1 - p2));
-    for (const auto& e : h)
-      if (std::abs(e.B - Bnew) <= ctl.tolerance * e.B)
-        throw SolverError(fmt::format("fatigue-law fit: no B in [{:g}, {:g}] matches the measured rate ratios ({})",
-                                      ctl.B_min, ctl.B_max, history_text()));
+    const double Bnew = p1 == 0.0 ? e1.B : clamp_step(e1.B, e1.B - p1 * (e1.B - e2.B) / (p1 - p2));
+    bool seen = false;
+    for (const auto& e : h) seen = seen || std::abs(e.B - Bnew) <= ctl.tolerance * e.B;
+    if (seen && (Bnew == ctl.B_min || Bnew == ctl.B_max))
+      throw SolverError(fmt::format("fatigue-law fit: no B in [{:g}, {:g}] matches the measured rate ratios ({})",
+                                    ctl.B_min, ctl.B_max, history_text()));
+    if (seen) {  // the secant step lands on an evaluation: that one is the root
+      lo = hi = order[0];
+      break;
+    }
     evaluate(Bnew);
   }
   // 2. Illinois regula falsi inside the bracket, with the slopes c frozen.

@@ -80,25 +80,35 @@ void check_phase2(const pdf::Model& m, const pdf::FatigueState& st) {
 }
 }  // namespace
 
-TEST_CASE("fatigue: twice A breaks the same bonds in the same order in exactly half the cycles (B = 1, 0.9)") {
-  for (double Bexp : {1.0, 0.9}) {
-    pdf::Config c = small_fatigue();
-    c.fatigue.B = Bexp;
-    std::vector<std::uint8_t> i1, i2;
-    const auto r1 = run(c, &i1);
-    c.fatigue.A *= 2.0;
-    const auto r2 = run(c, &i2);
-    REQUIRE(r1.records.size() == r2.records.size());
-    REQUIRE(r1.records.size() > 5);
-    CHECK(i1 == i2);
-    for (std::size_t k = 0; k < r1.records.size(); ++k) {
-      CHECK(r2.records[k].bonds_broken == r1.records[k].bonds_broken);
-      CHECK(r2.records[k].mean_stretch == r1.records[k].mean_stretch);
-      CHECK(r2.records[k].da == r1.records[k].da);
-      CHECK(r2.records[k].residual == r1.records[k].residual);  // same equilibria: same bonds broken
-      CHECK(r2.records[k].cycles == 0.5 * r1.records[k].cycles);  // scaling by 2 is exact in binary
+TEST_CASE("fatigue: A is a unit of time: k A breaks the same bonds in the same order in N / k cycles (B = 1, 0.9)") {
+  // The loop runs per unit A (fatigue.hpp), so nothing but N depends on A; a factor of 2 is
+  // exact in binary, 3.7 leaves the one rounding of N = (N A) / A.
+  for (double Bexp : {1.0, 0.9})
+    for (double k : {2.0, 3.7}) {
+      CAPTURE(Bexp);
+      CAPTURE(k);
+      pdf::Config c = small_fatigue();
+      c.fatigue.B = Bexp;
+      std::vector<std::uint8_t> i1, i2;
+      const auto r1 = run(c, &i1);
+      c.fatigue.A *= k;
+      const auto r2 = run(c, &i2);
+      REQUIRE(r1.records.size() == r2.records.size());
+      REQUIRE(r1.records.size() > 5);
+      CHECK(i1 == i2);
+      for (std::size_t s = 0; s < r1.records.size(); ++s) {
+        CHECK(r2.records[s].bonds_broken == r1.records[s].bonds_broken);
+        CHECK(r2.records[s].mean_stretch == r1.records[s].mean_stretch);
+        CHECK(r2.records[s].da == r1.records[s].da);
+        CHECK(r2.records[s].residual == r1.records[s].residual);  // same equilibria: same bonds broken
+        if (k == 2.0) CHECK(r2.records[s].cycles == 0.5 * r1.records[s].cycles);
+        else CHECK(r2.records[s].cycles == doctest::Approx(r1.records[s].cycles / k).epsilon(1e-15));
+      }
+      const double g1 = pdf::fit_rate_mm_per_cycle(r1.records, c.fatigue.fit_from);
+      const double g2 = pdf::fit_rate_mm_per_cycle(r2.records, c.fatigue.fit_from);
+      REQUIRE(g1 > 0.0);
+      CHECK(g2 == doctest::Approx(k * g1).epsilon(1e-13));
     }
-  }
 }
 
 TEST_CASE("fatigue: the limit, the life bookkeeping and the phase-II set, step by step") {

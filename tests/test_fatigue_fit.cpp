@@ -1,0 +1,189 @@
+// The fatigue-law fit (fatigue_fit.hpp): recovery of a known law, the refusals of bad calibration
+// input, array keys on the command line, the written scene reading back, and thread
+// independence of the simulated rates.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include <omp.h>
+
+#include "pdfatigue/config.hpp"
+#include "pdfatigue/errors.hpp"
+#include "pdfatigue/fatigue_fit.hpp"
+
+namespace {
+bool has(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
+
+std::string fit_input_error(const std::vector<std::string>& ov) {
+  try {
+    pdf::check_fit_input(pdf::load_scene_from_string("", "scene.toml", ov));
+  } catch (const pdf::InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+// A synthetic simulator: log g_i(B) = log(a_trial c_i) + (B + q B^2) log d_i, i.e. a power law in
+// each load's energy excess d_i with an exponent that bends with B (q = 0: straight in B).
+struct Synthetic {
+  std::vector<double> c, d;
+  double a_trial = 1e-6, q = 0.0;
+  int calls = 0;
+  std::vector<double> rates(double B, double A) const {
+    std::vector<double> r;
+    for (std::size_t i = 0; i < c.size(); ++i) r.push_back(A * c[i] * std::pow(d[i], B + q * B * B));
+    return r;
+  }
+};
+}  // namespace
+
+TEST_CASE("fit: A and B that generated the rates are recovered (two and three loads, straight and bent in B)") {
+  for (double q : {0.0, 0.3})
+    for (std::size_t n : {2u, 3u}) {
+      CAPTURE(q);
+      CAPTURE(n);
+      Synthetic s;
+      s.c = {1.3, 0.9, 1.1};
+      s.d = {6660.0, 8870.0, 11690.0};
+      s.c.resize(n);
+      s.d.resize(n);
+      s.q = q;
+      const double A_true = 3.2e-5, B_true = 0.55;
+      const std::vector<double> measured = s.rates(B_true, A_true);
+      pdf::FitControl ctl;
+      ctl.a_trial = s.a_trial;
+      ctl.B0 = 0.93;
+      ctl.tolerance = 1e-6;
+      ctl.max_evaluations = 30;
+      auto sim = [&](double B) {
+        ++s.calls;
+        return s.rates(B, s.a_trial);
+      };
+      const pdf::PowerLawFit f = pdf::fit_power_law(sim, measured, ctl);
+      CHECK(f.B == doctest::Approx(B_true).epsilon(1e-5));
+      CHECK(f.A == doctest::Approx(A_true).epsilon(1e-3));
+      CHECK(s.calls == static_cast<int>(f.history.size()));
+      CHECK(f.history[f.best].B == f.B);
+    }
+}
+
+TEST_CASE("fit: three loads that no power law fits exactly give the least-squares B") {
+  // Rates r_i = d_i^0.6 with a 2 % error on the middle load: the least-squares B of log rates
+  // with a free log A is the slope of the regression of log r on log d.
+  Synthetic s;
+  s.c = {1.0, 1.0, 1.0};
+  s.d = {6660.0, 8870.0, 11690.0};
+  std::vector<double> measured = s.rates(0.6, 1.0);
+  measured[1] *= 1.02;
+  double mx = 0, my = 0;
+  for (int i = 0; i < 3; ++i) mx += std::log(s.d[i]) / 3, my += std::log(measured[i]) / 3;
+  double sxy = 0, sxx = 0;
+  for (int i = 0; i < 3; ++i) {
+    sxy += (std::log(s.d[i]) - mx) * (std::log(measured[i]) - my);
+    sxx += (std::log(s.d[i]) - mx) * (std::log(s.d[i]) - mx);
+  }
+  pdf::FitControl ctl;
+  ctl.a_trial = 1.0;
+  ctl.tolerance = 1e-7;
+  ctl.max_evaluations = 30;
+  const auto f = pdf::fit_power_law([&](double B) { return s.rates(B, 1.0); }, measured, ctl);
+  CHECK(f.B == doctest::Approx(sxy / sxx).epsilon(1e-5));
+}
+
+TEST_CASE("fit: rates that do not depend on B, or ratios no B in range gives, are reported") {
+  pdf::FitControl ctl;
+  auto flat = [](double) { return std::vector<double>{1e-3, 2e-3}; };
+  CHECK_THROWS_AS(pdf::fit_power_law(flat, {1e-3, 3e-3}, ctl), pdf::SolverError);
+  // Rates ~ d^B with d_1 < d_2: the ratio r_1/r_2 = (d_1/d_2)^B < 1 for every B > 0, never 2.
+  auto power = [](double B) { return std::vector<double>{std::pow(2.0, B), std::pow(4.0, B)}; };
+  ctl.max_evaluations = 40;
+  try {
+    pdf::fit_power_law(power, {2.0, 1.0}, ctl);
+    FAIL("no B fits, yet the fit returned");
+  } catch (const pdf::SolverError& e) {
+    CHECK(has(e.what(), "fatigue-law fit"));
+  }
+}
+
+TEST_CASE("fit input: the default data are Eq. 4 at calibration.loads; bad input is refused naming the key") {
+  const auto c = pdf::load_scene_from_string("", "scene.toml");
+  const auto data = pdf::experiment_data(c);
+  REQUIRE(data.size() == 3);
+  CHECK(data[0].lambda_bulk == 1.55);
+  CHECK(data[2].dadN == doctest::Approx(19.18e-4).epsilon(0.005));  // Table 1's 1.65 row
+  CHECK(fit_input_error({}).empty());
+  CHECK(fit_input_error({"calibration.fit_loads=[1.60,1.65]"}).empty());
+
+  auto e = fit_input_error({"calibration.fit_loads=[1.65]"});
+  CHECK(has(e, "calibration.fit_loads"));
+  CHECK(has(e, "at least two"));
+  e = fit_input_error({"calibration.fit_loads=[1.55,1.70]"});
+  CHECK(has(e, "calibration.fit_loads"));
+  CHECK(has(e, "no data"));
+  e = fit_input_error({"calibration.fit_loads=[1.55,1.55]"});
+  CHECK(has(e, "twice"));
+  e = fit_input_error({"calibration.loads=[1.30,1.55,1.65]"});
+  CHECK(has(e, "calibration.loads"));
+  CHECK(has(e, "threshold"));
+  e = fit_input_error({"calibration.experiment=[[1.55,1.1e-3],[1.38,2e-4],[1.65,1.9e-3]]"});
+  CHECK(has(e, "calibration.experiment"));
+  CHECK(has(e, "1.38"));
+  e = fit_input_error({"calibration.experiment=[[1.55,1.1e-3],[1.55,1.2e-3]]"});
+  CHECK(has(e, "twice"));
+  e = fit_input_error({"calibration.fit_extension=0.001"});
+  CHECK(has(e, "calibration.fit_extension"));
+  e = fit_input_error({"geometry.notch_length=0"});
+  CHECK(has(e, "geometry.notch_length"));
+  // Rates that are not positive are refused by the schema already.
+  try {
+    pdf::load_scene_from_string("[calibration]\nexperiment = [[1.55, 0.0], [1.65, 1e-3]]\n", "scene.toml");
+    FAIL("a zero rate was accepted");
+  } catch (const pdf::InputError& x) {
+    CHECK(has(x.what(), "calibration.experiment"));
+    CHECK(has(x.what(), "[1.55, 0]"));
+  }
+  try {
+    pdf::load_scene_from_string("[calibration]\nexperiment = [[1.55, 1e-3, 2.0]]\n", "scene.toml");
+    FAIL("a triple was accepted as a pair");
+  } catch (const pdf::InputError& x) {
+    CHECK(has(x.what(), "pair"));
+  }
+}
+
+TEST_CASE("array keys on the command line, and the written scene reads back to the same scene") {
+  const auto c = pdf::load_scene_from_string(
+      "", "scene.toml",
+      {"calibration.fit_loads=[1.60,1.65]", "calibration.experiment=[[1.55, 1.1e-3], [1.6, 1.5e-3], [1.65, 1.9e-3]]",
+       "calibration.loads=[1.5]", "fatigue.A=1.234567890123e-5", "material.shear_modulus=3061.5"});
+  CHECK(c.calibration.fit_loads == std::vector<double>{1.60, 1.65});
+  REQUIRE(c.calibration.experiment.size() == 3);
+  CHECK(c.calibration.experiment[1][1] == 1.5e-3);
+  const std::string toml = pdf::scene_toml(c, "# header\n");
+  const auto back = pdf::load_scene_from_string(toml, "back.toml");
+  CHECK(pdf::scene_json(back) == pdf::scene_json(c));
+  CHECK(back.fatigue.A == c.fatigue.A);
+}
+
+TEST_CASE("simulated rates: the same bits on 1 and 2 threads, and a load that arrests is named") {
+  pdf::Config c = pdf::load_scene_from_string("", "scene.toml",
+                                              {"geometry.nx=60", "geometry.ny=12", "fatigue.eps_inf=2500",
+                                               "calibration.fit_extension=0.004"});
+  omp_set_num_threads(1);
+  const auto r1 = pdf::simulated_rates(c, {1.55, 1.65}, 1e-4, 0.5);
+  omp_set_num_threads(2);
+  const auto r2 = pdf::simulated_rates(c, {1.55, 1.65}, 1e-4, 0.5);
+  REQUIRE(r1.size() == 2);
+  CHECK(r1[0] > 0.0);
+  CHECK(r1[1] > r1[0]);
+  CHECK(r1 == r2);
+  c.fatigue.eps_inf = 1e6;  // no bond is ever above it
+  try {
+    pdf::simulated_rates(c, {1.55, 1.65}, 1e-4, 0.5);
+    FAIL("an arrested run gave a rate");
+  } catch (const pdf::SolverError& e) {
+    CHECK(has(e.what(), "lambda_bulk 1.55"));
+    CHECK(has(e.what(), "arrested"));
+  }
+}
