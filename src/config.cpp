@@ -1,6 +1,7 @@
 // Scene parsing and validation (see config.hpp).
 #include "pdfatigue/config.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -32,9 +33,18 @@ KeySpec num(std::string s, std::string n, double* t, double lo, double hi, bool 
 KeySpec inum(std::string s, std::string n, int* t, double lo, double hi, std::string doc) {
   return KeySpec{std::move(s), std::move(n), t, lo, hi, false, {}, "-", std::move(doc)};
 }
-KeySpec choice(std::string s, std::string n, std::string* t, std::vector<std::string> c,
-               std::string doc) {
-  return KeySpec{std::move(s), std::move(n), t, 0, 0, false, std::move(c), "-", std::move(doc)};
+// An enum key: `names` pairs each accepted value with its name in the scene.
+template <class E>
+KeySpec choice(std::string s, std::string n, E* t, std::vector<std::pair<E, std::string>> names, std::string doc) {
+  std::vector<std::string> c;
+  for (const auto& p : names) c.push_back(p.second);
+  EnumRef ref{[t, names] {
+                for (std::size_t i = 0; i < names.size(); ++i)
+                  if (names[i].first == *t) return static_cast<int>(i);
+                return 0;
+              },
+              [t, names](int i) { *t = names[static_cast<std::size_t>(i)].first; }};
+  return KeySpec{std::move(s), std::move(n), std::move(ref), 0, 0, false, std::move(c), "-", std::move(doc)};
 }
 KeySpec flag(std::string s, std::string n, bool* t, std::string doc) {
   return KeySpec{std::move(s), std::move(n), t, 0, 1, false, {}, "-", std::move(doc)};
@@ -48,7 +58,7 @@ std::string range_text(const KeySpec& k) {
   }
   if (std::holds_alternative<bool*>(k.target)) return "true or false";
   if (std::holds_alternative<std::vector<double>*>(k.target))
-    return fmt::format("a list of numbers in [{:g}, {:g}]", k.lo, k.hi);
+    return fmt::format("a list of numbers in {}{:g}, {:g}]", k.lo_open ? "(" : "[", k.lo, k.hi);
   if (std::holds_alternative<std::vector<std::array<double, 2>>*>(k.target))
     return fmt::format("a list of pairs [a, b], a in {}{:g}, {:g}], b in {}{:g}, {:g}]", k.lo_open ? "(" : "[", k.lo,
                        k.hi, k.lo2_open ? "(" : "[", k.lo2, k.hi2);
@@ -123,13 +133,12 @@ void assign(const KeySpec& k, const toml::node& v, const std::string& where) {
       out.push_back(x);
     }
     **pp = out;
-  } else if (auto* ps = std::get_if<std::string*>(&k.target)) {
+  } else if (auto* pe = std::get_if<EnumRef>(&k.target)) {
     if (!v.is_string()) fail("is not a string");
     const auto x = *v.value<std::string>();
-    bool ok = false;
-    for (const auto& c : k.choices) ok = ok || (c == x);
-    if (!ok) fail("is not accepted");
-    **ps = x;
+    const auto it = std::find(k.choices.begin(), k.choices.end(), x);
+    if (it == k.choices.end()) fail("is not accepted");
+    pe->set(static_cast<int>(it - k.choices.begin()));
   }
 }
 
@@ -150,16 +159,8 @@ std::pair<std::string, toml::table> parse_override(const std::string& ov) {
   return {key, std::move(frag)};
 }
 
-void derive_and_check(Config& c, const std::string& where) {
-  auto& p = c.peridynamics;
-  p.weight_kind = p.weight == "constant"   ? WeightKind::constant
-                  : p.weight == "gaussian" ? WeightKind::gaussian
-                                           : WeightKind::inverse_distance;
-  c.solver.method_kind = c.solver.method == "damped_explicit" ? SolverMethod::damped_explicit
-                         : c.solver.method == "newton"        ? SolverMethod::newton
-                         : c.solver.method == "chord"         ? SolverMethod::chord
-                         : c.solver.method == "auto"          ? SolverMethod::automatic
-                                                              : SolverMethod::adr;
+void check_consistency(const Config& c, const std::string& where) {
+  const auto& p = c.peridynamics;
   const auto& g = c.geometry;
   const double dx = g.length / g.nx, dy = g.height / g.ny;
   if (std::abs(dx - dy) > 1e-9 * dx)
@@ -171,11 +172,11 @@ void derive_and_check(Config& c, const std::string& where) {
     throw InputError(fmt::format(
         "{}: key geometry.notch_length = {:g} reaches past the sheet; accepted: [0, {:g}) "
         "(geometry.length)", where, g.notch_length, g.length));
-  if (uses_tangent(c.solver.method_kind) && c.loading.ramp_iterations > 0)
+  if (uses_tangent(c.solver.method) && c.loading.ramp_iterations > 0)
     throw InputError(fmt::format(
         "{}: key loading.ramp_iterations = {} is a ramp of relaxation iterations, which "
         "solver.method = {} does not take; accepted with {}: 0 (start from the affine field)",
-        where, c.loading.ramp_iterations, c.solver.method, c.solver.method));
+        where, c.loading.ramp_iterations, method_name(c.solver.method), method_name(c.solver.method)));
   const auto& f = c.fatigue;
   if (f.enabled && f.target_crack_extension > g.length - g.notch_length)
     throw InputError(fmt::format(
@@ -196,8 +197,8 @@ void derive_and_check(Config& c, const std::string& where) {
         where, g.nx, g.ny, p.horizon_factor, need / (1 << 30), have / (1 << 30),
         estimate_chord_bytes(c) > 0.5 * need
             ? fmt::format(" (most of it, {:.1f} GiB, is the band factor of solver.method = {}: use adr{})",
-                          estimate_chord_bytes(c) / (1 << 30), c.solver.method,
-                          c.solver.method_kind == SolverMethod::automatic ? " or lower solver.chord_max_mb" : "")
+                          estimate_chord_bytes(c) / (1 << 30), method_name(c.solver.method),
+                          c.solver.method == SolverMethod::automatic ? " or lower solver.chord_max_mb" : "")
             : ""));
 }
 
@@ -250,7 +251,7 @@ Config load_table(toml::table root, const std::string& source,
     const KeySpec& k = lookup(full, "--set " + ov);
     assign(k, *frag.get("v"), "--set " + ov);
   }
-  derive_and_check(c, source);
+  check_consistency(c, source);
   return c;
 }
 }  // namespace
@@ -279,7 +280,9 @@ std::vector<KeySpec> schema(Config& c) {
           "density, and equilibrium does not depend on either"),
       num("peridynamics", "horizon_factor", &p.horizon_factor, 1.0, 8.0, true, "-",
           "delta/dx"),
-      choice("peridynamics", "weight", &p.weight, {"inverse_distance", "constant", "gaussian"},
+      choice("peridynamics", "weight", &p.weight,
+             {{WeightKind::inverse_distance, "inverse_distance"}, {WeightKind::constant, "constant"},
+              {WeightKind::gaussian, "gaussian"}},
              "influence function w: delta/|xi|, 1, or exp(-|xi|^2/delta^2)"),
       num("peridynamics", "min_family_fraction", &p.min_family_fraction, 0, 1, false, "-",
           "a bond carries no force once the intact share of its bond-associated family (by "
@@ -293,7 +296,10 @@ std::vector<KeySpec> schema(Config& c) {
            "first solve: 0 starts from the affine pure-shear field at lambda_bulk; n > 0 starts "
            "from the reference state and raises the grips linearly over n iterations (a "
            "relaxation only: under auto that solve is made by adr)"),
-      choice("solver", "method", &s.method, {"auto", "adr", "damped_explicit", "newton", "chord"},
+      choice("solver", "method", &s.method,
+             {{SolverMethod::automatic, "auto"}, {SolverMethod::adr, "adr"},
+              {SolverMethod::damped_explicit, "damped_explicit"}, {SolverMethod::newton, "newton"},
+              {SolverMethod::chord, "chord"}},
              "quasi-static solver: auto is chord when its band factor needs at most "
              "solver.chord_max_mb, else adr (chord on the paper's 150 x 30 grid and up to about "
              "300 x 60, adr from about 305 x 61 up); adr: adaptive dynamic relaxation; damped_explicit: the paper's damped "
@@ -397,6 +403,15 @@ Config load_scene(const std::string& path, const std::vector<std::string>& overr
     throw InputError(fmt::format("{}:{}:{}: malformed TOML: {}", path, b.line, b.column,
                                  e.description()));
   }
+  if (root.empty())
+    throw InputError(fmt::format("{}: the scene sets no key (the file is empty or holds only comments); a scene "
+                                 "names at least one section and key, e.g. [loading] lambda_bulk = 1.65 "
+                                 "(input/README.md lists them)", path));
+  std::size_t keys = 0;
+  for (auto&& [sec, node] : root) keys += node.is_table() ? node.as_table()->size() : 1;
+  if (keys == 0)
+    throw InputError(fmt::format("{}: the scene sets no key (its sections are empty); a scene names at least one "
+                                 "key, e.g. [loading] lambda_bulk = 1.65 (input/README.md lists them)", path));
   return load_table(std::move(root), path, overrides);
 }
 
@@ -417,10 +432,45 @@ nlohmann::json scene_json(const Config& c0) {
   Config c = c0;
   nlohmann::json j = nlohmann::json::object();
   for (const auto& k : schema(c)) {
-    std::visit([&](auto* p) { j[k.section][k.name] = *p; }, k.target);
+    std::visit(
+        [&](const auto& t) {
+          if constexpr (std::is_same_v<std::decay_t<decltype(t)>, EnumRef>) j[k.section][k.name] = k.choices[t.get()];
+          else j[k.section][k.name] = *t;
+        },
+        k.target);
   }
   return j;
 }
+
+namespace {
+// A key's value in TOML syntax: numbers in their shortest exact form (`exact`, which reads back
+// to the same double) or with 6 significant digits (for tables).
+std::string toml_value(const KeySpec& k, bool exact) {
+  auto n = [exact](double x) { return exact ? fmt::format("{}", x) : fmt::format("{:g}", x); };
+  return std::visit(
+      [&](const auto& t) -> std::string {
+        using P = std::decay_t<decltype(t)>;
+        if constexpr (std::is_same_v<P, EnumRef>) {
+          return "\"" + k.choices[t.get()] + "\"";
+        } else {
+          using T = std::decay_t<decltype(*t)>;
+          if constexpr (std::is_same_v<T, bool>) return *t ? "true" : "false";
+          else if constexpr (std::is_same_v<T, int>) return fmt::format("{}", *t);
+          else if constexpr (std::is_same_v<T, double>) return n(*t);
+          else if constexpr (std::is_same_v<T, std::vector<double>>) {
+            std::string v;
+            for (std::size_t q = 0; q < t->size(); ++q) v += (q ? ", " : "") + n((*t)[q]);
+            return "[" + v + "]";
+          } else {
+            std::string v;
+            for (std::size_t q = 0; q < t->size(); ++q) v += fmt::format("{}[{}, {}]", q ? ", " : "", n((*t)[q][0]), n((*t)[q][1]));
+            return "[" + v + "]";
+          }
+        }
+      },
+      k.target);
+}
+}  // namespace
 
 std::string scene_toml(const Config& c0, const std::string& header) {
   Config c = c0;
@@ -430,23 +480,7 @@ std::string scene_toml(const Config& c0, const std::string& header) {
       section = k.section;
       out += fmt::format("\n[{}]\n", section);
     }
-    std::string v;
-    std::visit(
-        [&](auto* p) {
-          using T = std::decay_t<decltype(*p)>;
-          if constexpr (std::is_same_v<T, std::string>) v = "\"" + *p + "\"";
-          else if constexpr (std::is_same_v<T, bool>) v = *p ? "true" : "false";
-          else if constexpr (std::is_same_v<T, int>) v = fmt::format("{}", *p);
-          else if constexpr (std::is_same_v<T, double>) v = fmt::format("{}", *p);
-          else if constexpr (std::is_same_v<T, std::vector<double>>) v = fmt::format("[{}]", fmt::join(*p, ", "));
-          else {
-            v = "[";
-            for (std::size_t q = 0; q < p->size(); ++q) v += fmt::format("{}[{}, {}]", q ? ", " : "", (*p)[q][0], (*p)[q][1]);
-            v += "]";
-          }
-        },
-        k.target);
-    out += fmt::format("{} = {}\n", k.name, v);
+    out += fmt::format("{} = {}\n", k.name, toml_value(k, true));
   }
   return out;
 }
@@ -454,29 +488,8 @@ std::string scene_toml(const Config& c0, const std::string& header) {
 std::string schema_markdown() {
   Config c;
   std::string out = "| key | unit | default | accepted | meaning |\n|---|---|---|---|---|\n";
-  for (const auto& k : schema(c)) {
-    std::string def;
-    std::visit(
-        [&](auto* p) {
-          using T = std::decay_t<decltype(*p)>;
-          if constexpr (std::is_same_v<T, std::string>) def = "\"" + *p + "\"";
-          else if constexpr (std::is_same_v<T, bool>) def = *p ? "true" : "false";
-          else if constexpr (std::is_same_v<T, std::vector<double>>) {
-            def = "[";
-            for (std::size_t q = 0; q < p->size(); ++q) def += fmt::format("{}{:g}", q ? ", " : "", (*p)[q]);
-            def += "]";
-          } else if constexpr (std::is_same_v<T, std::vector<std::array<double, 2>>>) {
-            def = "[";
-            for (std::size_t q = 0; q < p->size(); ++q)
-              def += fmt::format("{}[{:g}, {:g}]", q ? ", " : "", (*p)[q][0], (*p)[q][1]);
-            def += "]";
-          }
-          else def = fmt::format("{:g}", static_cast<double>(*p));
-        },
-        k.target);
-    out += fmt::format("| `{}` | {} | {} | {} | {} |\n", k.full(), k.unit, def, range_text(k),
-                       k.doc);
-  }
+  for (const auto& k : schema(c))
+    out += fmt::format("| `{}` | {} | {} | {} | {} |\n", k.full(), k.unit, toml_value(k, false), range_text(k), k.doc);
   return out;
 }
 
@@ -496,7 +509,7 @@ double estimate_chord_bytes(const Config& c) {
   const auto band = static_cast<std::size_t>(
       2 * static_cast<long>(std::floor(2.0 * c.peridynamics.horizon_factor + 1e-9)) * std::min(c.geometry.nx, c.geometry.ny) + 1);
   const double bytes = static_cast<double>(BandLU::bytes(dofs, band, band));
-  const SolverMethod k = c.solver.method_kind;
+  const SolverMethod k = c.solver.method;
   if (k == SolverMethod::chord) return bytes;
   if (k == SolverMethod::automatic && bytes <= c.solver.chord_max_mb * 1e6) return bytes;
   return 0.0;

@@ -4,7 +4,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <csignal>
 #include <cstdlib>
 #include <limits>
 #include <optional>
@@ -277,11 +276,6 @@ FatigueRun run_fatigue(Model& m, const FatigueOutput& out) {
   }
   std::vector<Vec2> u_eq = m.u;
   const bool tty = out.progress && isatty(fileno(stderr));
-  const char* kill_env = std::getenv("PDF_KILL_AT_STEP");
-  const int kill_at = kill_env ? std::atoi(kill_env) : -1;
-  // Testing: the re-solve of this step is treated as failed, so the continuation runs.
-  const char* cont_env = std::getenv("PDF_CONTINUATION_AT_STEP");
-  const int continuation_at = cont_env ? std::atoi(cont_env) : -1;
   int last_snapshot = run.records.back().step;
 
   auto finished = [&](const FatigueRecord& r) {
@@ -304,7 +298,7 @@ FatigueRun run_fatigue(Model& m, const FatigueOutput& out) {
     }
     SolveResult s;
     try {
-      if (step == continuation_at) throw SolverError("re-solve skipped (PDF_CONTINUATION_AT_STEP)");
+      if (step == out.fail_resolve_at_step) throw SolverError("re-solve skipped (test hook fail_resolve_at_step)");
       s = solve_with_recovery(m, u_eq, lambda, 0, r.restarts);
     } catch (const SolverError& e) {
       if (m.cfg.solver.continuation_steps <= 0) throw;
@@ -332,7 +326,7 @@ FatigueRun run_fatigue(Model& m, const FatigueOutput& out) {
     }
     const int ce = m.cfg.output.checkpoint_every;
     if (ce > 0 && step % ce == 0 && run.stop_reason.empty()) checkpoint();
-    if (step == kill_at) std::raise(SIGKILL);
+    if (out.after_step) out.after_step(step);
     if (tty) {
       const double wall = h.wall_offset + since(t0);
       const double frac = std::clamp(r.da / fc.target_crack_extension, 1e-9, 1.0);

@@ -1,5 +1,6 @@
 // pdfatigue command line: parses arguments, calls the library, maps errors to exit codes
 // (1 internal, 2 bad input, 3 solver failure).
+#include <csignal>
 #include <cstdio>
 #include <iostream>
 
@@ -43,6 +44,10 @@ int main(int argc, char** argv) {
   auto* cmd_run = add_scene_command(app, "run", "solve a scene: equilibrium at loading.lambda_bulk, or the fatigue loop if fatigue.enabled",
                                     run, "scene file (TOML)", "", "no summary line on stdout");
   cmd_run->add_flag("--resume", run.resume, "fatigue scenes: continue from DIR/checkpoint.bin (same scene; the stopping keys may change)");
+  // Test hook (hidden from --help): SIGKILL right after fatigue step N is recorded, as a crash
+  // would, so that tests can check --resume (tests/cli_smoke.sh).
+  int kill_at_step = -1;
+  cmd_run->add_option("--test-kill-at-step", kill_at_step, "")->group("");
 
   pdf::CalibrateOptions cal;
   auto* cmd_cal = add_scene_command(app, "calibrate", "crack-tip stretch study at the threshold load and calibration.loads: Table 1, eps_inf, B",
@@ -94,6 +99,10 @@ int main(int argc, char** argv) {
     }
     if (*cmd_run) {
       default_out(run, "");
+      if (kill_at_step >= 0)
+        run.after_step = [kill_at_step](int step) {
+          if (step == kill_at_step) std::raise(SIGKILL);
+        };
       pdf::run_scene(run);
     }
   } catch (const pdf::InputError& e) {

@@ -26,7 +26,7 @@ Model build_model(const Config& cfg) {
   m.bs.t.assign(nb, Vec2::Zero());
   for (std::size_t i = 0; i < n; ++i)
     for (std::uint32_t e = B.offset[i]; e < B.offset[i + 1]; ++e) {
-      m.weight[e] = influence(cfg.peridynamics.weight_kind, B.xi[e].norm(), B.delta);
+      m.weight[e] = influence(cfg.peridynamics.weight, B.xi[e].norm(), B.delta);
       m.bs.g[e] = m.weight[e] * m.cloud.volume[B.nbr[e]] * B.xi[e];
     }
   m.u.assign(n, Vec2::Zero());

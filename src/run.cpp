@@ -14,7 +14,9 @@ namespace pdf {
 namespace {
 nlohmann::json run_fatigue_scene(Model& m, const RunOptions& opt, std::chrono::steady_clock::time_point t0) {
   const Config& cfg = m.cfg;
-  const FatigueRun run = run_fatigue(m, {opt.out, !opt.quiet, opt.resume});
+  FatigueOutput out{opt.out, !opt.quiet, opt.resume};
+  out.after_step = opt.after_step;
+  const FatigueRun run = run_fatigue(m, out);
   nlohmann::json res = fatigue_results(m, run);
   res["fatigue_wall_s_all_parts"] = run.wall_s;  // a resumed run adds its earlier parts
   res["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -102,7 +102,7 @@ SolveResult evaluate_residual(Model& m) {
 SolveResult solve_with_recovery(Model& m, const std::vector<Vec2> u_eq, double lambda, int ramp,
                                 int& restarts, int max_restarts, bool auto_adr) {
   SolverConfig opt = m.cfg.solver;
-  if (auto_adr && opt.method_kind == SolverMethod::automatic) opt.method_kind = SolverMethod::adr;
+  if (auto_adr && opt.method == SolverMethod::automatic) opt.method = SolverMethod::adr;
   int fallback = 0;         // 1 once auto's chord failed and adr took over
   std::string chord_error;  // what chord said then
   for (restarts = 0;; ++restarts) {
@@ -112,8 +112,8 @@ SolveResult solve_with_recovery(Model& m, const std::vector<Vec2> u_eq, double l
       m.u = u_eq;
       for (auto& v : m.v) v.setZero();
       const SolverMethod kind = resolve_method(m, opt, ramp);
-      if (kind == SolverMethod::chord && opt.method_kind == SolverMethod::automatic) {
-        opt.method_kind = SolverMethod::adr;  // auto: this solve again by adr, from the same start
+      if (kind == SolverMethod::chord && opt.method == SolverMethod::automatic) {
+        opt.method = SolverMethod::adr;  // auto: this solve again by adr, from the same start
         fallback = 1;
         chord_error = e.what();
         continue;
@@ -205,7 +205,7 @@ SolveResult solve_initial(Model& m, int* restarts) {
 }
 
 SolverMethod resolve_method(Model& m, const SolverConfig& opt, int ramp) {
-  if (opt.method_kind != SolverMethod::automatic) return opt.method_kind;
+  if (opt.method != SolverMethod::automatic) return opt.method;
   if (ramp > 0) return SolverMethod::adr;
   std::size_t& bytes = m.solver_cache.chord_bytes;
   if (bytes == SolverCache::kUnknown) bytes = chord_factor_bytes(m);

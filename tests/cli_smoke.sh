@@ -17,6 +17,12 @@ grep -q "solver.tolerance" "$tmp/err" || fail "bad value message"
 [ $? -eq 2 ] || fail "missing file exit code"
 grep -q "missing.toml" "$tmp/err" || fail "missing file message"
 [ ! -e "$tmp/bad2" ] || fail "output left behind on missing scene"
+printf '# a scene cut off after its first comment\n' > "$tmp/empty.toml"
+printf '[geometry]\n[loading]\n' > "$tmp/sections.toml"
+for f in empty sections; do
+  "$exe" run "$tmp/$f.toml" --out "$tmp/bad3" 2>"$tmp/err"
+  [ $? -eq 2 ] && grep -q "$f.toml: the scene sets no key" "$tmp/err" && [ ! -e "$tmp/bad3" ] || fail "scene that sets no key ($f)"
+done
 "$exe" run "$src/input/pure_shear_notched.toml" --out /proc/pdfatigue-cannot-write $small 2>"$tmp/err"
 [ $? -eq 2 ] && grep -q "cannot be created or written" "$tmp/err" || fail "unwritable output directory"
 # The fatigue scene on a small sheet: crack_growth.csv, a VTU per step, a .pvd timed in cycles,
@@ -35,8 +41,8 @@ grep -q "^A = " "$tmp/cala/calibrated_A.toml" || fail "calibrated_A.toml"
 # with exactly the uninterrupted run's crack_growth.csv (wall-time column aside).
 fres="$fsmall --set output.checkpoint_every=3 --set output.vtu=true"
 "$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/full" $fres --quiet || fail "uninterrupted run"
-PDF_KILL_AT_STEP=7 "$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/res" $fres --quiet 2>/dev/null
-[ $? -ne 0 ] || fail "PDF_KILL_AT_STEP did not kill the run"
+"$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/res" $fres --quiet --test-kill-at-step 7 2>/dev/null
+[ $? -ne 0 ] || fail "--test-kill-at-step did not kill the run"
 [ "$(($(wc -l < "$tmp/res/crack_growth.csv") - 1))" -eq 8 ] || fail "killed run should have recorded steps 0-7"
 "$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/res" $fres --quiet --resume || fail "resume"
 cut -d, -f1-9,11 "$tmp/full/crack_growth.csv" > "$tmp/a.csv"; cut -d, -f1-9,11 "$tmp/res/crack_growth.csv" > "$tmp/b.csv"
@@ -50,14 +56,14 @@ done
 # factor was computed from, the resumed run rebuilds it and repeats the uninterrupted run exactly.
 fch="$fres --set solver.method=chord --set output.vtu=false"
 "$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/cfull" $fch --quiet || fail "uninterrupted chord run"
-PDF_KILL_AT_STEP=7 "$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/cres" $fch --quiet 2>/dev/null
-[ $? -ne 0 ] || fail "PDF_KILL_AT_STEP did not kill the chord run"
+"$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/cres" $fch --quiet --test-kill-at-step 7 2>/dev/null
+[ $? -ne 0 ] || fail "--test-kill-at-step did not kill the chord run"
 "$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/cres" $fch --quiet --resume || fail "chord resume"
 cut -d, -f1-9,11 "$tmp/cfull/crack_growth.csv" > "$tmp/a.csv"; cut -d, -f1-9,11 "$tmp/cres/crack_growth.csv" > "$tmp/b.csv"
 cmp -s "$tmp/a.csv" "$tmp/b.csv" || fail "resumed chord run differs from the uninterrupted one"
 # A checkpoint whose chord Anderson history (its last bytes; at step 3 the factor of step 1 has
 # had two solves) holds a NaN is refused (exit 2).
-PDF_KILL_AT_STEP=4 "$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/cbad" $fch --quiet 2>/dev/null
+"$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/cbad" $fch --quiet --test-kill-at-step 4 2>/dev/null
 size=$(wc -c < "$tmp/cbad/checkpoint.bin")
 printf '\000\000\000\000\000\000\370\177' | dd of="$tmp/cbad/checkpoint.bin" bs=1 seek=$((size - 8)) conv=notrunc 2>/dev/null
 "$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/cbad" $fch --quiet --resume 2>"$tmp/err"

@@ -12,7 +12,6 @@ inline pdf::Config small_notched_sheet() {
   c.geometry.length = 0.02;
   c.geometry.height = 0.004;
   c.geometry.notch_length = 0.008;
-  c.solver.method = "adr";
-  c.solver.method_kind = pdf::SolverMethod::adr;
+  c.solver.method = pdf::SolverMethod::adr;
   return c;
 }

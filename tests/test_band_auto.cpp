@@ -99,8 +99,7 @@ TEST_CASE("band LU: finds the band of a reordered matrix, solves to single preci
 
 TEST_CASE("auto: chord when its band factor fits solver.chord_max_mb, adr when not or with a ramp") {
   pdf::Config c = small_notched_sheet();
-  c.solver.method = "auto";
-  c.solver.method_kind = pdf::SolverMethod::automatic;
+  c.solver.method = pdf::SolverMethod::automatic;
   pdf::Model m = pdf::build_model(c);
   // The factor size from the topology: on a grid, coupled points (two hops, within 2 delta =
   // 6.03 dx) lie at most 6 columns apart, so both bandwidths are 2 * 6 * (free rows) + 1.
@@ -144,8 +143,7 @@ TEST_CASE("auto: a chord solve that fails is redone by adr from the same start")
   // bond at the grip corner, README) is what is reported, after its density restarts.
   pdf::Config c = small_notched_sheet();
   c.peridynamics.horizon_factor = 2.015;
-  c.solver.method = "chord";
-  c.solver.method_kind = pdf::SolverMethod::chord;
+  c.solver.method = pdf::SolverMethod::chord;
   std::string chord_msg, auto_msg;
   pdf::Model m = pdf::build_model(c);
   try {
@@ -154,8 +152,7 @@ TEST_CASE("auto: a chord solve that fails is redone by adr from the same start")
     chord_msg = e.what();
   }
   CHECK(chord_msg.find("solver (chord)") != std::string::npos);
-  c.solver.method = "auto";
-  c.solver.method_kind = pdf::SolverMethod::automatic;
+  c.solver.method = pdf::SolverMethod::automatic;
   pdf::Model a = pdf::build_model(c);
   int restarts = 0;
   try {

@@ -30,7 +30,7 @@ TEST_CASE("defaults are the paper's sheet and overrides are typed") {
   const auto d = pdf::load_scene_from_string("[solver]\nmethod = \"adr\"\n", "s.toml",
                                              {"solver.method=damped_explicit", "loading.lambda_bulk=1.5",
                                               "geometry.nx=300", "geometry.ny=60"});
-  CHECK(d.solver.method_kind == pdf::SolverMethod::damped_explicit);
+  CHECK(d.solver.method == pdf::SolverMethod::damped_explicit);
   CHECK(d.loading.lambda_bulk == 1.5);
   CHECK(d.geometry.nx == 300);
 }

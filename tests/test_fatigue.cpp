@@ -27,9 +27,11 @@ pdf::Config small_fatigue() {
   return c;
 }
 
-pdf::FatigueRun run(const pdf::Config& c, std::vector<std::uint8_t>* intact = nullptr) {
+pdf::FatigueRun run(const pdf::Config& c, std::vector<std::uint8_t>* intact = nullptr, int fail_resolve_at = -1) {
   pdf::Model m = pdf::build_model(c);
-  auto r = pdf::run_fatigue(m, {});
+  pdf::FatigueOutput out;
+  out.fail_resolve_at_step = fail_resolve_at;
+  auto r = pdf::run_fatigue(m, out);
   if (intact) *intact = m.bs.intact;
   return r;
 }
@@ -39,13 +41,13 @@ struct TwoRuns {
   pdf::FatigueRun r1, r2;
   std::vector<std::uint8_t> i1, i2;
 };
-TwoRuns run_on_1_and_2_threads(const pdf::Config& c) {
+TwoRuns run_on_1_and_2_threads(const pdf::Config& c, int fail_resolve_at = -1) {
   TwoRuns t;
   omp_set_num_threads(1);
-  t.r1 = run(c, &t.i1);
+  t.r1 = run(c, &t.i1, fail_resolve_at);
   omp_set_num_threads(2);
   REQUIRE(omp_get_max_threads() == 2);
-  t.r2 = run(c, &t.i2);
+  t.r2 = run(c, &t.i2, fail_resolve_at);
   return t;
 }
 
@@ -234,9 +236,7 @@ TEST_CASE("fatigue: a step solved by continuation breaks the same bonds, converg
   const pdf::Config c = small_fatigue();
   const auto base = run(c);
   REQUIRE(base.records.size() > 4);
-  ::setenv("PDF_CONTINUATION_AT_STEP", "3", 1);
-  const auto [r1, r2, i1, i2] = run_on_1_and_2_threads(c);
-  ::unsetenv("PDF_CONTINUATION_AT_STEP");
+  const auto [r1, r2, i1, i2] = run_on_1_and_2_threads(c, 3);
   REQUIRE(r1.records.size() > 4);
   for (int k = 0; k < 3; ++k) CHECK(r1.records[k].cycles == base.records[k].cycles);
   const pdf::FatigueRecord& s3 = r1.records[3];
@@ -263,8 +263,7 @@ TEST_CASE("fatigue: a step solved by continuation breaks the same bonds, converg
 TEST_CASE("fatigue with the chord solver: identical for 1 and 2 threads, and the crack history of adr") {
   pdf::Config c = small_fatigue();
   const auto base = run(c);
-  c.solver.method = "chord";
-  c.solver.method_kind = pdf::SolverMethod::chord;
+  c.solver.method = pdf::SolverMethod::chord;
   const auto [r1, r2, i1, i2] = run_on_1_and_2_threads(c);
   CHECK(r1.stop_reason == "target_crack_extension");
   REQUIRE(r1.records.size() == r2.records.size());
@@ -287,8 +286,7 @@ TEST_CASE("fatigue with chord: a run stopped at any step and resumed repeats the
   // refactorisation rule). fatigue.max_steps stops a run with a checkpoint at an arbitrary step,
   // mid-way through a factor's life; resuming with the full budget must give the same records.
   pdf::Config c = small_fatigue();
-  c.solver.method = "chord";
-  c.solver.method_kind = pdf::SolverMethod::chord;
+  c.solver.method = pdf::SolverMethod::chord;
   c.output.checkpoint_every = 0;  // only the stop's own checkpoint
   const auto full = run(c);
   REQUIRE(full.stop_reason == "target_crack_extension");

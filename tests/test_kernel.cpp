@@ -19,12 +19,9 @@ pdf::Config small_sheet(int nx, int ny, double notch) {
 }  // namespace
 
 TEST_CASE("patch test: affine displacement gives the applied F in every bond, no interior force") {
-  for (const char* w : {"inverse_distance", "constant", "gaussian"}) {
+  for (const auto w : {pdf::WeightKind::inverse_distance, pdf::WeightKind::constant, pdf::WeightKind::gaussian}) {
     pdf::Config c = small_sheet(40, 20, 0.0);
     c.peridynamics.weight = w;
-    c.peridynamics.weight_kind = std::string(w) == "constant" ? pdf::WeightKind::constant
-                                 : std::string(w) == "gaussian" ? pdf::WeightKind::gaussian
-                                                                : pdf::WeightKind::inverse_distance;
     pdf::Model m = pdf::build_model(c);
     pdf::Mat2 F;
     F << 1.3, 0.25, -0.1, 1.6;  // stretch plus shear

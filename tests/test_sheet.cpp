@@ -58,7 +58,7 @@ TEST_CASE("intact sheet: centre F = diag(1, lambda) within 1 %, P_yy = material 
 TEST_CASE("results identical for 1 and 2 threads; adr, damped_explicit and auto (chord) reach the tolerance") {
   pdf::Config c = small_notched_sheet();
   for (auto method : {pdf::SolverMethod::adr, pdf::SolverMethod::damped_explicit, pdf::SolverMethod::automatic}) {
-    c.solver.method_kind = method;
+    c.solver.method = method;
     // The paper's damped dynamics overshoots (J < 0 at the notch faces) when the notch is
     // released from the affine field at once; it loads the grips gradually instead.
     c.loading.ramp_iterations = method == pdf::SolverMethod::damped_explicit ? 400 : 0;

@@ -247,8 +247,7 @@ TEST_CASE("continuation: fading bonds out ends where breaking them at once does;
 
   SUBCASE("under solver.method = auto, which picks chord here, the cuts are solved by adr") {
     pdf::Model k = m;
-    k.cfg.solver.method = "auto";
-    k.cfg.solver.method_kind = pdf::SolverMethod::automatic;
+    k.cfg.solver.method = pdf::SolverMethod::automatic;
     CHECK(pdf::resolve_method(k, k.cfg.solver) == pdf::SolverMethod::chord);
     const std::vector<pdf::Vec2> u0 = k.u;
     for (auto b : bonds) pdf::break_bond(k, b);

@@ -68,8 +68,7 @@ TEST_CASE("newton: reaches ADR's equilibrium on the notched sheet") {
   c.solver.tolerance = 1e-8;
   pdf::Model a = pdf::build_model(c);
   pdf::solve_initial(a);
-  c.solver.method = "newton";
-  c.solver.method_kind = pdf::SolverMethod::newton;
+  c.solver.method = pdf::SolverMethod::newton;
   pdf::Model n = pdf::build_model(c);
   const pdf::SolveResult s = pdf::solve_initial(n);
   CHECK(s.residual <= 1e-8);
@@ -115,8 +114,7 @@ TEST_CASE("chord: reaches ADR's equilibria as the crack grows, reusing its facto
   c.solver.tolerance = 1e-8;
   pdf::Model a = pdf::build_model(c);
   pdf::solve_initial(a);
-  c.solver.method = "chord";
-  c.solver.method_kind = pdf::SolverMethod::chord;
+  c.solver.method = pdf::SolverMethod::chord;
   pdf::Model h = pdf::build_model(c);
   const pdf::SolveResult s0 = pdf::solve_initial(h);
   CHECK(s0.residual <= 1e-8);
@@ -158,8 +156,7 @@ TEST_CASE("chord: reaches ADR's equilibria as the crack grows, reusing its facto
 TEST_CASE("chord: a solve that cannot converge throws, names the solver, and leaves the last equilibrium") {
   pdf::Config c = small_notched_sheet();
   c.loading.lambda_bulk = 1.5;
-  c.solver.method = "chord";
-  c.solver.method_kind = pdf::SolverMethod::chord;
+  c.solver.method = pdf::SolverMethod::chord;
   c.solver.max_iterations = 2;  // the first solve from the affine field needs more
   pdf::Model m = pdf::build_model(c);
   const std::vector<pdf::Vec2> u0 = m.u;
@@ -189,8 +186,7 @@ TEST_CASE("chord: refactorises once its solves' iterations beyond the fewest add
   // before (more than 8 iterations, or the excess reaching chord_refactor_iterations).
   pdf::Config c = small_notched_sheet();
   c.loading.lambda_bulk = 1.5;
-  c.solver.method = "chord";
-  c.solver.method_kind = pdf::SolverMethod::chord;
+  c.solver.method = pdf::SolverMethod::chord;
   pdf::Model h = pdf::build_model(c);
   pdf::SolveResult s = pdf::solve_initial(h);
   REQUIRE(std::isfinite(pdf::chord_refactor_iterations(h)));

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <array>
+#include <functional>
 #include <string>
 #include <utility>
 #include <variant>
@@ -41,10 +42,9 @@ struct MaterialConfig {
 
 struct PeridynamicsConfig {
   double horizon_factor = 3.015;  // delta / dx
-  std::string weight = "inverse_distance";
+  WeightKind weight = WeightKind::inverse_distance;  // influence function w
   double min_family_fraction = 0.5;  // bond carries no force below this intact BAF fraction
   double min_shape_rcond = 1e-3;     // ... or when lambda_min/lambda_max of K_xi is below this
-  WeightKind weight_kind = WeightKind::inverse_distance;  // derived from `weight`
 };
 
 struct LoadingConfig {
@@ -54,7 +54,7 @@ struct LoadingConfig {
 };
 
 struct SolverConfig {
-  std::string method = "auto";
+  SolverMethod method = SolverMethod::automatic;
   double tolerance = 1e-4;       // |net force on free points| <= tol * |grip reaction|
   int max_iterations = 200000;   // per solve
   double damping_factor = 0.18;  // damped_explicit: c = damping_factor * mu / dx^2 (dt = 1 s)
@@ -63,7 +63,6 @@ struct SolverConfig {
   int stall_iterations = 5000;   // no 1 % gain on the best residual in this many -> stalled
   int continuation_steps = 8;    // fatigue re-solve fallback: fade the step's bonds out in k cuts (0: off)
   double chord_max_mb = 256;     // auto: chord when its band factor needs at most this, else adr
-  SolverMethod method_kind = SolverMethod::automatic;  // derived from `method`
 };
 
 struct OutputConfig {
@@ -122,14 +121,20 @@ struct Config {
   double crack_line_y() const { return dx() * (geometry.ny / 2); }
 };
 
+// An enum key of the schema: its value as an index into KeySpec::choices.
+struct EnumRef {
+  std::function<int()> get;
+  std::function<void(int)> set;
+};
+
 // One schema entry. `target` points into a Config instance.
 struct KeySpec {
   std::string section, name;
-  std::variant<double*, int*, bool*, std::string*, std::vector<double>*,
+  std::variant<double*, int*, bool*, EnumRef, std::vector<double>*,
                std::vector<std::array<double, 2>>*> target;
   double lo = 0, hi = 0;           // accepted closed range for numbers (a pair's first entry)
   bool lo_open = false;            // lo excluded (e.g. > 0)
-  std::vector<std::string> choices;  // accepted values for strings
+  std::vector<std::string> choices;  // accepted names of an enum key
   std::string unit, doc;
   double lo2 = 0, hi2 = 0;         // pairs: the second entry's range
   bool lo2_open = false;
@@ -141,6 +146,8 @@ std::vector<KeySpec> schema(Config& c);
 // Reads a TOML scene, applies `overrides` ("section.key=value", value in TOML syntax; a bare
 // word is taken as a string), validates every key, and derives enums. Throws InputError with
 // one message naming the file (or --set), the key, the value and the accepted range.
+// A file that sets no key (empty, only comments, or only empty sections) is refused: a truncated
+// scene must not run the defaults. load_scene_from_string accepts "" (the defaults), for tests.
 Config load_scene(const std::string& path, const std::vector<std::string>& overrides = {});
 Config load_scene_from_string(const std::string& text, const std::string& source_name,
                               const std::vector<std::string>& overrides = {});

@@ -125,6 +125,12 @@ struct FatigueOutput {
   std::filesystem::path dir;  // empty: no files
   bool progress = false;      // progress line on stderr
   bool resume = false;        // continue from DIR/checkpoint.bin
+  // Called with the step number once a step is recorded (and its checkpoint, if due, written).
+  // The CLI's hidden --test-kill-at-step uses it to kill the process there (tests of resume).
+  std::function<void(int step)> after_step;
+  // Test hook: the re-solve of this step is treated as failed, so the continuation fallback
+  // solves it (tests of the continuation). -1: off.
+  int fail_resolve_at_step = -1;
 };
 
 // The whole loop of a scene with fatigue.enabled: initial solve, steps until
@@ -134,8 +140,7 @@ struct FatigueOutput {
 // With `resume`, the run restarts from the checkpoint (which must come from the same scene;
 // the stopping keys fatigue.target_crack_extension, max_cycles, max_steps and the [output]
 // section may differ) and ends with exactly the records of an uninterrupted run (wall times
-// aside). The environment variable PDF_KILL_AT_STEP=k kills the process (SIGKILL) right after
-// step k is recorded: a test hook for resume.
+// aside).
 FatigueRun run_fatigue(Model& m, const FatigueOutput& out);
 
 // summary.json "results" of a fatigue run.

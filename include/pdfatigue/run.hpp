@@ -3,6 +3,7 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -20,6 +21,7 @@ struct RunOptions {
   std::vector<std::string> overrides;
   bool quiet = false;
   bool resume = false;  // fatigue scenes: continue from DIR/checkpoint.bin
+  std::function<void(int step)> after_step;  // fatigue scenes: FatigueOutput::after_step
 };
 
 // `pdfatigue run`: equilibrium of the scene at loading.lambda_bulk; writes DIR/sheet.pvd,

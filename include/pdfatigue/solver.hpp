@@ -58,7 +58,7 @@ struct SolveResult {
   SolverMethod method = SolverMethod::adr;  // the method used (solver.method = auto resolved)
 };
 
-// The method a solve with `opt` uses: opt.method_kind, or for auto chord when chord's band
+// The method a solve with `opt` uses: opt.method, or for auto chord when chord's band
 // factor (chord_factor_bytes) needs at most opt.chord_max_mb MB and the solve has no ramp,
 // else adr. Computes and caches the factor size in m.solver_cache on first use.
 SolverMethod resolve_method(Model& m, const SolverConfig& opt, int ramp_iterations = 0);
