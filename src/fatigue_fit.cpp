@@ -184,9 +184,27 @@ PowerLawFit fit_power_law(const std::function<std::vector<double>(double)>& simu
     return std::clamp(to, std::max(ctl.B_min, 0.5 * from), std::min(ctl.B_max, 2.0 * from));
   };
 
+  // Matched: every fit load's rate (A at its best) within the tolerance of the measured one.
+  auto matched = [&](const FitEvaluation& e) {
+    std::vector<double> res;
+    log_misfit(y, e.rates, res);
+    for (const double r : res)
+      if (std::abs(r) > std::log1p(ctl.tolerance)) return false;
+    return true;
+  };
+  auto finish = [&](std::size_t k) {
+    fit.best = static_cast<int>(k);
+    std::vector<double> res;
+    fit.B = h[k].B;
+    fit.A = ctl.a_trial * std::exp(log_misfit(y, h[k].rates, res));
+    return fit;
+  };
+
   // 1. Bracket the root of phi by secant steps through the two evaluations closest to it.
   evaluate(std::clamp(ctl.B0, ctl.B_min, ctl.B_max));
+  if (matched(h[0])) return finish(0);
   evaluate(clamp_step(h[0].B, 0.8 * h[0].B));
+  if (matched(h[1])) return finish(1);
   std::vector<double> c;
   std::size_t lo = 0, hi = 0;  // bracket ends (indices into h), phi(lo) and phi(hi) of opposite signs
   for (;;) {
@@ -217,7 +235,7 @@ PowerLawFit fit_power_law(const std::function<std::vector<double>(double)>& simu
       lo = hi = order[0];
       break;
     }
-    evaluate(Bnew);
+    if (matched(evaluate(Bnew))) return finish(h.size() - 1);
   }
   // 2. Illinois regula falsi inside the bracket, with the slopes c frozen.
   double pa = stationarity(h[lo], y, c), pb = stationarity(h[hi], y, c);
@@ -226,7 +244,7 @@ PowerLawFit fit_power_law(const std::function<std::vector<double>(double)>& simu
     const double Bnew = (h[lo].B * pb - h[hi].B * pa) / (pb - pa);
     // A step this short would not move B by more than the tolerance: converged.
     if (std::min(std::abs(Bnew - h[lo].B), std::abs(Bnew - h[hi].B)) <= 0.5 * ctl.tolerance * Bnew) break;
-    evaluate(Bnew);
+    if (matched(evaluate(Bnew))) return finish(h.size() - 1);
     const std::size_t k = h.size() - 1;
     const double p = stationarity(h[k], y, c);
     if ((p <= 0.0) == (pb <= 0.0)) {
@@ -239,12 +257,7 @@ PowerLawFit fit_power_law(const std::function<std::vector<double>(double)>& simu
       side = +1;
     }
   }
-  fit.best = static_cast<int>(std::abs(stationarity(h[lo], y, c)) <= std::abs(stationarity(h[hi], y, c)) ? lo : hi);
-  const FitEvaluation& best = h[fit.best];
-  std::vector<double> res;
-  fit.B = best.B;
-  fit.A = ctl.a_trial * std::exp(log_misfit(y, best.rates, res));
-  return fit;
+  return finish(std::abs(stationarity(h[lo], y, c)) <= std::abs(stationarity(h[hi], y, c)) ? lo : hi);
 }
 
 std::vector<double> simulated_rates(const Config& c, const std::vector<double>& loads, double A, double B,

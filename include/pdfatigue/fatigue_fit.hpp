@@ -15,8 +15,11 @@
 // a discrete crack's rate (a few 0.1 % as B changes) do not steer the steps; for two loads phi
 // is proportional to the misfit of the rate ratio, whatever the slopes. Secant steps bracket
 // the root, then Illinois regula falsi (slopes frozen) narrows the bracket until it, or the
-// next step, is within calibration.fit_tolerance of B; the bracket end of smaller |phi| is the
-// fit. One evaluation = one
+// next step, is within calibration.fit_tolerance of B (the bracket end of smaller |phi| is the
+// fit), or until an evaluation matches every fit load's measured rate within that tolerance
+// (with A at its best; for two loads this is the usual end). The simulated rates jump by a few
+// 0.1 % as B moves (the crack advances by whole bonds), so a tolerance below that only costs
+// evaluations. One evaluation = one
 // fatigue run per fit load, run side by side (side_by_side.hpp); every run is deterministic on
 // any thread count, so the fit is too.
 //
@@ -66,8 +69,9 @@ struct PowerLawFit {
 struct FitControl {
   double a_trial = 1.0;     // A of the simulations (the rates scale with it exactly)
   double B0 = 1.0;          // start; the second evaluation is at 0.8 B0
-  double tolerance = 1e-3;  // stop when the bracket on B is narrower than this share of B
-  int max_evaluations = 12;
+  double tolerance = 5e-3;  // stop when the bracket on B is narrower than this share of B, or
+                            // every fit load's rate is matched within this share
+  int max_evaluations = 16;
   double B_min = 0.02, B_max = 10.0;
 };
 // The fit itself, on any simulator: simulate(B) returns the rates at the fit loads for A =
