@@ -11,6 +11,7 @@
 #include "pdfatigue/errors.hpp"
 #include "pdfatigue/material.hpp"
 #include "pdfatigue/output.hpp"
+#include "pdfatigue/paper.hpp"
 #include "pdfatigue/run.hpp"
 #include "pdfatigue/side_by_side.hpp"
 #include "pdfatigue/solver.hpp"
@@ -178,16 +179,8 @@ void write_tip_csv(const std::string& file, const StudyResult& s) {
 }
 
 namespace {
-struct PaperRow {
-  double lambda_bulk, lambda_tip, eps_bulk, eps_tip, dadN;
-};
-// Table 1 as printed (eps in kJ/m^3, da/dN in 1e-4 mm/cycle); the threshold row is listed
-// under both candidate threshold loads (NOTES.md item 3).
-const PaperRow kPaper[] = {{1.395, 2.68, 0.70, 7.54, 0.0},   {1.495, 2.68, 0.70, 7.54, 0.0},
-                           {1.55, 3.42, 1.25, 14.20, 10.92}, {1.60, 3.63, 1.45, 16.41, 14.94},
-                           {1.65, 3.88, 1.67, 19.21, 19.18}};
-const PaperRow* paper_row(double lam) {
-  for (const auto& r : kPaper)
+const paper::Table1Row* paper_row(double lam) {
+  for (const auto& r : paper::kTable1)
     if (std::abs(r.lambda_bulk - lam) < 5e-3) return &r;
   return nullptr;
 }
@@ -249,16 +242,16 @@ nlohmann::json calibrate(const CalibrateOptions& opt) {
       lx.push_back(std::log(de));
       ly.push_back(std::log(dadn));
     }
-    const PaperRow* p = paper_row(lam);
+    const paper::Table1Row* p = paper_row(lam);
     auto pv = [&](double v) { return p ? fmt::format("{:g}", v) : std::string(); };
     csv += fmt::format("{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.4g},{},{},{},{},{},{},{},{},{}\n", lam,
                        lam_tip[k], eps_bulk / 1e3, eps_tip[k] / 1e3, de / 1e3, dadn, pms[k].spread,
                        pms[k].period, pms[k].transient_end + 1, pms[k].periods, studies[k].records.size(),
                        pv(p ? p->lambda_tip : 0), pv(p ? p->eps_bulk : 0), pv(p ? p->eps_tip : 0),
-                       pv(p ? p->eps_tip - 7.54 : 0), pv(p ? p->dadN * 1e-4 : 0));
+                       pv(p ? p->eps_tip - paper::kEpsInf / 1e3 : 0), pv(p ? p->dadN * 1e-4 : 0));
     table += fmt::format("{:8.4f} {:9.3f} {:>9} {:8.2f} {:>8} {:9.2f} {:>9} {:10.3e} {:>10}\n", lam, lam_tip[k],
                          pv(p ? p->lambda_tip : 0), eps_tip[k] / 1e3, pv(p ? p->eps_tip : 0), de / 1e3,
-                         pv(p ? p->eps_tip - 7.54 : 0), dadn, p ? fmt::format("{:.3e}", p->dadN * 1e-4) : "");
+                         pv(p ? p->eps_tip - paper::kEpsInf / 1e3 : 0), dadn, p ? fmt::format("{:.3e}", p->dadN * 1e-4) : "");
     nlohmann::json row = {{"lambda_bulk", lam},        {"lambda_tip", lam_tip[k]},
                           {"lambda_tip_spread", pms[k].spread}, {"period", pms[k].period},
                           {"transient_end", pms[k].transient_end + 1}, {"periods", pms[k].periods},
@@ -290,7 +283,7 @@ nlohmann::json calibrate(const CalibrateOptions& opt) {
   nlohmann::json res;
   res["threshold_load"] = lam_th;
   res["eps_inf"] = eps_inf;
-  res["eps_inf_paper"] = 7540.0;
+  res["eps_inf_paper"] = paper::kEpsInf;
   res["B"] = std::isfinite(Bfit) ? nlohmann::json(Bfit) : nlohmann::json(nullptr);
   res["B_R2"] = std::isfinite(r2) ? nlohmann::json(r2) : nlohmann::json(nullptr);
   res["table1"] = rows;
@@ -300,8 +293,8 @@ nlohmann::json calibrate(const CalibrateOptions& opt) {
   write_summary(out, cfg, res);
   if (!opt.quiet) {
     fmt::print("Table 1 (eps in kJ/m^3, da/dN in mm/cycle), ours beside the paper's:\n{}", table);
-    fmt::print("eps_inf = {:.3f} kJ/m^3 (paper 7.54), B = {:.3f} (paper 1), R^2 = {:.4f}; wall {:.1f} s -> {}\n",
-               eps_inf / 1e3, Bfit, r2, res["wall_s"].get<double>(), out.string());
+    fmt::print("eps_inf = {:.3f} kJ/m^3 (paper {:g}), B = {:.3f} (paper 1), R^2 = {:.4f}; wall {:.1f} s -> {}\n",
+               eps_inf / 1e3, paper::kEpsInf / 1e3, Bfit, r2, res["wall_s"].get<double>(), out.string());
   }
   return res;
 }

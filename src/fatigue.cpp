@@ -14,6 +14,7 @@
 #include "pdfatigue/errors.hpp"
 #include "pdfatigue/material.hpp"
 #include "pdfatigue/output.hpp"
+#include "pdfatigue/paper.hpp"
 #include "pdfatigue/run.hpp"
 #include "pdfatigue/solver.hpp"
 #include "checkpoint.hpp"
@@ -28,9 +29,6 @@ double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock:
 
 std::uint32_t pair_of(const Bonds& B, std::uint32_t e) { return std::min(e, B.rev[e]); }
 
-// The paper's Fig. 7 / 8 milestones and cycle counts.
-constexpr double kMilestonesMm[] = {5.0, 10.0, 15.0};
-constexpr double kPaperCycles[] = {2564.0, 5211.0, 7782.0};
 }  // namespace
 
 FatigueState::FatigueState(const Model& m)
@@ -348,11 +346,11 @@ nlohmann::json fatigue_results(const Model& m, const FatigueRun& run) {
   nlohmann::json res;
   nlohmann::json at = nlohmann::json::object(), paper = nlohmann::json::object(), rel = nlohmann::json::object();
   for (int k = 0; k < 3; ++k) {
-    const std::string key = fmt::format("{:g}", kMilestonesMm[k]);
-    const double n = cycles_at(r, 1e-3 * kMilestonesMm[k]);
+    const std::string key = fmt::format("{:g}", paper::kMilestonesMm[k]);
+    const double n = cycles_at(r, 1e-3 * paper::kMilestonesMm[k]);
     at[key] = num(n);
-    paper[key] = kPaperCycles[k];
-    rel[key] = num(n / kPaperCycles[k] - 1.0);
+    paper[key] = paper::kCyclesAtMilestone[k];
+    rel[key] = num(n / paper::kCyclesAtMilestone[k] - 1.0);
   }
   res["cycles_at_da_mm"] = at;
   res["paper_cycles_at_da_mm"] = paper;
@@ -385,7 +383,7 @@ nlohmann::json fatigue_results(const Model& m, const FatigueRun& run) {
   res["steps_solved_by_continuation"] = continued;
   res["mean_stretch_of_broken_bonds"] = num(nst ? stretch / nst : NAN);
   res["A_per_kJ_per_m3"] = fc.A * std::pow(1e3, fc.B);
-  res["paper_A_per_kJ_per_m3"] = 1.74e-3;
+  res["paper_A_per_kJ_per_m3"] = paper::kA_per_kJ_per_m3;
   res["points"] = m.points();
   res["bonds"] = m.bonds.size();
   res["wall_s"] = run.wall_s;
@@ -428,9 +426,9 @@ nlohmann::json calibrate_A(const CalibrateAOptions& opt) {
   if (!opt.quiet)
     fmt::print("{}: trial A {:.6g} gave da/dN {:.5g} mm/cycle; experiment (Eq. 4) {:.5g} mm/cycle at "
                "lambda_bulk {:g}\ncalibrated A = {:.6g} (J/m^3)^-B per cycle = {:.6g} per (kJ/m^3)^B "
-               "(paper 1.74e-3, B = 1); wall {:.1f} s -> {}\n",
+               "(paper {:g}, B = 1); wall {:.1f} s -> {}\n",
                cfg.source, cfg.fatigue.A, trial, target, cfg.loading.lambda_bulk, A,
-               A * std::pow(1e3, cfg.fatigue.B), run.wall_s, opt.out.string());
+               A * std::pow(1e3, cfg.fatigue.B), paper::kA_per_kJ_per_m3, run.wall_s, opt.out.string());
   return res;
 }
 
