@@ -138,11 +138,11 @@ TEST_CASE("auto: chord when its band factor fits solver.chord_max_mb, adr when n
 }
 
 TEST_CASE("auto: a chord solve that fails is redone by adr from the same start") {
-  // delta = 2.015 dx at lambda 1.65: chord stops (no halving of the residual after three fresh
-  // factorisations); under auto, adr then takes the solve, and its own failure (an inverted
-  // bond at the grip corner, README) is what is reported, after its density restarts.
+  // An injected failure: an iteration cap of 3 that chord (9 iterations here) and adr (about 90)
+  // both hit. Under auto the chord failure hands the solve to adr from the same start; adr's
+  // own failure, after its density restarts, is reported together with chord's.
   pdf::Config c = small_notched_sheet();
-  c.peridynamics.horizon_factor = 2.015;
+  c.solver.max_iterations = 3;
   c.solver.method = pdf::SolverMethod::chord;
   std::string chord_msg, auto_msg;
   pdf::Model m = pdf::build_model(c);
@@ -154,15 +154,23 @@ TEST_CASE("auto: a chord solve that fails is redone by adr from the same start")
   CHECK(chord_msg.find("solver (chord)") != std::string::npos);
   c.solver.method = pdf::SolverMethod::automatic;
   pdf::Model a = pdf::build_model(c);
+  const std::vector<pdf::Vec2> start = a.u;
   int restarts = 0;
   try {
     pdf::solve_with_recovery(a, a.u, c.loading.lambda_bulk, 0, restarts);
   } catch (const pdf::SolverError& e) {
     auto_msg = e.what();
   }
-  CHECK(auto_msg.find("solver (adr)") != std::string::npos);
+  CHECK_MESSAGE(auto_msg.find("solver did not converge in solver.max_iterations = 3") == 0, auto_msg);  // adr's
   // The fallback is a restart, not one of adr's three density restarts (which reach 8x).
   CHECK(restarts == 4);
   CHECK(auto_msg.find("up to 8x") != std::string::npos);
   CHECK(auto_msg.find("auto had tried chord first: solver (chord)") != std::string::npos);
+  CHECK(a.u == start);  // the failed solve leaves the model at its start
+  // Without the cap the same model converges under auto, by chord.
+  c.solver.max_iterations = 200000;
+  pdf::Model b = pdf::build_model(c);
+  const pdf::SolveResult s = pdf::solve_with_recovery(b, b.u, c.loading.lambda_bulk, 0, restarts);
+  CHECK(s.method == pdf::SolverMethod::chord);
+  CHECK(restarts == 0);
 }

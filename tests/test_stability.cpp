@@ -22,7 +22,8 @@ bool finite_state(const pdf::Model& m) {
   return true;
 }
 
-// Converges (finite, within tolerance) or reports; returns the message ("" on success).
+// The first solve with its recovery: "" if it converged (then within tolerance with a finite
+// state, checked here), else the SolverError's message.
 std::string solve_or_report(pdf::Model& m) {
   try {
     const auto s = pdf::solve_initial(m);
@@ -30,9 +31,7 @@ std::string solve_or_report(pdf::Model& m) {
     CHECK(finite_state(m));
     return "";
   } catch (const pdf::SolverError& e) {
-    const std::string msg = e.what();
-    CHECK(msg.find("solver") != std::string::npos);
-    return msg;
+    return e.what();
   }
 }
 
@@ -76,24 +75,37 @@ TEST_CASE("stability: a step beyond the limit is detected, and the recovery rest
   const auto s = pdf::solve_with_recovery(m2, m2.u, c.loading.lambda_bulk, 0, restarts);
   CHECK(s.residual <= c.solver.tolerance);
   CHECK(finite_state(m2));
-  MESSAGE("restarts needed at density_safety 0.3: " << restarts);
+  CHECK(restarts >= 1);  // it did diverge first: the recovery, not the first attempt, converged
+  CHECK(restarts <= 3);
 }
 
-TEST_CASE("stability: loads up to 3, K/mu 10 to 1e4, horizons 2.015 to 4.015 converge or report") {
+TEST_CASE("stability: loads up to 3, K/mu 10 to 1e4 and horizons 3.015, 4.015 converge; 2.015 reports an inverted bond") {
+  // Each case's outcome is asserted. delta = 2.015 dx leaves 12-member families, too few for the
+  // bond-associated F at a notch face: a face bond turns inside out, which adr reports (after its
+  // density restarts) as a bond with no plane-stress state.
   struct Case {
     double lambda, k_over_mu, hf;
+    const char* expect;  // "" = converges, else a part of the expected SolverError message
   };
-  const Case cases[] = {{1.0, 50, 3.015},  {2.0, 50, 3.015},   {3.0, 50, 3.015}, {1.65, 10, 3.015},
-                        {1.65, 1e4, 3.015}, {1.65, 50, 2.015}, {1.65, 50, 4.015}};
+  const Case cases[] = {{1.0, 50, 3.015, ""},  {2.0, 50, 3.015, ""},  {3.0, 50, 3.015, ""},
+                        {1.65, 10, 3.015, ""}, {1.65, 1e4, 3.015, ""}, {1.65, 50, 4.015, ""},
+                        {1.65, 50, 2.015, "no plane-stress state"}};
   for (const auto& k : cases) {
+    CAPTURE(k.lambda);
+    CAPTURE(k.k_over_mu);
+    CAPTURE(k.hf);
     pdf::Config c = small_notched_sheet();
     c.loading.lambda_bulk = k.lambda;
     c.material.bulk_modulus = k.k_over_mu * c.material.shear_modulus;
     c.peridynamics.horizon_factor = k.hf;
     pdf::Model m = pdf::build_model(c);
     const std::string msg = solve_or_report(m);
-    MESSAGE("lambda " << k.lambda << ", K/mu " << k.k_over_mu << ", delta/dx " << k.hf << ": "
-                      << (msg.empty() ? "converged" : msg));
+    if (std::string(k.expect).empty()) {
+      CHECK_MESSAGE(msg.empty(), msg);
+    } else {
+      CHECK_MESSAGE(msg.find(k.expect) != std::string::npos, msg);
+      CHECK(msg.find("after 3 restarts") != std::string::npos);
+    }
   }
 }
 
@@ -109,7 +121,9 @@ TEST_CASE("stability: clusters of broken bonds keep the shape guard and a finite
       if (m.bonds.rev[e] > e && cut(rng)) pdf::break_bond(m, e);
     pdf::refresh_shapes(m);
     check_guard(m);
-    solve_or_report(m);
+    // Outcome: a sheet with 30 % of its bonds cut at random still carries load and converges.
+    const std::string msg = solve_or_report(m);
+    CHECK_MESSAGE(msg.empty(), msg);
   }
   SUBCASE("a whole family and a line of families") {
     pdf::Model m = pdf::build_model(c);
