@@ -31,8 +31,7 @@
 #   re-used when their cmd.txt matches the command (so an interrupted sweep resumes; a run that
 #   failed is not retried either), unless RTE_FORCE=1. Rebuilt the binary? Use RTE_FORCE=1.
 #
-# Full size: about 5 min on this 2-core machine with OMP_NUM_THREADS=2 (one sweep, this
-#   session): the default 150 x 30 run to 10 mm takes ~10 s; 300 x 60 (4x the points, 2x the
+# Full size: about 5 min on a 2-core machine with OMP_NUM_THREADS=2 (one sweep): the default 150 x 30 run to 10 mm takes ~10 s; 300 x 60 (4x the points, 2x the
 #   steps; ~140 s) and damped_explicit (~25x chord's iterations; ~65 s) dominate.
 #   RTE_DRY=1 prints the commands without running anything.
 #

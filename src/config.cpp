@@ -306,7 +306,7 @@ std::vector<KeySpec> schema(Config& c) {
              "explicit dynamics (Eq. 6); newton: Newton's method with the assembled tangent and a "
              "sparse LU (a reference for tight tolerances); chord: one band LU factorisation of "
              "that tangent kept over many solves, its steps accelerated by Anderson mixing "
-             "(README: when each pays)"),
+             "(docs/performance.md: when each pays)"),
       num("solver", "chord_max_mb", &s.chord_max_mb, 0, 1e7, false, "MB",
           "auto: the largest band factor (single-precision factors, the double-precision rows "
           "being eliminated and the separator's Schur blocks) for which auto picks chord; 35 MB on "
@@ -353,7 +353,7 @@ std::vector<KeySpec> schema(Config& c) {
       num("calibration", "fatigue_threshold", &cal.fatigue_threshold, 0, 1e6, true, "J/m^2",
           "G_th of Eq. 4"),
       num("calibration", "rate_slope", &cal.rate_slope, 0, 1, true, "mm/cycle per J/m^2",
-          "experimental da/dN = rate_slope (G - G_th) (Eq. 4 corrected: 1.99e-4, NOTES.md)"),
+          "experimental da/dN = rate_slope (G - G_th) (Eq. 4 corrected: 1.99e-4, docs/paper-errata.md)"),
       KeySpec{"calibration", "experiment", &cal.experiment, 1.0, 10.0, true, {}, "-, mm/cycle",
               "calibrate-fatigue: measured crack growth rates as [lambda_bulk, da/dN] pairs; [] = "
               "Eq. 4 (rate_slope, fatigue_threshold) at calibration.loads",

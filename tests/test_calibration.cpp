@@ -109,7 +109,7 @@ TEST_CASE("periodic mean recovers a known period and transient from synthetic da
   }
 }
 
-TEST_CASE("threshold load: G = H W(lambda) = 7.03 J/m^2 at lambda 1.395 (NOTES item 3)") {
+TEST_CASE("threshold load: G = H W(lambda) = 7.03 J/m^2 at lambda 1.395 (docs/paper-errata.md)") {
   const double l = pdf::threshold_stretch(3060.0, 0.010, 7.03);
   CHECK(l == doctest::Approx(1.395).epsilon(1e-3));
   CHECK(0.5 * 3060 * (l * l + 1 / (l * l) - 2) * 0.010 == doctest::Approx(7.03).epsilon(1e-12));

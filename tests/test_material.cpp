@@ -65,7 +65,7 @@ TEST_CASE("P is the derivative of the reduced plane-stress energy at random F") 
   }
 }
 
-TEST_CASE("printed Eq. 12 exponent differs from the derivative (NOTES item 1)") {
+TEST_CASE("printed Eq. 12 exponent differs from the derivative (docs/paper-errata.md)") {
   const NeoHookean m{3060.0, 20 * 3060.0};
   Mat2 F;
   F << 1.6, 0.1, 0.05, 0.9;

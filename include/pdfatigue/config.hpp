@@ -80,7 +80,7 @@ struct CalibrationConfig {
   std::vector<double> loads = {1.55, 1.60, 1.65};  // loads above the threshold
   double fatigue_threshold = 7.03;   // G_th [J/m^2] (Eq. 4)
   double rate_slope = 1.99e-4;       // da/dN = rate_slope (G - G_th) [mm/cycle per J/m^2]
-                                     // (Eq. 4 corrected, NOTES.md item 2)
+                                     // (Eq. 4 corrected, docs/paper-errata.md)
   // The fatigue-law fit (calibrate-fatigue, fatigue_fit.hpp).
   std::vector<std::array<double, 2>> experiment;  // (lambda_bulk, da/dN [mm/cycle]) pairs;
                                                   // empty: Eq. 4 at `loads`

@@ -2,7 +2,7 @@
 //
 // 3D energy (Eq. 11):  W = mu/2 (J3^(-2/3) tr C3 - 3) + K/8 (J3 - 1/J3)^2,
 // with the in-plane 2x2 F, J = det F, C = F^T F, and C3 = diag(C, C33), J3 = J sqrt(C33).
-// Plane stress eliminates C33 through dW/dC33 = 0 (Eq. 13 as corrected in NOTES.md item 1):
+// Plane stress eliminates C33 through dW/dC33 = 0 (Eq. 13 as corrected in docs/paper-errata.md):
 //   mu J^(-2/3) (2/3 C33^(2/3) - 1/3 C33^(-1/3) tr C) + K/4 (C33 J^2 - C33^(-1) J^(-2)) = 0
 // and the first Piola-Kirchhoff stress of the reduced energy is (Eq. 12, corrected)
 //   P = mu J^(-2/3) C33^(-1/3) (F - C33 F^(-T)).
