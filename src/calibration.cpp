@@ -30,7 +30,8 @@ StudyResult tip_stretch_study(Model& m, const CalibrationConfig& opt,
   const auto t0 = Clock::now();
   StudyResult out;
   const double lambda = m.cfg.loading.lambda_bulk;
-  SolveResult s0 = solve_initial(m);
+  SolverState solver;  // kept from one re-solve to the next (chord's factor)
+  SolveResult s0 = solve_initial(m, solver);
   out.initial_solver_iterations = s0.iterations;
   out.bond_steps += s0.bond_steps;
   out.kernel_s += s0.kernel_s;
@@ -63,7 +64,7 @@ StudyResult tip_stretch_study(Model& m, const CalibrationConfig& opt,
     }
     rec.bonds_broken = static_cast<int>(n);
     rec.tip_x = crack_tip_x(m);
-    const SolveResult s = solve_with_recovery(m, u_eq, lambda, 0, rec.retries);
+    const SolveResult s = solve_with_recovery(m, solver, u_eq, lambda, 0, rec.retries);
     rec.solver_iterations = s.iterations;
     out.bond_steps += s.bond_steps;
     out.kernel_s += s.kernel_s;
@@ -189,6 +190,7 @@ const paper::Table1Row* paper_row(double lam) {
 nlohmann::json calibrate(const CalibrateOptions& opt) {
   const auto t0 = Clock::now();
   const Config cfg = load_scene(opt.scene, opt.overrides);
+  check_memory(cfg);
   if (cfg.geometry.notch_length <= 0.0)
     throw InputError(fmt::format("{}: the crack-tip study needs a notch; geometry.notch_length = 0", cfg.source));
   const fs::path out = opt.out;

@@ -1,72 +1,23 @@
 #include "checkpoint.hpp"
 
-#include <cmath>
 #include <cstring>
 #include <fstream>
+#include <functional>
 #include <sstream>
 #include <stdexcept>
-#include <type_traits>
 
 #include <fmt/format.h>
 
 #include "pdfatigue/errors.hpp"
+#include "bytes.hpp"
 
 namespace pdf {
 
 namespace fs = std::filesystem;
 
 namespace {
-// Checkpoint bytes: raw little-endian PODs and length-prefixed arrays (same machine/build).
-struct Writer {
-  std::string& s;
-  template <class T>
-  void pod(const T& x) {
-    static_assert(std::is_trivially_copyable_v<T>);
-    s.append(reinterpret_cast<const char*>(&x), sizeof(T));
-  }
-  template <class T>
-  void vec(const std::vector<T>& v) {
-    pod<std::uint64_t>(v.size());
-    if (!v.empty()) s.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
-  }
-  void str(const std::string& x) {
-    pod<std::uint64_t>(x.size());
-    s.append(x);
-  }
-};
-struct Reader {
-  const char*& p;
-  const char* end;
-  void need(std::size_t n) {
-    if (static_cast<std::size_t>(end - p) < n) throw std::runtime_error("checkpoint is truncated");
-  }
-  template <class T>
-  T pod() {
-    need(sizeof(T));
-    T x;
-    std::memcpy(&x, p, sizeof(T));
-    p += sizeof(T);
-    return x;
-  }
-  template <class T>
-  void vec(std::vector<T>& v) {
-    const auto n = pod<std::uint64_t>();
-    if (n > static_cast<std::size_t>(end - p) / sizeof(T)) throw std::runtime_error("checkpoint is truncated");
-    v.resize(n);
-    if (n) std::memcpy(v.data(), p, n * sizeof(T));
-    p += n * sizeof(T);
-  }
-  std::string str() {
-    const auto n = pod<std::uint64_t>();
-    need(n);
-    std::string x(p, n);
-    p += n;
-    return x;
-  }
-};
-// Format 2: FatigueRecord with continuation_cuts; 3: the chord factor's origin; 4: with its
-// Anderson history; 5: FatigueState's cycle count in units of 1/A.
-constexpr char kMagic[8] = {'P', 'D', 'F', 'C', 'K', 'P', 'T', '5'};
+// Format 6: named sections, each owner writing its own (format 5: one block of raw structs).
+constexpr char kMagic[8] = {'P', 'D', 'F', 'C', 'K', 'P', 'T', '6'};
 
 // The scene a checkpoint belongs to: everything but the stopping keys and [output].
 std::string scene_identity(const Config& c) {
@@ -78,87 +29,99 @@ std::string scene_identity(const Config& c) {
   return j.dump();
 }
 
-// A stored state (u, z, intact flags) that a run could have: finite, flags 0 or 1.
-void check_state(const std::vector<Vec2>& u, const std::vector<double>& z, const std::vector<std::uint8_t>& intact,
-                 const char* what) {
-  for (const Vec2& x : u)
-    if (!x.allFinite()) throw std::runtime_error(fmt::format("{} holds a non-finite displacement", what));
-  for (const double x : z)
-    if (!std::isfinite(x)) throw std::runtime_error(fmt::format("{} holds a non-finite z", what));
-  for (const std::uint8_t f : intact)
-    if (f > 1) throw std::runtime_error(fmt::format("{} holds a bond flag that is not 0/1", what));
+void section(std::string& b, const char* name, const std::function<void(std::string&)>& body) {
+  std::string s;
+  body(s);
+  bytes::Writer w{b};
+  w.str(name);
+  w.str(s);
 }
 
-}  // namespace
-
-void FatigueState::save(std::string& out) const {
-  Writer w{out};
-  w.vec(life_);
-  w.vec(phase2_flag_);
-  w.vec(phase2_);
-  w.vec(broken_volume_);
-  w.vec(near_);
-  w.vec(over_);
-  w.pod(cycles_);
-  w.pod(step_);
+// Reads the next section, which must be `name`, with `body`, which must consume it exactly.
+void read_section(bytes::Reader& r, const char* name, const std::function<void(const char*&, const char*)>& body) {
+  const std::string got = r.str();
+  if (got != name) throw std::runtime_error(fmt::format("section \"{}\" where \"{}\" belongs", got, name));
+  const std::string s = r.str();
+  const char* p = s.data();
+  const char* end = p + s.size();
+  body(p, end);
+  if (p != end) throw std::runtime_error(fmt::format("section \"{}\" has trailing bytes", name));
 }
 
-void FatigueState::load(const char*& p, const char* end) {
-  Reader r{p, end};
-  const std::size_t nb = life_.size(), n = near_.size();
-  r.vec(life_);
-  r.vec(phase2_flag_);
-  r.vec(phase2_);
-  r.vec(broken_volume_);
-  r.vec(near_);
-  r.vec(over_);
-  cycles_ = r.pod<double>();
-  step_ = r.pod<int>();
-  if (life_.size() != nb || phase2_flag_.size() != nb || near_.size() != n || over_.size() != n ||
-      broken_volume_.size() != n)
-    throw std::runtime_error("checkpoint does not match the model's size");
-  for (const std::uint32_t e : phase2_)
-    if (e >= nb) throw std::runtime_error("checkpoint holds a bond index out of range");
+void save_record(bytes::Writer& w, const FatigueRecord& x) {
+  w.pod(x.step);
+  w.pod(x.bonds_broken);
+  w.pod(x.solver_iterations);
+  w.pod(x.restarts);
+  w.pod(x.continuation_cuts);
+  for (const double v : {x.cycles, x.dN, x.da, x.mean_stretch, x.residual, x.wall_s}) w.pod(v);
+}
+FatigueRecord load_record(bytes::Reader& r) {
+  FatigueRecord x;
+  x.step = r.pod<int>();
+  x.bonds_broken = r.pod<int>();
+  x.solver_iterations = r.pod<int>();
+  x.restarts = r.pod<int>();
+  x.continuation_cuts = r.pod<int>();
+  for (double* v : {&x.cycles, &x.dN, &x.da, &x.mean_stretch, &x.residual, &x.wall_s}) *v = r.pod<double>();
+  return x;
 }
 
-void write_checkpoint(const fs::path& file, const Model& m, const FatigueState& st, const FatigueRun& run,
-                      const RunHeader& h, const PvdSeries& pvd, const ChordOrigin* chord) {
-  std::string b;
-  Writer w{b};
-  b.append(kMagic, sizeof kMagic);
-  w.str(scene_identity(m.cfg));
-  w.pod<std::uint64_t>(m.points());
-  w.pod<std::uint64_t>(m.bonds.size());
-  w.pod(h);
-  w.vec(run.records);
-  w.vec(m.u);
-  w.vec(m.bs.z);
-  w.vec(m.bs.intact);
-  st.save(b);
+void save_run(std::string& s, const FatigueRun& run, const RunHeader& h, const PvdSeries& pvd) {
+  bytes::Writer w{s};
+  w.pod(h.tip0);
+  w.pod(h.wall_offset);
+  w.pod(h.kernel_s);
+  w.pod(h.bond_steps);
+  w.pod(h.initial_solver_iterations);
+  w.pod<std::uint64_t>(run.records.size());
+  for (const auto& x : run.records) save_record(w, x);
   w.pod<std::uint64_t>(pvd.entries().size());
   for (const auto& [time, name] : pvd.entries()) {
     w.pod(time);
     w.str(name);
   }
-  w.pod<std::uint8_t>(chord != nullptr);
-  if (chord) {
-    w.vec(chord->u);
-    w.vec(chord->z);
-    w.vec(chord->intact);
-    w.pod(chord->solves);
-    w.pod(chord->iterations);
-    w.pod(chord->best);
-    w.pod<std::uint64_t>(chord->du.size());
-    for (std::size_t j = 0; j < chord->du.size(); ++j) {
-      w.vec(chord->du[j]);
-      w.vec(chord->dg[j]);
-    }
+}
+void load_run(const char*& p, const char* end, FatigueRun& run, RunHeader& h,
+              std::vector<std::pair<double, std::string>>& entries) {
+  bytes::Reader r{p, end};
+  h.tip0 = r.pod<double>();
+  h.wall_offset = r.pod<double>();
+  h.kernel_s = r.pod<double>();
+  h.bond_steps = r.pod<std::uint64_t>();
+  h.initial_solver_iterations = r.pod<std::int32_t>();
+  const auto n = r.pod<std::uint64_t>();
+  if (n == 0 || n > static_cast<std::uint64_t>(end - p)) throw std::runtime_error("it holds no or too many records");
+  run.records.clear();
+  for (std::uint64_t k = 0; k < n; ++k) run.records.push_back(load_record(r));
+  const auto n_entries = r.pod<std::uint64_t>();
+  if (n_entries > static_cast<std::uint64_t>(end - p)) throw std::runtime_error("checkpoint is truncated");
+  entries.resize(n_entries);
+  for (auto& [time, name] : entries) {
+    time = r.pod<double>();
+    name = r.str();
   }
+}
+}  // namespace
+
+void write_checkpoint(const fs::path& file, const Model& m, const FatigueState& st, const FatigueRun& run,
+                      const RunHeader& h, const PvdSeries& pvd, const SolverState& solver) {
+  std::string b(kMagic, sizeof kMagic);
+  section(b, "scene", [&](std::string& s) {
+    bytes::Writer w{s};
+    w.str(scene_identity(m.cfg));
+    w.pod<std::uint64_t>(m.points());
+    w.pod<std::uint64_t>(m.bonds.size());
+  });
+  section(b, "model", [&](std::string& s) { save_model_state(m, s); });
+  section(b, "run", [&](std::string& s) { save_run(s, run, h, pvd); });
+  section(b, "fatigue", [&](std::string& s) { st.save(s); });
+  section(b, "solver", [&](std::string& s) { solver.save(s); });
   write_file_atomic(file, b);
 }
 
-std::optional<ChordOrigin> read_checkpoint(const fs::path& file, Model& m, FatigueState& st, FatigueRun& run,
-                                           RunHeader& h, PvdSeries& pvd) {
+void read_checkpoint(const fs::path& file, Model& m, FatigueState& st, FatigueRun& run, RunHeader& h, PvdSeries& pvd,
+                     SolverState& solver) {
   std::ifstream in(file, std::ios::binary);
   if (!in)
     throw InputError(fmt::format("--resume: no checkpoint {} (fatigue runs write one every "
@@ -175,77 +138,23 @@ std::optional<ChordOrigin> read_checkpoint(const fs::path& file, Model& m, Fatig
                                                  "reads {:?}); rerun without --resume", p[7], kMagic[7])
                                    : "not a pdfatigue checkpoint");
     p += sizeof kMagic;
-    Reader r{p, end};
-    if (r.str() != scene_identity(m.cfg))
-      throw std::runtime_error("it was written for a different scene (only fatigue.target_crack_extension, "
-                               "max_cycles, max_steps and [output] may change on resume)");
-    if (r.pod<std::uint64_t>() != m.points() || r.pod<std::uint64_t>() != m.bonds.size())
-      throw std::runtime_error("it does not match the model's size");
-    h = r.pod<RunHeader>();
-    r.vec(run.records);
-    std::vector<Vec2> u;
-    std::vector<double> z;
-    std::vector<std::uint8_t> intact;
-    r.vec(u);
-    r.vec(z);
-    r.vec(intact);
-    if (u.size() != m.points() || z.size() != m.bonds.size() || intact.size() != m.bonds.size() || run.records.empty())
-      throw std::runtime_error("it does not match the model's size");
-    check_state(u, z, intact, "it");
-    st.load(p, end);
-    const auto n_entries = r.pod<std::uint64_t>();
-    if (n_entries > static_cast<std::size_t>(end - p) / (sizeof(double) + 8)) throw std::runtime_error("checkpoint is truncated");
-    std::vector<std::pair<double, std::string>> entries(n_entries);
-    for (auto& [time, name] : entries) {
-      time = r.pod<double>();
-      name = r.str();
-    }
-    std::optional<ChordOrigin> chord;
-    if (r.pod<std::uint8_t>()) {
-      chord.emplace();
-      r.vec(chord->u);
-      r.vec(chord->z);
-      r.vec(chord->intact);
-      chord->solves = r.pod<std::int64_t>();
-      chord->iterations = r.pod<std::int64_t>();
-      chord->best = r.pod<std::int64_t>();
-      if (chord->u.size() != m.points() || chord->z.size() != m.bonds.size() || chord->intact.size() != m.bonds.size())
-        throw std::runtime_error("its chord factor state does not match the model's size");
-      check_state(chord->u, chord->z, chord->intact, "its chord factor state");
-      for (std::uint32_t e = 0; e < m.bonds.size(); ++e)
-        if (intact[e] && !chord->intact[e])
-          throw std::runtime_error("its chord factor state has a bond broken that the checkpoint has intact");
-      // The counts of a real run: at most ~1e9 iterations, the fewest per solve times the
-      // solves at most all of them (keeps the rule's arithmetic far from overflow).
-      if (chord->solves < 0 || chord->best < 0 || chord->iterations < 0 || chord->iterations > 1000000000 ||
-          chord->solves > chord->iterations + 1 || chord->best * chord->solves > chord->iterations)
-        throw std::runtime_error("its chord factor state has counts no run can have");
-      const auto pairs = r.pod<std::uint64_t>();
-      if (pairs > 16) throw std::runtime_error("its chord factor state has an Anderson history no run can have");
-      std::size_t dofs = 0;
-      for (std::size_t i = 0; i < m.points(); ++i) dofs += 2 * m.is_free(i);
-      chord->du.resize(pairs);
-      chord->dg.resize(pairs);
-      for (std::size_t j = 0; j < pairs; ++j) {
-        r.vec(chord->du[j]);
-        r.vec(chord->dg[j]);
-        if (chord->du[j].size() != dofs || chord->dg[j].size() != dofs)
-          throw std::runtime_error("its chord factor state has an Anderson history that does not match the model's size");
-        for (const auto* v : {&chord->du[j], &chord->dg[j]})
-          for (const double x : *v)
-            if (!std::isfinite(x)) throw std::runtime_error("its chord factor state holds a non-finite Anderson history");
-      }
-    }
+    bytes::Reader r{p, end};
+    read_section(r, "scene", [&](const char*& q, const char* e) {
+      bytes::Reader s{q, e};
+      if (s.str() != scene_identity(m.cfg))
+        throw std::runtime_error("it was written for a different scene (only fatigue.target_crack_extension, "
+                                 "max_cycles, max_steps and [output] may change on resume)");
+      if (s.pod<std::uint64_t>() != m.points() || s.pod<std::uint64_t>() != m.bonds.size())
+        throw std::runtime_error("it does not match the model's size");
+    });
+    read_section(r, "model", [&](const char*& q, const char* e) { load_model_state(m, q, e); });
+    std::vector<std::pair<double, std::string>> entries;
+    read_section(r, "run", [&](const char*& q, const char* e) { load_run(q, e, run, h, entries); });
+    read_section(r, "fatigue", [&](const char*& q, const char* e) { st.load(q, e); });
+    read_section(r, "solver", [&](const char*& q, const char* e) { solver.load(q, e, m); });
     if (p != end) throw std::runtime_error("trailing bytes");
-    for (std::uint32_t e = 0; e < m.bonds.size(); ++e)
-      if (m.bs.intact[e] && !intact[e]) break_bond(m, e);
-    refresh_shapes(m);
-    m.u = std::move(u);
-    m.bs.z = std::move(z);
-    for (auto& v : m.v) v.setZero();
     pvd.restore(std::move(entries));
-    return chord;
-  } catch (const std::exception& e) {  // runtime_error, and bad_alloc / length_error on corrupt sizes
+  } catch (const std::exception& e) {  // runtime_error, SolverError, bad_alloc / length_error on corrupt sizes
     throw InputError(fmt::format("--resume: cannot use checkpoint {}: {}", file.string(), e.what()));
   }
 }

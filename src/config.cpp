@@ -5,19 +5,16 @@
 #include <cmath>
 #include <limits>
 #include <map>
-#include <numbers>
 #include <set>
 #include <sstream>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 #include <nlohmann/json.hpp>
-#include <unistd.h>
 
 #define TOML_EXCEPTIONS 1
 #include <toml++/toml.h>
 
-#include "pdfatigue/band_lu.hpp"
 #include "pdfatigue/errors.hpp"
 
 namespace pdf {
@@ -188,18 +185,6 @@ void check_consistency(const Config& c, const std::string& where) {
         "{}: key fatigue.fit_from = {:g} m leaves nothing to fit; accepted: [0, {:g}) "
         "(below fatigue.target_crack_extension; for a short run lower fatigue.fit_from too)",
         where, f.fit_from, f.target_crack_extension));
-  const double need = estimate_memory_bytes(c);
-  const double have = static_cast<double>(sysconf(_SC_PHYS_PAGES)) * sysconf(_SC_PAGE_SIZE);
-  if (need > 0.8 * have)
-    throw InputError(fmt::format(
-        "{}: a {} x {} grid with horizon_factor {:g} needs about {:.1f} GiB, more than 80 % of "
-        "this machine's {:.1f} GiB; reduce geometry.nx/geometry.ny{}",
-        where, g.nx, g.ny, p.horizon_factor, need / (1 << 30), have / (1 << 30),
-        estimate_chord_bytes(c) > 0.5 * need
-            ? fmt::format(" (most of it, {:.1f} GiB, is the band factor of solver.method = {}: use adr{})",
-                          estimate_chord_bytes(c) / (1 << 30), method_name(c.solver.method),
-                          c.solver.method == SolverMethod::automatic ? " or lower solver.chord_max_mb" : "")
-            : ""));
 }
 
 Config load_table(toml::table root, const std::string& source,
@@ -491,28 +476,6 @@ std::string schema_markdown() {
   for (const auto& k : schema(c))
     out += fmt::format("| `{}` | {} | {} | {} | {} |\n", k.full(), k.unit, toml_value(k, false), range_text(k), k.doc);
   return out;
-}
-
-double estimate_memory_bytes(const Config& c) {
-  const double hf = c.peridynamics.horizon_factor;
-  const double grip_rows = 2.0 * std::floor(hf + 1e-9);
-  const double points = double(c.geometry.nx) * (c.geometry.ny + grip_rows);
-  const double bonds = points * std::numbers::pi * hf * hf;
-  const double members = bonds * 0.6 * std::numbers::pi * hf * hf;
-  return points * 200.0 + bonds * 120.0 + members * 2.0 + estimate_chord_bytes(c);
-}
-
-double estimate_chord_bytes(const Config& c) {
-  // chord_factor_bytes (solver.hpp) on the grid: both bands 2 * (2 delta / dx columns) * (points
-  // across) + 1, over 2 nx ny unknowns.
-  const auto dofs = static_cast<std::size_t>(2) * c.geometry.nx * c.geometry.ny;
-  const auto band = static_cast<std::size_t>(
-      2 * static_cast<long>(std::floor(2.0 * c.peridynamics.horizon_factor + 1e-9)) * std::min(c.geometry.nx, c.geometry.ny) + 1);
-  const double bytes = static_cast<double>(BandLU::bytes(dofs, band, band));
-  const SolverMethod k = c.solver.method;
-  if (k == SolverMethod::chord) return bytes;
-  if (k == SolverMethod::automatic && bytes <= c.solver.chord_max_mb * 1e6) return bytes;
-  return 0.0;
 }
 
 const char* method_name(SolverMethod k) {

@@ -17,6 +17,7 @@
 #include "pdfatigue/paper.hpp"
 #include "pdfatigue/run.hpp"
 #include "pdfatigue/solver.hpp"
+#include "bytes.hpp"
 #include "checkpoint.hpp"
 
 namespace pdf {
@@ -136,6 +137,36 @@ bool FatigueState::advance(Model& m, FatigueRecord& rec) {
   return true;
 }
 
+void FatigueState::save(std::string& out) const {
+  bytes::Writer w{out};
+  w.vec(life_);
+  w.vec(phase2_flag_);
+  w.vec(phase2_);
+  w.vec(broken_volume_);
+  w.vec(near_);
+  w.vec(over_);
+  w.pod(cycles_);
+  w.pod(step_);
+}
+
+void FatigueState::load(const char*& p, const char* end) {
+  bytes::Reader r{p, end};
+  const std::size_t nb = life_.size(), n = near_.size();
+  r.vec(life_);
+  r.vec(phase2_flag_);
+  r.vec(phase2_);
+  r.vec(broken_volume_);
+  r.vec(near_);
+  r.vec(over_);
+  cycles_ = r.pod<double>();
+  step_ = r.pod<int>();
+  if (life_.size() != nb || phase2_flag_.size() != nb || near_.size() != n || over_.size() != n ||
+      broken_volume_.size() != n)
+    throw std::runtime_error("its fatigue state does not match the model's size");
+  for (const std::uint32_t e : phase2_)
+    if (e >= nb) throw std::runtime_error("its fatigue state holds a bond index out of range");
+}
+
 std::vector<double> FatigueState::point_remaining_life(const Model& m) const {
   std::vector<double> out(m.points(), 0.0);
   for (std::size_t i = 0; i < m.points(); ++i) {
@@ -213,6 +244,7 @@ FatigueRun run_fatigue(Model& m, const FatigueOutput& out) {
   const fs::path ckpt = out.dir / "checkpoint.bin";
   PvdSeries pvd(out.dir / "damage.pvd");
   FatigueState st(m);
+  SolverState solver;  // the re-solves' solver, kept from step to step (chord's factor)
   RunHeader h;
   std::string csv = csv_header();
 
@@ -231,11 +263,11 @@ FatigueRun run_fatigue(Model& m, const FatigueOutput& out) {
     // The checkpoint carries chord's factor (its origin), so the resumed run goes on with the
     // same one; writing a checkpoint leaves the solver's state alone.
     if (!files) return;
-    const ChordOrigin* chord = carry_chord_factor(m);
     h.kernel_s = run.kernel_s;
     h.bond_steps = run.bond_steps;
     h.initial_solver_iterations = run.initial_solver_iterations;
-    write_checkpoint(ckpt, m, st, run, h, pvd, chord);
+    write_checkpoint(ckpt, m, st, run, h, pvd, solver);
+    run.checkpoint_solver = solver.carried();
   };
   auto record = [&](FatigueRecord r) {
     r.wall_s = h.wall_offset + since(t0);
@@ -244,16 +276,9 @@ FatigueRun run_fatigue(Model& m, const FatigueOutput& out) {
     if (files) write_file_atomic(out.dir / "crack_growth.csv", csv);
   };
 
-  run.solver_method = method_name(resolve_method(m, m.cfg.solver));
+  run.solver_method = method_name(resolve_method(m, solver, m.cfg.solver));
   if (out.resume) {
-    if (std::optional<ChordOrigin> chord = read_checkpoint(ckpt, m, st, run, h, pvd)) {
-      try {
-        restore_chord_factor(m, std::move(*chord));
-      } catch (const SolverError& e) {  // a state that solved once cannot fail now: corrupt bytes
-        throw InputError(fmt::format("--resume: cannot use checkpoint {}: its chord factor cannot be rebuilt ({})",
-                                     ckpt.string(), e.what()));
-      }
-    }
+    read_checkpoint(ckpt, m, st, run, h, pvd, solver);
     run.kernel_s = h.kernel_s;
     run.bond_steps = h.bond_steps;
     run.initial_solver_iterations = h.initial_solver_iterations;
@@ -263,7 +288,7 @@ FatigueRun run_fatigue(Model& m, const FatigueOutput& out) {
     if (vtu) pvd.write();  // drops snapshots written after the checkpoint; they are redone
   } else {
     FatigueRecord r0;
-    const SolveResult s = solve_initial(m, &r0.restarts);
+    const SolveResult s = solve_initial(m, solver, &r0.restarts);
     r0.solver_iterations = run.initial_solver_iterations = s.iterations;
     r0.residual = s.residual;
     run.kernel_s += s.kernel_s;
@@ -297,13 +322,13 @@ FatigueRun run_fatigue(Model& m, const FatigueOutput& out) {
     SolveResult s;
     try {
       if (step == out.fail_resolve_at_step) throw SolverError("re-solve skipped (test hook fail_resolve_at_step)");
-      s = solve_with_recovery(m, u_eq, lambda, 0, r.restarts);
+      s = solve_with_recovery(m, solver, u_eq, lambda, 0, r.restarts);
     } catch (const SolverError& e) {
       if (m.cfg.solver.continuation_steps <= 0) throw;
       // Fade this step's bonds out from the last equilibrium instead (solver.hpp).
       int more = 0;
       try {
-        s = solve_by_continuation(m, u_eq, lambda, st.last_broken(), more);
+        s = solve_by_continuation(m, solver, u_eq, lambda, st.last_broken(), more);
       } catch (const SolverError& c) {
         throw SolverError(fmt::format("fatigue step {}: {}; then: {}", step, e.what(), c.what()));
       }
@@ -394,6 +419,7 @@ nlohmann::json fatigue_results(const Model& m, const FatigueRun& run) {
 
 nlohmann::json calibrate_A(const CalibrateAOptions& opt) {
   const Config cfg = load_scene(opt.scene, opt.overrides);
+  check_memory(cfg);
   if (!cfg.fatigue.enabled)
     throw InputError(fmt::format("{}: calibrate-A needs a fatigue scene (fatigue.enabled = true)", cfg.source));
   if (cfg.geometry.notch_length <= 0.0)

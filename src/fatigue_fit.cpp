@@ -13,6 +13,7 @@
 #include "pdfatigue/output.hpp"
 #include "pdfatigue/run.hpp"
 #include "pdfatigue/side_by_side.hpp"
+#include "pdfatigue/solver.hpp"
 #include "pdfatigue/version.hpp"
 
 namespace pdf {
@@ -419,6 +420,7 @@ nlohmann::json fit_and_predict(const Config& cfg, const fs::path& out, bool quie
 nlohmann::json calibrate_fatigue(const CalibrateOptions& opt) {
   const auto t0 = Clock::now();
   const Config cfg = load_scene(opt.scene, opt.overrides);
+  check_memory(cfg);
   check_fit_input(cfg);
   prepare_output_dir(opt.out);
   return fit_and_predict(cfg, opt.out, opt.quiet, "calibrate-fatigue", t0, nlohmann::json::object());
@@ -427,6 +429,7 @@ nlohmann::json calibrate_fatigue(const CalibrateOptions& opt) {
 nlohmann::json calibrate_all(const CalibrateOptions& opt) {
   const auto t0 = Clock::now();
   Config cfg = load_scene(opt.scene, opt.overrides);
+  check_memory(cfg);
   check_fit_input(cfg);
   prepare_output_dir(opt.out);
   // eps_inf: the crack-tip energy of the static study at the threshold load (Sec. 5.1-5.2).

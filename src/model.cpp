@@ -2,8 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
+#include <stdexcept>
 
 #include "pdfatigue/weight.hpp"
+#include "bytes.hpp"
 
 namespace pdf {
 
@@ -186,6 +189,48 @@ std::size_t count_intact(const Model& m) {
   std::size_t c = 0;
   for (auto x : m.bs.intact) c += x;
   return c / 2;
+}
+
+void save_model_state(const Model& m, std::string& out) {
+  bytes::Writer w{out};
+  w.vec(m.u);
+  w.vec(m.bs.z);
+  w.vec(m.bs.intact);
+}
+
+void load_model_state(Model& m, const char*& p, const char* end) {
+  bytes::Reader r{p, end};
+  std::vector<Vec2> u;
+  std::vector<double> z;
+  std::vector<std::uint8_t> intact;
+  r.vec(u);
+  r.vec(z);
+  r.vec(intact);
+  if (u.size() != m.points() || z.size() != m.bonds.size() || intact.size() != m.bonds.size())
+    throw std::runtime_error("it does not match the model's size");
+  for (const Vec2& x : u)
+    if (!x.allFinite()) throw std::runtime_error("it holds a non-finite displacement");
+  for (const double x : z)
+    if (!std::isfinite(x)) throw std::runtime_error("it holds a non-finite z");
+  for (std::uint32_t e = 0; e < m.bonds.size(); ++e) {
+    if (intact[e] > 1) throw std::runtime_error("it holds a bond flag that is not 0/1");
+    if (!m.bs.intact[e] && intact[e]) throw std::runtime_error("it has a bond intact that the scene breaks");
+  }
+  for (std::uint32_t e = 0; e < m.bonds.size(); ++e)
+    if (m.bs.intact[e] && !intact[e]) break_bond(m, e);
+  refresh_shapes(m);
+  m.u = std::move(u);
+  m.bs.z = std::move(z);
+  for (auto& v : m.v) v.setZero();
+}
+
+double estimate_model_bytes(const Config& c) {
+  const double hf = c.peridynamics.horizon_factor;
+  const double grip_rows = 2.0 * std::floor(hf + 1e-9);
+  const double points = double(c.geometry.nx) * (c.geometry.ny + grip_rows);
+  const double bonds = points * std::numbers::pi * hf * hf;
+  const double members = bonds * 0.6 * std::numbers::pi * hf * hf;
+  return points * 200.0 + bonds * 120.0 + members * 2.0;
 }
 
 }  // namespace pdf

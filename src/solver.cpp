@@ -99,7 +99,7 @@ SolveResult evaluate_residual(Model& m) {
   return r;
 }
 
-SolveResult solve_with_recovery(Model& m, const std::vector<Vec2> u_eq, double lambda, int ramp,
+SolveResult solve_with_recovery(Model& m, SolverState& st, const std::vector<Vec2> u_eq, double lambda, int ramp,
                                 int& restarts, int max_restarts, bool auto_adr) {
   SolverConfig opt = m.cfg.solver;
   if (auto_adr && opt.method == SolverMethod::automatic) opt.method = SolverMethod::adr;
@@ -107,11 +107,11 @@ SolveResult solve_with_recovery(Model& m, const std::vector<Vec2> u_eq, double l
   std::string chord_error;  // what chord said then
   for (restarts = 0;; ++restarts) {
     try {
-      return solve_equilibrium(m, opt, lambda, ramp);
+      return solve_equilibrium(m, st, opt, lambda, ramp);
     } catch (const SolverError& e) {
       m.u = u_eq;
       for (auto& v : m.v) v.setZero();
-      const SolverMethod kind = resolve_method(m, opt, ramp);
+      const SolverMethod kind = resolve_method(m, st, opt, ramp);
       if (kind == SolverMethod::chord && opt.method == SolverMethod::automatic) {
         opt.method = SolverMethod::adr;  // auto: this solve again by adr, from the same start
         fallback = 1;
@@ -129,7 +129,7 @@ SolveResult solve_with_recovery(Model& m, const std::vector<Vec2> u_eq, double l
   }
 }
 
-SolveResult solve_by_continuation(Model& m, std::vector<Vec2> u_eq, double lambda,
+SolveResult solve_by_continuation(Model& m, SolverState& st, std::vector<Vec2> u_eq, double lambda,
                                   const std::vector<std::uint32_t>& bonds, int& restarts) {
   const int cuts = m.cfg.solver.continuation_steps;
   if (cuts <= 0) throw SolverError("solve_by_continuation: solver.continuation_steps = 0 (off)");
@@ -165,7 +165,7 @@ SolveResult solve_by_continuation(Model& m, std::vector<Vec2> u_eq, double lambd
       set_share(next);
       try {
         int r = 0;
-        const SolveResult part = solve_with_recovery(m, u_eq, lambda, 0, r, 1, true);
+        const SolveResult part = solve_with_recovery(m, st, u_eq, lambda, 0, r, 1, true);
         restarts += r;
         total.iterations += part.iterations;
         total.kernel_s += part.kernel_s;
@@ -195,27 +195,40 @@ SolveResult solve_by_continuation(Model& m, std::vector<Vec2> u_eq, double lambd
   return total;
 }
 
-SolveResult solve_initial(Model& m, int* restarts) {
+SolveResult solve_initial(Model& m, SolverState& st, int* restarts) {
   const int ramp = m.cfg.loading.ramp_iterations;
   apply_grips(m, ramp > 0 ? 1.0 : m.cfg.loading.lambda_bulk, true);
   int r = 0;
-  const SolveResult s = solve_with_recovery(m, m.u, m.cfg.loading.lambda_bulk, ramp, r);
+  const SolveResult s = solve_with_recovery(m, st, m.u, m.cfg.loading.lambda_bulk, ramp, r);
   if (restarts) *restarts = r;
   return s;
 }
 
-SolverMethod resolve_method(Model& m, const SolverConfig& opt, int ramp) {
-  if (opt.method != SolverMethod::automatic) return opt.method;
-  if (ramp > 0) return SolverMethod::adr;
-  std::size_t& bytes = m.solver_cache.chord_bytes;
-  if (bytes == SolverCache::kUnknown) bytes = chord_factor_bytes(m);
-  return static_cast<double>(bytes) <= opt.chord_max_mb * 1e6 ? SolverMethod::chord : SolverMethod::adr;
+SolveResult solve_equilibrium(Model& m, const SolverConfig& opt, double lambda, int ramp) {
+  SolverState st;
+  return solve_equilibrium(m, st, opt, lambda, ramp);
+}
+SolveResult solve_initial(Model& m, int* restarts) {
+  SolverState st;
+  return solve_initial(m, st, restarts);
+}
+SolveResult solve_with_recovery(Model& m, std::vector<Vec2> u_eq, double lambda, int ramp, int& restarts,
+                                int max_restarts, bool auto_adr) {
+  SolverState st;
+  return solve_with_recovery(m, st, std::move(u_eq), lambda, ramp, restarts, max_restarts, auto_adr);
 }
 
-SolveResult solve_equilibrium(Model& m, const SolverConfig& opt, double lambda, int ramp) {
-  const SolverMethod kind = resolve_method(m, opt, ramp);
+SolverMethod resolve_method(const Model& m, SolverState& st, const SolverConfig& opt, int ramp) {
+  if (opt.method != SolverMethod::automatic) return opt.method;
+  if (ramp > 0) return SolverMethod::adr;
+  if (st.chord_bytes == SolverState::kUnknown) st.chord_bytes = chord_factor_bytes(m);
+  return static_cast<double>(st.chord_bytes) <= opt.chord_max_mb * 1e6 ? SolverMethod::chord : SolverMethod::adr;
+}
+
+SolveResult solve_equilibrium(Model& m, SolverState& st, const SolverConfig& opt, double lambda, int ramp) {
+  const SolverMethod kind = resolve_method(m, st, opt, ramp);
   if (uses_tangent(kind)) {
-    SolveResult r = kind == SolverMethod::newton ? solve_newton(m, opt, lambda) : solve_chord(m, opt, lambda);
+    SolveResult r = kind == SolverMethod::newton ? solve_newton(m, opt, lambda) : solve_chord(m, st, opt, lambda);
     r.method = kind;
     return r;
   }

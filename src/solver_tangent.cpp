@@ -8,6 +8,8 @@
 #include <memory>
 #include <tuple>
 
+#include <unistd.h>
+
 #include <fmt/format.h>
 
 #include <Eigen/QR>
@@ -18,6 +20,7 @@
 #include "pdfatigue/kernel.hpp"
 #include "pdfatigue/solver.hpp"
 #include "pdfatigue/tangent.hpp"
+#include "bytes.hpp"
 #include "solver_detail.hpp"
 
 namespace pdf {
@@ -129,19 +132,6 @@ SolveResult solve_newton(Model& m, const SolverConfig& opt, double lambda) {
 }
 }  // namespace solver_detail
 
-// The chord solver's state between solves (model.hpp's SolverCache): the stiffness pattern and
-// one band LU factorisation of K at some earlier state.
-struct ChordFactor {
-  explicit ChordFactor(const Model& m) : S(m) {}
-  Stiffness S;
-  BandLU lu;
-  bool analysed = false;
-  bool stale = true;      // factorise at the start of the next solve
-  ChordOrigin origin;      // the state lu was factorised at (when `carryable`), and the
-                           // counts of the refactorisation rule (solve_chord)
-  bool carryable = false;  // lu is a function of `origin` (no bond was fading)
-};
-
 namespace {
 // The band ordering: free points by their grid column along the longer side of the sheet, then
 // by the coordinate across it; rank[i] is free point i's place (-1: held). The stiffness's
@@ -179,6 +169,36 @@ std::vector<int> band_order(const Model& m, const Stiffness& S) {
   return order;
 }
 }  // namespace
+
+double estimate_chord_bytes(const Config& c) {
+  // chord_factor_bytes on the grid: both bands 2 * (2 delta / dx columns) * (points across) + 1,
+  // over 2 nx ny unknowns.
+  const auto dofs = static_cast<std::size_t>(2) * c.geometry.nx * c.geometry.ny;
+  const auto band = static_cast<std::size_t>(
+      2 * static_cast<long>(std::floor(2.0 * c.peridynamics.horizon_factor + 1e-9)) * std::min(c.geometry.nx, c.geometry.ny) + 1);
+  const double bytes = static_cast<double>(BandLU::bytes(dofs, band, band));
+  const SolverMethod k = c.solver.method;
+  if (k == SolverMethod::chord) return bytes;
+  if (k == SolverMethod::automatic && bytes <= c.solver.chord_max_mb * 1e6) return bytes;
+  return 0.0;
+}
+
+void check_memory(const Config& c) {
+  const auto& g = c.geometry;
+  const double chord = estimate_chord_bytes(c);
+  const double need = estimate_model_bytes(c) + chord;
+  const double have = static_cast<double>(sysconf(_SC_PHYS_PAGES)) * sysconf(_SC_PAGE_SIZE);
+  if (need <= 0.8 * have) return;
+  throw InputError(fmt::format(
+      "{}: a {} x {} grid with horizon_factor {:g} needs about {:.1f} GiB, more than 80 % of this machine's "
+      "{:.1f} GiB; reduce geometry.nx/geometry.ny{}",
+      c.source, g.nx, g.ny, c.peridynamics.horizon_factor, need / (1 << 30), have / (1 << 30),
+      chord > 0.5 * need
+          ? fmt::format(" (most of it, {:.1f} GiB, is the band factor of solver.method = {}: use adr{})", chord / (1 << 30),
+                        method_name(c.solver.method),
+                        c.solver.method == SolverMethod::automatic ? " or lower solver.chord_max_mb" : "")
+          : ""));
+}
 
 std::size_t chord_factor_bytes(const Model& m) {
   // The stiffness couples free points within two family hops (tangent.hpp): the widest such
@@ -257,7 +277,7 @@ namespace solver_detail {
 // kAndersonDepth iterates, u+ = u + g - (dU + dG) gamma with gamma = argmin |g - dG gamma|,
 // takes care of what K0 misses (the bonds broken since u0, the nonlinearity). A step that turns
 // a bond inside out or more than doubles the residual is halved, up to 10 times.
-// K0 outlives the solve (m.solver_cache). It is rebuilt at the current state when there is
+// K0 outlives the solve (in the SolverState). It is rebuilt at the current state when there is
 // none or it is stale: after a solve that took more than kRefactorAfter iterations on it, once
 // the solves on it have taken a factorisation's worth of iterations more than the fewest any of
 // them took (factor_cost_in_iterations), after a failed solve, or when it was made while bonds
@@ -267,15 +287,15 @@ namespace solver_detail {
 // such failure, or kMaxChordIterations (or solver.max_iterations), ends the solve with a
 // SolverError. Fixed rules: divergence_factor and stall_iterations do not apply. An iteration
 // is one force evaluation and one triangular solve, plus one evaluation per halving.
-SolveResult solve_chord(Model& m, const SolverConfig& opt, double lambda) {
+SolveResult solve_chord(Model& m, SolverState& st, const SolverConfig& opt, double lambda) {
   const auto t0 = Clock::now();
   SolveResult r;
   TangentEvaluation evaluate(m, r, lambda);
   const std::size_t n = m.points();
   const char* trace_env = std::getenv("PDF_TRACE");
   std::uint32_t& bad = evaluate.bad;
-  if (!m.solver_cache.chord) m.solver_cache.chord = std::make_shared<ChordFactor>(m);
-  ChordFactor& C = *m.solver_cache.chord;
+  if (!st.chord) st.chord = std::make_shared<ChordFactor>(m);
+  ChordFactor& C = *st.chord;
   const int nd = C.S.size();
   double t_fact = 0.0, t_solve = 0.0;
   auto factorize = [&](int it) {
@@ -421,40 +441,81 @@ SolveResult solve_chord(Model& m, const SolverConfig& opt, double lambda) {
 }
 }  // namespace solver_detail
 
-double chord_refactor_iterations(const Model& m) {
-  const ChordFactor* C = m.solver_cache.chord.get();
+double chord_refactor_iterations(const Model& m, const SolverState& st) {
+  const ChordFactor* C = st.chord.get();
   if (!C || !C->analysed) return NAN;
   std::size_t active = 0;
   for (auto a : m.bs.active) active += a;
   return factor_cost_in_iterations(C->lu, active);
 }
 
-const ChordOrigin* carry_chord_factor(const Model& m) {
-  const ChordFactor* C = m.solver_cache.chord.get();
-  return C && !C->stale && C->carryable ? &C->origin : nullptr;
+SolverState::SolverState() = default;
+SolverState::~SolverState() = default;
+SolverState::SolverState(SolverState&&) noexcept = default;
+SolverState& SolverState::operator=(SolverState&&) noexcept = default;
+
+namespace {
+// A stored state (u, z, intact flags) that a run could have: finite, flags 0 or 1.
+void check_state(const std::vector<Vec2>& u, const std::vector<double>& z, const std::vector<std::uint8_t>& intact) {
+  for (const Vec2& x : u)
+    if (!x.allFinite()) throw std::runtime_error("its chord factor state holds a non-finite displacement");
+  for (const double x : z)
+    if (!std::isfinite(x)) throw std::runtime_error("its chord factor state holds a non-finite z");
+  for (const std::uint8_t f : intact)
+    if (f > 1) throw std::runtime_error("its chord factor state holds a bond flag that is not 0/1");
 }
 
-void restore_chord_factor(Model& m, ChordOrigin origin) {
-  const std::size_t nb = m.bonds.size();
-  if (origin.u.size() != m.points() || origin.z.size() != nb || origin.intact.size() != nb)
-    throw SolverError("solver (chord): the kept factor's state does not match the model's size");
+// Reads a ChordOrigin and checks that a run on m could have written it.
+ChordOrigin read_origin(bytes::Reader& r, const Model& m) {
+  ChordOrigin o;
+  r.vec(o.u);
+  r.vec(o.z);
+  r.vec(o.intact);
+  o.solves = r.pod<std::int64_t>();
+  o.iterations = r.pod<std::int64_t>();
+  o.best = r.pod<std::int64_t>();
+  if (o.u.size() != m.points() || o.z.size() != m.bonds.size() || o.intact.size() != m.bonds.size())
+    throw std::runtime_error("its chord factor state does not match the model's size");
+  check_state(o.u, o.z, o.intact);
+  for (std::uint32_t e = 0; e < m.bonds.size(); ++e)
+    if (m.bs.intact[e] && !o.intact[e])
+      throw std::runtime_error("its chord factor state has a bond broken that the checkpoint has intact");
+  // The counts of a real run: at most ~1e9 iterations, the fewest per solve times the solves at
+  // most all of them (keeps the rule's arithmetic far from overflow).
+  if (o.solves < 0 || o.best < 0 || o.iterations < 0 || o.iterations > 1000000000 || o.solves > o.iterations + 1 ||
+      o.best * o.solves > o.iterations)
+    throw std::runtime_error("its chord factor state has counts no run can have");
+  const auto pairs = r.pod<std::uint64_t>();
+  if (pairs > static_cast<std::uint64_t>(kAndersonDepth))
+    throw std::runtime_error("its chord factor state has an Anderson history no run can have");
+  std::size_t dofs = 0;
+  for (std::size_t i = 0; i < m.points(); ++i) dofs += 2 * m.is_free(i);
+  o.du.resize(pairs);
+  o.dg.resize(pairs);
+  for (std::size_t j = 0; j < pairs; ++j) {
+    r.vec(o.du[j]);
+    r.vec(o.dg[j]);
+    if (o.du[j].size() != dofs || o.dg[j].size() != dofs)
+      throw std::runtime_error("its chord factor state has an Anderson history that does not match the model's size");
+    for (const auto* v : {&o.du[j], &o.dg[j]})
+      for (const double x : *v)
+        if (!std::isfinite(x)) throw std::runtime_error("its chord factor state holds a non-finite Anderson history");
+  }
+  return o;
+}
+
+// Rebuilds chord's factor from `origin` on m (whose intact bonds include the origin's).
+std::shared_ptr<ChordFactor> rebuild_factor(const Model& m, ChordOrigin origin) {
   // m at the factorisation: the bonds broken since then revived (a bond is never revived
   // otherwise, so none can be intact now and broken then), its shapes refreshed, u and z as then.
   Model at = m;
-  for (std::uint32_t e = 0; e < nb; ++e) {
-    if (origin.intact[e] == at.bs.intact[e]) continue;
-    if (!origin.intact[e])
-      throw SolverError(fmt::format("solver (chord): the kept factor's state has bond {} broken, which is "
-                                    "intact now", e));
-    fade_bond(at, e, 1.0);
-  }
+  for (std::uint32_t e = 0; e < m.bonds.size(); ++e)
+    if (origin.intact[e] != at.bs.intact[e]) fade_bond(at, e, 1.0);
   refresh_shapes(at);
   at.u = std::move(origin.u);
   at.bs.z = std::move(origin.z);
   auto C = std::make_shared<ChordFactor>(at);
   const std::size_t nd = static_cast<std::size_t>(C->S.size());
-  if (origin.du.size() != origin.dg.size() || origin.du.size() > static_cast<std::size_t>(kAndersonDepth))
-    throw SolverError("solver (chord): the kept factor's Anderson history has a wrong number of pairs");
   for (std::size_t j = 0; j < origin.du.size(); ++j)
     if (origin.du[j].size() != nd || origin.dg[j].size() != nd)
       throw SolverError("solver (chord): the kept factor's Anderson history does not match the free dofs");
@@ -464,8 +525,48 @@ void restore_chord_factor(Model& m, ChordOrigin origin) {
   C->origin.best = origin.best;
   C->origin.du = std::move(origin.du);
   C->origin.dg = std::move(origin.dg);
-  m.solver_cache.chord = std::move(C);
+  return C;
+}
+}  // namespace
+
+namespace {
+const ChordOrigin* carried_origin(const ChordFactor* C) { return C && !C->stale && C->carryable ? &C->origin : nullptr; }
+}  // namespace
+
+SolverState::Carried SolverState::carried() const {
+  const ChordOrigin* o = carried_origin(chord.get());
+  return o ? Carried{true, o->solves, o->du.size()} : Carried{};
 }
 
+void SolverState::save(std::string& out) const {
+  bytes::Writer w{out};
+  const ChordOrigin* o = carried_origin(chord.get());
+  w.pod<std::uint8_t>(o != nullptr);
+  if (!o) return;
+  w.vec(o->u);
+  w.vec(o->z);
+  w.vec(o->intact);
+  w.pod(o->solves);
+  w.pod(o->iterations);
+  w.pod(o->best);
+  w.pod<std::uint64_t>(o->du.size());
+  for (std::size_t j = 0; j < o->du.size(); ++j) {
+    w.vec(o->du[j]);
+    w.vec(o->dg[j]);
+  }
+}
+
+void SolverState::load(const char*& p, const char* end, const Model& m) {
+  bytes::Reader r{p, end};
+  chord.reset();
+  chord_bytes = kUnknown;
+  if (!r.pod<std::uint8_t>()) return;
+  ChordOrigin o = read_origin(r, m);
+  try {
+    chord = rebuild_factor(m, std::move(o));
+  } catch (const SolverError& e) {  // a state that solved once cannot fail now: corrupt bytes
+    throw std::runtime_error(fmt::format("its chord factor cannot be rebuilt ({})", e.what()));
+  }
+}
 
 }  // namespace pdf

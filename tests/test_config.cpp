@@ -9,6 +9,7 @@
 
 #include "pdfatigue/config.hpp"
 #include "pdfatigue/errors.hpp"
+#include "pdfatigue/solver.hpp"
 
 namespace {
 std::string error_of(const std::string& text, const std::vector<std::string>& ov = {}) {
@@ -63,8 +64,13 @@ TEST_CASE("bad input gets one message naming file, key, value and accepted range
   CHECK(has(e, "unknown key solver.nope"));
   e = error_of("[wrong]\na = 1\n");
   CHECK(has(e, "unknown section [wrong]"));
-  e = error_of("", {"geometry.nx=90000", "geometry.ny=18000"});
-  CHECK(has(e, "GiB"));
+  try {  // the memory check, which every command makes right after loading (solver.hpp)
+    pdf::check_memory(pdf::load_scene_from_string("", "big.toml", {"geometry.nx=90000", "geometry.ny=18000"}));
+    FAIL("a 90000 x 18000 grid was accepted");
+  } catch (const pdf::InputError& x) {
+    CHECK(has(x.what(), "big.toml"));
+    CHECK(has(x.what(), "GiB"));
+  }
   CHECK_THROWS_AS(pdf::load_scene("/nonexistent/scene.toml"), pdf::InputError);
 }
 

@@ -283,8 +283,9 @@ TEST_CASE("fatigue with the chord solver: identical for 1 and 2 threads, and the
 
 TEST_CASE("fatigue with chord: a run stopped at any step and resumed repeats the uninterrupted run bit for bit") {
   // The checkpoint carries chord's factor (what it was computed from, and the counts of the
-  // refactorisation rule). fatigue.max_steps stops a run with a checkpoint at an arbitrary step,
-  // mid-way through a factor's life; resuming with the full budget must give the same records.
+  // refactorisation rule). fatigue.max_cycles stops a run with a checkpoint at an arbitrary
+  // step, mid-way through a factor's life; resuming with the full budget must give the same
+  // records.
   pdf::Config c = small_fatigue();
   c.solver.method = pdf::SolverMethod::chord;
   c.output.checkpoint_every = 0;  // only the stop's own checkpoint
@@ -300,12 +301,14 @@ TEST_CASE("fatigue with chord: a run stopped at any step and resumed repeats the
     std::filesystem::remove_all(dir);
     std::filesystem::create_directories(dir);
     pdf::Config cs = c;
-    cs.fatigue.max_steps = stop;
+    cs.fatigue.max_cycles = 0.5 * (full.records[stop - 1].cycles + full.records[stop].cycles);
     pdf::Model a = pdf::build_model(cs);
-    CHECK_THROWS_AS(pdf::run_fatigue(a, {dir}), pdf::SolverError);  // "grew only ... in max_steps"
-    const pdf::ChordOrigin* carried = pdf::carry_chord_factor(a);
-    factor_carried += carried != nullptr && carried->solves >= 1;  // mid-way through a factor's life
-    if (carried != nullptr && carried->solves >= 1) CHECK(!carried->du.empty());  // with an Anderson history
+    const auto part = pdf::run_fatigue(a, {dir});
+    REQUIRE(part.stop_reason == "max_cycles");
+    REQUIRE(part.records.back().step == stop);
+    const auto carried = part.checkpoint_solver;
+    factor_carried += carried.factor && carried.solves >= 1;  // mid-way through a factor's life
+    if (carried.factor && carried.solves >= 1) CHECK(carried.history > 0);  // with an Anderson history
     pdf::Model b = pdf::build_model(c);
     const auto resumed = pdf::run_fatigue(b, {dir, false, true});
     REQUIRE(resumed.records.size() == full.records.size());

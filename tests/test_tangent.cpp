@@ -108,7 +108,7 @@ double max_difference(const pdf::Model& a, const pdf::Model& b, double* umax) {
 }
 }  // namespace
 
-TEST_CASE("chord: reaches ADR's equilibria as the crack grows, reusing its factorisation; a copy starts without it") {
+TEST_CASE("chord: reaches ADR's equilibria as the crack grows, reusing the factorisation its SolverState keeps") {
   pdf::Config c = small_notched_sheet();
   c.loading.lambda_bulk = 1.5;
   c.solver.tolerance = 1e-8;
@@ -116,21 +116,20 @@ TEST_CASE("chord: reaches ADR's equilibria as the crack grows, reusing its facto
   pdf::solve_initial(a);
   c.solver.method = pdf::SolverMethod::chord;
   pdf::Model h = pdf::build_model(c);
-  const pdf::SolveResult s0 = pdf::solve_initial(h);
+  pdf::SolverState hs;
+  const pdf::SolveResult s0 = pdf::solve_initial(h, hs);
   CHECK(s0.residual <= 1e-8);
   CHECK(s0.factorizations >= 1);
-  REQUIRE(h.solver_cache.chord);
+  REQUIRE(hs.chord);
   double umax = 0.0;
   double du = max_difference(a, h, &umax);
   CHECK(du <= 1e-6 * umax);
-  const pdf::Model copy = h;
-  CHECK(!copy.solver_cache.chord);
-  pdf::Model assigned = pdf::build_model(c);
-  pdf::solve_initial(assigned);
-  REQUIRE(assigned.solver_cache.chord);
-  assigned = h;
-  CHECK(!assigned.solver_cache.chord);
-  CHECK(h.solver_cache.chord);
+  // Moving the state moves the factor; a fresh state has none.
+  pdf::SolverState moved = std::move(hs);
+  CHECK(moved.chord);
+  hs = std::move(moved);
+  CHECK(hs.chord);
+  CHECK(!pdf::SolverState().chord);
   // Three crack advances of one grid spacing each (3 bond pairs), re-solved from the last
   // equilibrium.
   int factorizations = s0.factorizations;
@@ -142,7 +141,7 @@ TEST_CASE("chord: reaches ADR's equilibria as the crack grows, reusing its facto
     REQUIRE(break_across(h, x0) == 3);
     int r = 0;
     pdf::solve_with_recovery(a, a.u, c.loading.lambda_bulk, 0, r);
-    const pdf::SolveResult s = pdf::solve_with_recovery(h, h.u, c.loading.lambda_bulk, 0, r);
+    const pdf::SolveResult s = pdf::solve_with_recovery(h, hs, h.u, c.loading.lambda_bulk, 0, r);
     CAPTURE(k);
     CHECK(s.residual <= 1e-8);
     du = max_difference(a, h, &umax);
@@ -159,11 +158,12 @@ TEST_CASE("chord: a solve that cannot converge throws, names the solver, and lea
   c.solver.method = pdf::SolverMethod::chord;
   c.solver.max_iterations = 2;  // the first solve from the affine field needs more
   pdf::Model m = pdf::build_model(c);
+  pdf::SolverState st;
   const std::vector<pdf::Vec2> u0 = m.u;
   int r = 0;
   bool threw = false;
   try {
-    pdf::solve_with_recovery(m, u0, c.loading.lambda_bulk, 0, r);
+    pdf::solve_with_recovery(m, st, u0, c.loading.lambda_bulk, 0, r);
   } catch (const pdf::SolverError& e) {
     threw = true;
     CHECK(std::string(e.what()).find("chord") != std::string::npos);
@@ -175,7 +175,7 @@ TEST_CASE("chord: a solve that cannot converge throws, names the solver, and lea
   // room to iterate it converges.
   c.solver.max_iterations = 200;
   m.cfg.solver.max_iterations = 200;
-  const pdf::SolveResult s = pdf::solve_with_recovery(m, m.u, c.loading.lambda_bulk, 0, r);
+  const pdf::SolveResult s = pdf::solve_with_recovery(m, st, m.u, c.loading.lambda_bulk, 0, r);
   CHECK(s.factorizations >= 1);
   CHECK(s.residual <= c.solver.tolerance);
 }
@@ -188,9 +188,10 @@ TEST_CASE("chord: refactorises once its solves' iterations beyond the fewest add
   c.loading.lambda_bulk = 1.5;
   c.solver.method = pdf::SolverMethod::chord;
   pdf::Model h = pdf::build_model(c);
-  pdf::SolveResult s = pdf::solve_initial(h);
-  REQUIRE(std::isfinite(pdf::chord_refactor_iterations(h)));
-  CHECK(pdf::chord_refactor_iterations(h) > 1.0);
+  pdf::SolverState hs;
+  pdf::SolveResult s = pdf::solve_initial(h, hs);
+  REQUIRE(std::isfinite(pdf::chord_refactor_iterations(h, hs)));
+  CHECK(pdf::chord_refactor_iterations(h, hs) > 1.0);
   const double x_tip = (std::floor(c.geometry.notch_length / h.cloud.dx) + 0.5) * h.cloud.dx;
   int solves = 0, best = 0, by_excess = 0, refactorised = 0, checked = 0;
   long iterations = 0;
@@ -200,7 +201,7 @@ TEST_CASE("chord: refactorises once its solves' iterations beyond the fewest add
   for (int k = 0; k < 12; ++k) {
     REQUIRE(break_across(h, x_tip + k * h.cloud.dx) == 3);
     int r = 0;
-    s = pdf::solve_with_recovery(h, h.u, c.loading.lambda_bulk, 0, r);
+    s = pdf::solve_with_recovery(h, hs, h.u, c.loading.lambda_bulk, 0, r);
     CAPTURE(k);
     REQUIRE(s.residual <= c.solver.tolerance);
     if (known) {
@@ -218,7 +219,7 @@ TEST_CASE("chord: refactorises once its solves' iterations beyond the fewest add
     best = solves == 0 ? s.iterations : std::min(best, s.iterations);
     ++solves;
     iterations += s.iterations;
-    const double cost = pdf::chord_refactor_iterations(h);  // this solve's active bonds
+    const double cost = pdf::chord_refactor_iterations(h, hs);  // this solve's active bonds
     const bool excess = static_cast<double>(iterations - static_cast<long>(solves) * best) >= cost;
     by_excess += excess && s.iterations <= 8;
     known = true;

@@ -163,9 +163,5 @@ std::string scene_toml(const Config& c, const std::string& header);
 // Markdown table of all keys (for input/README.md).
 std::string schema_markdown();
 
-// Rough peak memory of a run on this scene [bytes], used to refuse grids that cannot fit.
-double estimate_memory_bytes(const Config& c);
-// The part of it that chord's band factor takes (0 when neither chord nor auto picks chord).
-double estimate_chord_bytes(const Config& c);
 
 }  // namespace pdf

@@ -37,10 +37,11 @@
 #include <nlohmann/json.hpp>
 
 #include "pdfatigue/model.hpp"
+#include "pdfatigue/solver.hpp"
 
 namespace pdf {
 
-struct FatigueRecord {  // no padding: checkpoints store it as raw bytes
+struct FatigueRecord {
   int step = 0;
   int bonds_broken = 0;      // pairs broken in this step
   int solver_iterations = 0; // of the re-solve that followed (the converged solve or cuts only)
@@ -52,9 +53,7 @@ struct FatigueRecord {  // no padding: checkpoints store it as raw bytes
   double residual = 0.0;     // of the re-solve
   double wall_s = 0.0;       // since the start of the run
   int continuation_cuts = 0; // cuts of the continuation fallback (solver.hpp), 0 if not needed
-  int unused_ = 0;           // keeps the struct free of padding
 };
-static_assert(sizeof(FatigueRecord) == 6 * sizeof(int) + 6 * sizeof(double));
 
 class FatigueState {
  public:
@@ -78,8 +77,9 @@ class FatigueState {
   std::vector<double> point_remaining_life(const Model& m) const;
   static std::vector<double> point_bond_energy_max(const Model& m);
 
-  // Checkpoint I/O (src/checkpoint.cpp): the complete state, so a resumed run repeats the
-  // uninterrupted one bit for bit.
+  // The checkpoint's "fatigue" section (src/checkpoint.hpp): the complete state, so a resumed
+  // run repeats the uninterrupted one bit for bit. load throws std::runtime_error on bytes that
+  // do not fit the model.
   void save(std::string& out) const;
   void load(const char*& p, const char* end);
 
@@ -112,6 +112,7 @@ struct FatigueRun {
   int initial_solver_iterations = 0;
   double wall_s = 0.0, kernel_s = 0.0;
   std::size_t bond_steps = 0;
+  SolverState::Carried checkpoint_solver;  // what the last checkpoint written carried of the solver
 };
 
 // Least-squares slope of da [mm] against N over records with da >= from [m] (NaN if fewer than

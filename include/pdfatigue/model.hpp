@@ -19,7 +19,7 @@
 #pragma once
 
 #include <cstdint>
-#include <memory>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -53,27 +53,6 @@ struct BondState {
   std::vector<Vec2> t;               // force density of the bond [N/m^6 * m^3 = N/m^3 per m^3]
 };
 
-// State a solver keeps between solves of the same model: the chord solver's factorised
-// tangent (src/solver_tangent.cpp). A copy of a Model starts without it, so under chord a copy solves
-// differently from the original (to the tolerance) until both refactorise; a move keeps it.
-// The size of chord's factor, which solver.method = auto decides by, is copied (same topology).
-// A solve modifies it: one solve per model at a time.
-struct ChordFactor;
-struct SolverCache {
-  std::shared_ptr<ChordFactor> chord;
-  static constexpr std::size_t kUnknown = ~std::size_t{0};
-  std::size_t chord_bytes = kUnknown;  // chord's band factor for this model, once computed
-  SolverCache() = default;
-  SolverCache(const SolverCache& o) : chord_bytes(o.chord_bytes) {}
-  SolverCache& operator=(const SolverCache& o) {
-    chord.reset();
-    chord_bytes = o.chord_bytes;
-    return *this;
-  }
-  SolverCache(SolverCache&&) = default;
-  SolverCache& operator=(SolverCache&&) = default;
-};
-
 struct Model {
   Config cfg;
   Cloud cloud;
@@ -89,7 +68,6 @@ struct Model {
   // (0, 1)) per direction; refresh_shapes() scales their force factor a by the share. Empty
   // otherwise.
   std::vector<std::pair<std::uint32_t, double>> fading;
-  SolverCache solver_cache;
 
   std::size_t points() const { return cloud.size(); }
   bool is_free(std::size_t i) const { return cloud.kind[i] == PointKind::free; }
@@ -98,6 +76,15 @@ struct Model {
 // Builds grid, families, bond-associated families and the pre-notch, and sets the affine
 // initial guess at cfg.loading.lambda_bulk (grips held there).
 Model build_model(const Config& cfg);
+
+// The checkpoint's "model" section (src/checkpoint.hpp): u, z and the intact flags. load checks
+// them (sizes, finite values, 0/1 flags; std::runtime_error otherwise), breaks the bonds broken
+// since build_model, refreshes the shapes and sets u and z (velocities zero).
+void save_model_state(const Model& m, std::string& out);
+void load_model_state(Model& m, const char*& p, const char* end);
+
+// Rough peak memory of build_model's Model for this scene [bytes], before anything is built.
+double estimate_model_bytes(const Config& c);
 
 // Recomputes K_xi, activity and the force factors a for every bond of every dirty point
 // (all points at the first call). Returns the number of bonds recomputed.

@@ -12,7 +12,7 @@
 // (tangent.hpp) and a sparse LU, each step halved until the residual drops; same convergence
 // test, no fictitious density, no ramp (src/solver_tangent.cpp).
 // A fourth, chord, keeps one band LU factorisation (band_lu.hpp) of that tangent over many solves (in
-// m.solver_cache) and iterates u <- u + K0^-1 f(u) with Anderson mixing over the last 5
+// the SolverState) and iterates u <- u + K0^-1 f(u) with Anderson mixing over the last 5
 // iterates (on a kept K0, from the solves before too), halving steps that more than double
 // the residual; K0 is refactorised for the next solve when a solve needs more than 8
 // iterations on it, or when its solves' iterations beyond the fewest any of them took add up
@@ -21,8 +21,8 @@
 // also gives its fixed failure rules: divergence_factor and stall_iterations do not apply). Same
 // convergence test, no ramp. A chord solve depends on the model's earlier solves through the
 // kept factor, deterministically (the same history gives the same numbers on any number of
-// threads); a checkpoint carries the state the factor was computed from (ChordOrigin), and a
-// resumed run rebuilds the same factor from it, so it repeats the uninterrupted run bit for bit.
+// threads); a checkpoint carries the state the factor was computed from (SolverState::save), and
+// a resumed run rebuilds the same factor from it, so it repeats the uninterrupted run bit for bit.
 // Fictitious density (stability of the unit step, Gershgorin bound on the tangent of the
 // kernel): rho_i = safety * 1/4 * sum_j |K_ij| <= safety * 1/2 * sum_b V_j (C_b S_b + C_rev S_rev)
 // with S_b = |a_b| sum_m |K_b^-1 g_m| (model.hpp) and C_b the largest column norm of the
@@ -38,6 +38,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -58,20 +59,69 @@ struct SolveResult {
   SolverMethod method = SolverMethod::adr;  // the method used (solver.method = auto resolved)
 };
 
-// The method a solve with `opt` uses: opt.method, or for auto chord when chord's band
-// factor (chord_factor_bytes) needs at most opt.chord_max_mb MB and the solve has no ramp,
-// else adr. Computes and caches the factor size in m.solver_cache on first use.
-SolverMethod resolve_method(Model& m, const SolverConfig& opt, int ramp_iterations = 0);
+// What the solves of one model keep between them: chord's factorised tangent K0, with the
+// refactorisation rule's counts and the Anderson history (src/solver_tangent.cpp), and the size
+// chord's factor takes on this model (which auto decides by). Owned by the loop that solves a
+// model (the fatigue loop, the crack-tip study, `run`); a fresh one solves from scratch, so a
+// solve depends on the earlier ones only through the state it is given. Move-only; one solve
+// at a time. save/load are its section of a checkpoint: what K0 was computed from (u, z and the
+// intact flags at the factorisation; K0 is a function of these alone), so a resumed run rebuilds
+// K0 to the bit instead of refactorising at the current state.
+struct ChordFactor;
+class SolverState {
+ public:
+  SolverState();
+  ~SolverState();
+  SolverState(SolverState&&) noexcept;
+  SolverState& operator=(SolverState&&) noexcept;
+  SolverState(const SolverState&) = delete;
+  SolverState& operator=(const SolverState&) = delete;
+
+  // Appends the state (a flag, then the origin of a current factor). A factor made while bonds
+  // fade (a continuation cut) is used only within its solve, so every current factor is saved.
+  void save(std::string& out) const;
+  // Reads what save() wrote and rebuilds the factor on `m` (restored to the saved model state
+  // already; its intact bonds include the factor's). Throws std::runtime_error on bytes no run
+  // writes (sizes, counts, non-finite values) and SolverError if the factor cannot be rebuilt.
+  void load(const char*& p, const char* end, const Model& m);
+
+  // What save() would store: whether a factor, and if so the solves made on it and the pairs of
+  // its Anderson history.
+  struct Carried {
+    bool factor = false;
+    std::int64_t solves = 0;
+    std::size_t history = 0;
+  };
+  Carried carried() const;
+
+  std::shared_ptr<ChordFactor> chord;             // chord's K0 (solver_tangent.cpp), or none
+  static constexpr std::size_t kUnknown = ~std::size_t{0};
+  std::size_t chord_bytes = kUnknown;             // chord's band factor on this model, once known
+};
+
+// The method a solve with `opt` uses: opt.method, or for auto chord when chord's band factor
+// (chord_factor_bytes) needs at most opt.chord_max_mb MB and the solve has no ramp, else adr.
+// Computes and keeps the factor size in `st` on first use.
+SolverMethod resolve_method(const Model& m, SolverState& st, const SolverConfig& opt, int ramp_iterations = 0);
 // Bytes chord's band LU of m's stiffness takes (both precisions), from the bond topology
 // without assembling it (src/solver_tangent.cpp).
 std::size_t chord_factor_bytes(const Model& m);
+// The same estimated from the scene before anything is built: the grid's band (2 delta / dx
+// columns of points across the short side), what auto would decide by. 0 when neither
+// solver.method = chord nor auto picks chord.
+double estimate_chord_bytes(const Config& c);
+// Refuses (InputError naming the file and the keys to change) a scene whose model and solver
+// would need more than 80 % of this machine's memory, before anything is allocated. Every
+// command calls it right after loading the scene.
+void check_memory(const Config& c);
 
 // `ramp_iterations` > 0: the grips move linearly from their current stretch to `lambda` over
 // that many iterations (convergence is tested only afterwards); 0: grips are set to `lambda`.
-SolveResult solve_equilibrium(Model& m, const SolverConfig& opt, double lambda, int ramp_iterations = 0);
+SolveResult solve_equilibrium(Model& m, SolverState& st, const SolverConfig& opt, double lambda,
+                              int ramp_iterations = 0);
 // The first solve of a scene at cfg.loading (affine start, or a ramp from rest), with the
 // recovery of solve_with_recovery from that start; `restarts` (if given) returns its restarts.
-SolveResult solve_initial(Model& m, int* restarts = nullptr);
+SolveResult solve_initial(Model& m, SolverState& st, int* restarts = nullptr);
 
 // solve_equilibrium from the state in m.u; on divergence, restores `u_eq` (the last
 // equilibrium, or the initial guess; taken by value, so passing m.u is safe), and retries with twice the fictitious density, up to
@@ -82,8 +132,14 @@ SolveResult solve_initial(Model& m, int* restarts = nullptr);
 // mean adr for this solve (the continuation's cuts: at the loads where a step needs them, adr
 // from the last equilibrium is the more robust of the two; perf/stress.sh at lambda 3.0).
 // `restarts` returns how many restarts the solve needed.
-SolveResult solve_with_recovery(Model& m, std::vector<Vec2> u_eq, double lambda, int ramp,
+SolveResult solve_with_recovery(Model& m, SolverState& st, std::vector<Vec2> u_eq, double lambda, int ramp,
                                 int& restarts, int max_restarts = 3, bool auto_adr = false);
+
+// One-off solves with a fresh SolverState (nothing kept from or for other solves).
+SolveResult solve_equilibrium(Model& m, const SolverConfig& opt, double lambda, int ramp_iterations = 0);
+SolveResult solve_initial(Model& m, int* restarts = nullptr);
+SolveResult solve_with_recovery(Model& m, std::vector<Vec2> u_eq, double lambda, int ramp, int& restarts,
+                                int max_restarts = 3, bool auto_adr = false);
 
 // The fallback when the re-solve after breaking `bonds` fails even with more density: from
 // `u_eq` (the equilibrium before they broke, taken by value) the bonds are revived and faded out
@@ -95,37 +151,12 @@ SolveResult solve_with_recovery(Model& m, std::vector<Vec2> u_eq, double lambda,
 // shapes refreshed. Each cut gets one density restart. `restarts` counts the density restarts
 // of the converged cuts plus the failed cuts; the result's iterations are those of the
 // converged cuts only.
-SolveResult solve_by_continuation(Model& m, std::vector<Vec2> u_eq, double lambda,
+SolveResult solve_by_continuation(Model& m, SolverState& st, std::vector<Vec2> u_eq, double lambda,
                                   const std::vector<std::uint32_t>& bonds, int& restarts);
 
-// chord's refactorisation threshold on m (solver_tangent.cpp): what a factorisation of its kept
-// factor costs, in iterations; NaN without a factor. For tests and traces.
-double chord_refactor_iterations(const Model& m);
-
-// What chord's factor K0 was computed from: u (every point), the plane-stress z the assembly
-// started from, and the intact flags at the factorisation. K0 is a function of these alone
-// (Stiffness::assemble, refresh_shapes), so a checkpoint that stores them lets a resumed run
-// rebuild K0 to the bit (restore_chord_factor) instead of refactorising at the current state.
-// With them go the counts the refactorisation rule keeps for K0 (solver_tangent.cpp): the
-// solves made entirely on it, their iterations, and the fewest any of them took, and the
-// Anderson history the next solve starts from: the last differences of the iterates (du) and
-// of K0^-1 f (dg) over the free dofs, at most 5 pairs, from the solves on K0.
-struct ChordOrigin {
-  std::vector<Vec2> u;
-  std::vector<double> z;
-  std::vector<std::uint8_t> intact;
-  std::int64_t solves = 0, iterations = 0, best = 0;
-  std::vector<std::vector<double>> du, dg;
-};
-
-// The chord factor a checkpoint of m carries: the origin of a current factor, or nullptr when
-// there is none. (A factor made while bonds fade, in a continuation cut, is used only within
-// its solve, so every current factor can be carried.)
-const ChordOrigin* carry_chord_factor(const Model& m);
-// Rebuilds chord's factor from `origin` (from carry_chord_factor on a model in m's current
-// state: its intact bonds include m's) and keeps it in m.solver_cache, with the origin's counts.
-// Throws SolverError if the origin does not fit m or its stiffness is singular.
-void restore_chord_factor(Model& m, ChordOrigin origin);
+// chord's refactorisation threshold (solver_tangent.cpp): what a factorisation of the kept
+// factor costs, in iterations on m; NaN without a factor. For tests and traces.
+double chord_refactor_iterations(const Model& m, const SolverState& st);
 
 // Relative residual and reaction of the current state (evaluates forces once).
 SolveResult evaluate_residual(Model& m);
