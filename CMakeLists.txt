@@ -39,29 +39,29 @@ endif()
 configure_file(include/pdfatigue/version.hpp.in ${CMAKE_BINARY_DIR}/generated/pdfatigue/version.hpp)
 
 add_library(pdfcore
-  src/config.cpp
-  src/discretization.cpp
-  src/bonds.cpp
-  src/model.cpp
-  src/kernel.cpp
-  src/solver.cpp
-  src/solver_tangent.cpp
-  src/band_lu.cpp
-  src/tangent.cpp
-  src/vtu_writer.cpp
-  src/summary.cpp
-  src/run.cpp
-  src/calibration.cpp
-  src/side_by_side.cpp
-  src/fatigue_fit.cpp
-  src/fatigue.cpp
-  src/checkpoint.cpp
-  src/bench.cpp)
-target_include_directories(pdfcore PUBLIC include ${CMAKE_BINARY_DIR}/generated)
-# The kernel's material loop (src/kernel.cpp, material_batch) vectorises only if the compiler may
+  src/model/config.cpp
+  src/model/discretization.cpp
+  src/model/bonds.cpp
+  src/model/model.cpp
+  src/model/kernel.cpp
+  src/solve/solver.cpp
+  src/solve/solver_tangent.cpp
+  src/solve/band_lu.cpp
+  src/solve/tangent.cpp
+  src/io/vtu_writer.cpp
+  src/io/summary.cpp
+  src/cli/run.cpp
+  src/fatigue/calibration.cpp
+  src/fatigue/side_by_side.cpp
+  src/fatigue/fatigue_fit.cpp
+  src/fatigue/fatigue.cpp
+  src/io/checkpoint.cpp
+  src/cli/bench.cpp)
+target_include_directories(pdfcore PUBLIC include ${CMAKE_BINARY_DIR}/generated PRIVATE src)
+# The kernel's material loop (src/model/kernel.cpp, material_batch) vectorises only if the compiler may
 # evaluate its divisions unconditionally; no floating-point trap is enabled, and the results are
 # the same bits (it permits no reassociation; contraction is off above).
-set_source_files_properties(src/kernel.cpp PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
+set_source_files_properties(src/model/kernel.cpp PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
 # Eigen's OpenMP-parallel dense products split their sums by thread count; results must not.
 target_compile_definitions(pdfcore PUBLIC EIGEN_DONT_PARALLELIZE)
 target_link_libraries(pdfcore
@@ -70,7 +70,7 @@ target_link_libraries(pdfcore
           VTK::IOXML VTK::CommonCore VTK::CommonDataModel)
 vtk_module_autoinit(TARGETS pdfcore MODULES VTK::IOXML VTK::CommonCore VTK::CommonDataModel)
 
-add_executable(pdfatigue src/main.cpp)
+add_executable(pdfatigue src/cli/main.cpp)
 target_link_libraries(pdfatigue PRIVATE pdfcore CLI11::CLI11)
 
 enable_testing()
@@ -92,4 +92,5 @@ vtk_module_autoinit(TARGETS pdftests MODULES VTK::IOXML VTK::CommonCore VTK::Com
 target_compile_definitions(pdftests PRIVATE PDF_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 add_test(NAME pdftests COMMAND pdftests)
 add_test(NAME cli_smoke COMMAND ${CMAKE_SOURCE_DIR}/tests/cli_smoke.sh $<TARGET_FILE:pdfatigue> ${CMAKE_SOURCE_DIR})
+add_test(NAME layers COMMAND ${CMAKE_SOURCE_DIR}/tests/check_layers.sh ${CMAKE_SOURCE_DIR})
 add_test(NAME cli_calibrate COMMAND ${CMAKE_SOURCE_DIR}/tests/cli_calibrate.sh $<TARGET_FILE:pdfatigue> ${CMAKE_SOURCE_DIR})

@@ -3,7 +3,7 @@
 // adr (the default, auto, would pick chord here): tests of the other methods and of auto say so.
 #pragma once
 
-#include "pdfatigue/config.hpp"
+#include "pdfatigue/model/config.hpp"
 
 inline pdf::Config small_notched_sheet() {
   pdf::Config c;

@@ -9,9 +9,9 @@
 #include <string>
 #include <vector>
 
-#include "pdfatigue/band_lu.hpp"
-#include "pdfatigue/errors.hpp"
-#include "pdfatigue/solver.hpp"
+#include "pdfatigue/solve/band_lu.hpp"
+#include "pdfatigue/model/errors.hpp"
+#include "pdfatigue/solve/solver.hpp"
 #include "small_sheet.hpp"
 
 namespace {

@@ -5,7 +5,7 @@
 #include <random>
 #include <set>
 
-#include "pdfatigue/bonds.hpp"
+#include "pdfatigue/model/bonds.hpp"
 
 TEST_CASE("families and bond-associated families equal brute force on a random cloud") {
   std::mt19937 rng(2024);

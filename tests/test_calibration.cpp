@@ -10,8 +10,8 @@
 
 #include <omp.h>
 
-#include "pdfatigue/calibration.hpp"
-#include "pdfatigue/material.hpp"
+#include "pdfatigue/fatigue/calibration.hpp"
+#include "pdfatigue/model/material.hpp"
 #include "small_sheet.hpp"
 
 namespace {

@@ -7,9 +7,9 @@
 
 #include <nlohmann/json.hpp>
 
-#include "pdfatigue/config.hpp"
-#include "pdfatigue/errors.hpp"
-#include "pdfatigue/solver.hpp"
+#include "pdfatigue/model/config.hpp"
+#include "pdfatigue/model/errors.hpp"
+#include "pdfatigue/solve/solver.hpp"
 
 namespace {
 std::string error_of(const std::string& text, const std::vector<std::string>& ov = {}) {

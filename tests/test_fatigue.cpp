@@ -9,10 +9,10 @@
 #include <omp.h>
 #include <unistd.h>
 
-#include "pdfatigue/errors.hpp"
-#include "pdfatigue/fatigue.hpp"
-#include "pdfatigue/material.hpp"
-#include "pdfatigue/solver.hpp"
+#include "pdfatigue/model/errors.hpp"
+#include "pdfatigue/fatigue/fatigue.hpp"
+#include "pdfatigue/model/material.hpp"
+#include "pdfatigue/solve/solver.hpp"
 #include "small_sheet.hpp"
 
 namespace {

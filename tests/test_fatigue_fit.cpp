@@ -9,9 +9,9 @@
 
 #include <omp.h>
 
-#include "pdfatigue/config.hpp"
-#include "pdfatigue/errors.hpp"
-#include "pdfatigue/fatigue_fit.hpp"
+#include "pdfatigue/model/config.hpp"
+#include "pdfatigue/model/errors.hpp"
+#include "pdfatigue/fatigue/fatigue_fit.hpp"
 
 namespace {
 bool has(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }

@@ -3,8 +3,8 @@
 
 #include <cmath>
 
-#include "pdfatigue/kernel.hpp"
-#include "pdfatigue/model.hpp"
+#include "pdfatigue/model/kernel.hpp"
+#include "pdfatigue/model/model.hpp"
 
 namespace {
 pdf::Config small_sheet(int nx, int ny, double notch) {

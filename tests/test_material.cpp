@@ -5,7 +5,7 @@
 #include <cmath>
 #include <random>
 
-#include "pdfatigue/material.hpp"
+#include "pdfatigue/model/material.hpp"
 
 using pdf::Mat2;
 using pdf::NeoHookean;

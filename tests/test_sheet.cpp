@@ -13,10 +13,10 @@
 #include <vtkUnstructuredGrid.h>
 #include <vtkXMLUnstructuredGridReader.h>
 
-#include "pdfatigue/kernel.hpp"
-#include "pdfatigue/model.hpp"
-#include "pdfatigue/run.hpp"
-#include "pdfatigue/solver.hpp"
+#include "pdfatigue/model/kernel.hpp"
+#include "pdfatigue/model/model.hpp"
+#include "pdfatigue/cli/run.hpp"
+#include "pdfatigue/solve/solver.hpp"
 
 namespace fs = std::filesystem;
 

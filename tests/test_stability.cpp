@@ -8,9 +8,9 @@
 #include <random>
 #include <string>
 
-#include "pdfatigue/errors.hpp"
-#include "pdfatigue/kernel.hpp"
-#include "pdfatigue/solver.hpp"
+#include "pdfatigue/model/errors.hpp"
+#include "pdfatigue/model/kernel.hpp"
+#include "pdfatigue/solve/solver.hpp"
 #include "small_sheet.hpp"
 
 namespace {

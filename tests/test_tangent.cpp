@@ -6,10 +6,10 @@
 #include <random>
 #include <string>
 
-#include "pdfatigue/errors.hpp"
-#include "pdfatigue/kernel.hpp"
-#include "pdfatigue/solver.hpp"
-#include "pdfatigue/tangent.hpp"
+#include "pdfatigue/model/errors.hpp"
+#include "pdfatigue/model/kernel.hpp"
+#include "pdfatigue/solve/solver.hpp"
+#include "pdfatigue/solve/tangent.hpp"
 #include "small_sheet.hpp"
 
 namespace {

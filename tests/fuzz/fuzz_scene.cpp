@@ -8,8 +8,8 @@
 #include <cstdlib>
 #include <string>
 
-#include "pdfatigue/config.hpp"
-#include "pdfatigue/errors.hpp"
+#include "pdfatigue/model/config.hpp"
+#include "pdfatigue/model/errors.hpp"
 
 namespace {
 

@@ -1,0 +1,52 @@
+// Output: VTU snapshots (VTK XML, binary, zlib-compressed), a .pvd collection, and the run's
+// summary.json. Every file is written to a temporary name in the same directory and renamed
+// into place, so a run killed at any moment leaves only complete files.
+// Single threaded; call between solves.
+#pragma once
+
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "pdfatigue/model/model.hpp"
+
+namespace pdf {
+
+struct SnapshotInfo {
+  double time = 0.0;                      // the .pvd timestep (cycles in fatigue runs)
+  std::map<std::string, double> field;    // field data (lambda_bulk, residual, ...)
+  // Extra point arrays (one value per point), e.g. remaining_life.
+  std::map<std::string, std::vector<double>> point_scalars;
+};
+
+// Writes one VTU of the model's current state with point arrays displacement (3), damage,
+// point_kind, and (if cfg.output.stress) first_pk_stress (9) and strain_energy_density.
+void write_vtu(const std::filesystem::path& file, const Model& m, const SnapshotInfo& info);
+
+// A .pvd collection, rewritten (atomically) after every added snapshot.
+class PvdSeries {
+ public:
+  explicit PvdSeries(std::filesystem::path pvd) : pvd_(std::move(pvd)) {}
+  void add(double time, const std::string& vtu_name);
+  const std::vector<std::pair<double, std::string>>& entries() const { return entries_; }
+  void restore(std::vector<std::pair<double, std::string>> e) { entries_ = std::move(e); }
+  void write() const;  // (re)writes the .pvd from the entries
+
+ private:
+  std::filesystem::path pvd_;
+  std::vector<std::pair<double, std::string>> entries_;
+};
+
+// Writes text to `file` via a temporary and rename.
+void write_file_atomic(const std::filesystem::path& file, const std::string& text);
+
+// Creates `dir` if needed and checks it can be written; throws InputError naming it if not.
+void prepare_output_dir(const std::filesystem::path& dir);
+
+// Writes DIR/summary.json = {version, scene (every key, resolved), scene_file, results}, atomically.
+void write_summary(const std::filesystem::path& dir, const Config& cfg, const nlohmann::json& results);
+
+}  // namespace pdf

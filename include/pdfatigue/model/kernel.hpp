@@ -1,0 +1,54 @@
+// Force kernel: per-bond deformation gradient, stress and force density (Eq. 7, 9, 12), then
+// per-point force (Eq. 6), on the CSR layout of bonds.hpp.
+//
+//   F_xi = [sum_{m in BAF, intact} w_m V_m (y_m - y_i) (x) xi_m] K_xi^-1          (Eq. 7)
+//   t_xi = 1/2 (phi_xi/phi) w P(F_xi) K_xi^-1 xi  = P(F_xi) a_xi                    (Eq. 9)
+//   f_i  = sum_j (t_ij - t_ji) V_j                                                   (Eq. 6)
+//
+// Per owner, one prefix sum of (u_m - u_i) (x) g_m over its family; a bond's sum over its
+// bond-associated family is then a difference of prefix sums per run (bonds.hpp), and
+// F = I + (that sum) K^-1, since the same sum over y - y_i = xi + u - u_i gives K + it.
+//
+// Owner computes: point i writes only its own bonds' t (pass 1) and its own f (pass 2), so the
+// loops need no atomics and every sum runs in a fixed order: results are bitwise identical for
+// any OMP_NUM_THREADS. No allocation. Call from outside any parallel region.
+#pragma once
+
+#include <cstdint>
+#include <limits>
+
+#include "pdfatigue/model/model.hpp"
+
+namespace pdf {
+
+struct ForceStatus {
+  bool ok = true;
+  // Smallest bond index whose F had no plane-stress state (J <= 0 or no convergence).
+  std::uint32_t bad_bond = std::numeric_limits<std::uint32_t>::max();
+};
+
+// Wall time of the two passes, accumulated (for `pdfatigue bench`).
+struct ForceTiming {
+  double bond_pass_s = 0.0;   // pass 1: F, P, t per bond
+  double point_pass_s = 0.0;  // pass 2: f per point
+};
+
+// Pass 1 + pass 2. On failure t of the bad bonds is zero and status.ok is false.
+ForceStatus compute_forces(Model& m, ForceTiming* timing = nullptr);
+
+// F_xi of one bond at the current displacement (Eq. 7); zero if the bond is inactive.
+Mat2 bond_deformation_gradient(const Model& m, std::uint32_t b);
+
+// F_xi of every bond of point i (F[k] for bond offset[i] + k; zero if inactive), building the
+// owner's current bond vectors once. F must hold offset[i+1] - offset[i] entries.
+void point_deformation_gradients(const Model& m, std::size_t i, Mat2* F);
+
+// Point fields for output: the bond-averaged P (over active bonds) and the average of the
+// bonds' W(F_xi) [J/m^3]. Slow path (allocates); not for the step loop.
+void point_stress_fields(const Model& m, std::vector<Mat2>& P, std::vector<double>& W);
+
+// Mean F_xi over the active bonds of free points inside the box given as fractions of the
+// sheet ([fx0, fx1] of length, [fy0, fy1] of height): the measured "far field".
+Mat2 mean_deformation(const Model& m, double fx0, double fx1, double fy0, double fy1);
+
+}  // namespace pdf

@@ -1,0 +1,54 @@
+// The stiffness matrix of the discrete equilibrium, K = -df/du, over the degrees of freedom
+// of the free points (x and y of each; held grip points are not unknowns). f is the kernel's
+// force density (kernel.hpp):
+//   f_i = sum_{b = (i -> j)} (t_b - t_rev(b)) V_j,   t_b = P(F_b) a_b,
+//   dF_b = sum_m (du_m - du_i) (x) h_m,   h_m = K_b^-1 g_m over b's bond-associated members m,
+// so dt_b = sum_m G_bm (du_m - du_i) with G_bm[:, p] = sum_q (dP/dF_pq a_b) h_m,q, and the
+// material tangent dP/dF in closed form (material.hpp). Row i couples to every point within
+// 2 delta (through the bonds of i's neighbours), about 100 points on the paper's grid.
+//
+// The pattern (every pair that can couple) is built once from the bond topology; broken bonds
+// leave explicit zeros. Used by the Newton solver (solver.hpp). Not thread safe; assemble()
+// runs its own OpenMP loops.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include <Eigen/SparseCore>
+
+#include "pdfatigue/model/model.hpp"
+
+namespace pdf {
+
+class Stiffness {
+ public:
+  explicit Stiffness(const Model& m);
+
+  // K at m's current u and bond state (call after compute_forces, whose plane-stress z it
+  // reuses as the warm start). Returns false if a bond has no plane-stress state (its index in
+  // `bad_bond`). A free point that couples to nothing (all its bonds inactive) gets a unit
+  // diagonal scaled to the sheet's stiffness, so K stays regular; its force is zero.
+  // column_major = false skips the column-major copy matrix() returns (then stale); rows() is
+  // always current.
+  bool assemble(const Model& m, std::uint32_t* bad_bond = nullptr, bool column_major = true);
+
+  const Eigen::SparseMatrix<double>& matrix() const { return K_; }  // column major
+  Eigen::Map<const Eigen::SparseMatrix<double, Eigen::RowMajor, int>> rows() const {  // row major, no copy
+    return {size(), size(), static_cast<Eigen::Index>(inner_.size()), outer_.data(), inner_.data(), val_.data()};
+  }
+  int dof(std::size_t point) const { return dof_[point]; }         // x dof, y = x + 1; -1: held
+  int size() const { return static_cast<int>(outer_.size()) - 1; }
+  std::size_t nonzeros() const { return inner_.size(); }
+
+ private:
+  std::vector<int> dof_;
+  std::vector<std::uint32_t> bptr_, bcol_;  // per point: the column points of its rows (sorted)
+  std::vector<int> outer_, inner_;  // row-major scalar pattern (rows x, y of a point are adjacent)
+  std::vector<double> val_;
+  std::vector<std::array<double, 8>> w_;  // per bond: (dP/dF_k) a_b, k = xx, xy, yx, yy
+  Eigen::SparseMatrix<double> K_;
+};
+
+}  // namespace pdf

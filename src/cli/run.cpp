@@ -1,0 +1,111 @@
+#include "pdfatigue/cli/run.hpp"
+
+#include <chrono>
+#include <cmath>
+
+#include <omp.h>
+
+#include <fmt/format.h>
+
+#include "pdfatigue/model/errors.hpp"
+#include "pdfatigue/fatigue/fatigue.hpp"
+#include "pdfatigue/model/kernel.hpp"
+#include "pdfatigue/io/output.hpp"
+
+namespace pdf {
+
+nlohmann::json equilibrium_results(const Model& m, const SolveResult& s) {
+  const double lam = m.cfg.loading.lambda_bulk, mu = m.mat.mu;
+  const Mat2 far = mean_deformation(m, 0.75, 0.9, 0.3, 0.7);
+  const Mat2 mid = mean_deformation(m, 0.3, 0.7, 0.3, 0.7);
+  auto mat = [](const Mat2& F) {
+    return nlohmann::json::array({nlohmann::json::array({F(0, 0), F(0, 1)}),
+                                  nlohmann::json::array({F(1, 0), F(1, 1)})});
+  };
+  nlohmann::json r;
+  r["lambda_bulk"] = lam;
+  r["reaction_force_N_per_m"] = s.reaction_force;
+  r["nominal_stress_Pa"] = s.reaction_force / m.cfg.geometry.length;
+  r["nominal_stress_incompressible_pure_shear_Pa"] = mu * (lam - 1.0 / (lam * lam * lam));
+  r["far_field_F"] = mat(far);
+  r["far_field_box"] = "x 75-90 % of length, y 30-70 % of height";
+  r["centre_F"] = mat(mid);
+  r["solver_method"] = method_name(s.method);
+  r["iterations"] = s.iterations;
+  r["final_residual"] = s.residual;
+  r["solve_wall_s"] = s.wall_s;
+  r["ns_per_bond_step"] = s.bond_steps ? 1e9 * s.kernel_s / static_cast<double>(s.bond_steps) : 0.0;
+  r["points"] = m.points();
+  r["bonds"] = m.bonds.size();
+  r["intact_bond_pairs"] = count_intact(m);
+  r["threads"] = omp_get_max_threads();
+  return r;
+}
+
+namespace {
+nlohmann::json run_fatigue_scene(Model& m, const RunOptions& opt, std::chrono::steady_clock::time_point t0) {
+  const Config& cfg = m.cfg;
+  FatigueOutput out{opt.out, !opt.quiet, opt.resume};
+  out.after_step = opt.after_step;
+  const FatigueRun run = run_fatigue(m, out);
+  nlohmann::json res = fatigue_results(m, run);
+  res["fatigue_wall_s_all_parts"] = run.wall_s;  // a resumed run adds its earlier parts
+  res["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  write_summary(opt.out, cfg, res);
+  if (!opt.quiet) {
+    auto val = [&](const char* k) {
+      const auto& v = res["cycles_at_da_mm"][k];
+      return v.is_number() ? fmt::format("{:9.1f}", v.get<double>()) : fmt::format("{:>9}", "-");
+    };
+    fmt::print("{}: fatigue at lambda_bulk {:.4g}, stopped by {} at da = {:.2f} mm, N = {:.1f}\n"
+               "  da [mm]   N (ours)   N (paper)\n", cfg.source, cfg.loading.lambda_bulk,
+               run.stop_reason, res["final_crack_extension_mm"].get<double>(), res["final_cycles"].get<double>());
+    for (const char* k : {"5", "10", "15"})
+      fmt::print("  {:>6}  {}  {:9.0f}\n", k, val(k), res["paper_cycles_at_da_mm"][k].get<double>());
+    const auto& rate = res["dadN_mm_per_cycle"];
+    fmt::print("  da/dN {} mm/cycle (fit over da >= {:g} mm; experiment, Eq. 4: {:.4e}); {} steps, "
+               "{} solver iterations, {:.1f} ns/bond/step, wall {:.1f} s -> {}\n",
+               rate.is_number() ? fmt::format("{:.4e}", rate.get<double>()) : "-", res["dadN_fit_from_mm"].get<double>(),
+               res["dadN_experiment_mm_per_cycle"].get<double>(), res["steps"].get<int>(),
+               res["solver_iterations_total"].get<int>(), res["ns_per_bond_step"].get<double>(),
+               res["wall_s"].get<double>(), opt.out.string());
+  }
+  return res;
+}
+}  // namespace
+
+nlohmann::json run_scene(const RunOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const Config cfg = load_scene(opt.scene, opt.overrides);
+  check_memory(cfg);
+  if (opt.resume && !std::filesystem::exists(opt.out / "checkpoint.bin"))
+    throw InputError(fmt::format("--resume: no checkpoint {} (fatigue runs write one every "
+                                 "output.checkpoint_every steps and at the end)", (opt.out / "checkpoint.bin").string()));
+  prepare_output_dir(opt.out);
+  if (opt.resume && !cfg.fatigue.enabled)
+    throw InputError(fmt::format("{}: --resume continues fatigue runs only (fatigue.enabled = false)", cfg.source));
+  Model m = build_model(cfg);
+  if (cfg.fatigue.enabled) return run_fatigue_scene(m, opt, t0);
+  int restarts = 0;
+  const SolveResult s = solve_initial(m, &restarts);
+  nlohmann::json res = equilibrium_results(m, s);
+  res["restarts"] = restarts;  // iterations and bond steps are those of the last attempt
+  if (cfg.output.vtu) {
+    SnapshotInfo info;
+    info.time = 0.0;
+    info.field = {{"lambda_bulk", cfg.loading.lambda_bulk}, {"residual", s.residual}};
+    write_vtu(opt.out / "sheet_0000.vtu", m, info);
+    PvdSeries(opt.out / "sheet.pvd").add(0.0, "sheet_0000.vtu");
+  }
+  res["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  write_summary(opt.out, cfg, res);
+  if (!opt.quiet)
+    fmt::print("{}: lambda_bulk {:.4g}, nominal stress {:.5g} Pa, far-field F_yy {:.4f}, "
+               "{} iterations, residual {:.2e}, {:.1f} ns/bond/step, wall {:.2f} s -> {}\n",
+               cfg.source, cfg.loading.lambda_bulk, res["nominal_stress_Pa"].get<double>(),
+               res["far_field_F"][1][1].get<double>(), s.iterations, s.residual,
+               res["ns_per_bond_step"].get<double>(), res["wall_s"].get<double>(), opt.out.string());
+  return res;
+}
+
+}  // namespace pdf

@@ -1,0 +1,303 @@
+#include "pdfatigue/fatigue/calibration.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <numeric>
+
+#include <fmt/format.h>
+
+#include "pdfatigue/model/errors.hpp"
+#include "pdfatigue/model/material.hpp"
+#include "pdfatigue/io/output.hpp"
+#include "pdfatigue/model/paper.hpp"
+#include "pdfatigue/fatigue/side_by_side.hpp"
+#include "pdfatigue/solve/solver.hpp"
+#include "pdfatigue/version.hpp"
+
+namespace pdf {
+
+namespace fs = std::filesystem;
+
+namespace {
+using Clock = std::chrono::steady_clock;
+}  // namespace
+
+StudyResult tip_stretch_study(Model& m, const CalibrationConfig& opt,
+                              const std::function<void(const TipRecord&)>& progress) {
+  const auto t0 = Clock::now();
+  StudyResult out;
+  const double lambda = m.cfg.loading.lambda_bulk;
+  SolverState solver;  // kept from one re-solve to the next (chord's factor)
+  SolveResult s0 = solve_initial(m, solver);
+  out.initial_solver_iterations = s0.iterations;
+  out.bond_steps += s0.bond_steps;
+  out.kernel_s += s0.kernel_s;
+  std::vector<Vec2> u_eq = m.u;
+  const double tip0 = crack_tip_x(m);
+  const Bonds& B = m.bonds;
+  std::vector<std::pair<double, std::uint32_t>> cand;
+  cand.reserve(B.size() / 2);
+  for (int it = 1; it <= opt.max_iterations; ++it) {
+    cand.clear();
+    for (std::size_t i = 0; i < m.points(); ++i) {
+      if (!m.is_free(i)) continue;
+      for (std::uint32_t e = B.offset[i]; e < B.offset[i + 1]; ++e) {
+        const std::uint32_t j = B.nbr[e];
+        if (j < i || !m.is_free(j) || !(m.bs.active[e] || m.bs.active[B.rev[e]])) continue;
+        cand.emplace_back(bond_stretch(m, e), e);
+      }
+    }
+    const std::size_t n = std::min<std::size_t>(opt.bonds_per_iteration, cand.size());
+    if (n == 0) throw SolverError("crack-tip study: no active bond left to break");
+    std::partial_sort(cand.begin(), cand.begin() + n, cand.end(), [](const auto& a, const auto& b) {
+      return a.first > b.first || (a.first == b.first && a.second < b.second);
+    });
+    TipRecord rec;
+    rec.iteration = it;
+    for (std::size_t k = 0; k < n; ++k) {
+      rec.tip_stretch += cand[k].first / n;
+      rec.max_stretch = std::max(rec.max_stretch, cand[k].first);
+      break_bond(m, cand[k].second);
+    }
+    rec.bonds_broken = static_cast<int>(n);
+    rec.tip_x = crack_tip_x(m);
+    const SolveResult s = solve_with_recovery(m, solver, u_eq, lambda, 0, rec.retries);
+    rec.solver_iterations = s.iterations;
+    out.bond_steps += s.bond_steps;
+    out.kernel_s += s.kernel_s;
+    u_eq = m.u;
+    out.records.push_back(rec);
+    if (progress) progress(rec);
+    if (rec.tip_x - tip0 >= opt.target_advance) {
+      out.wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
+      return out;
+    }
+  }
+  throw SolverError(fmt::format(
+      "crack-tip study at lambda_bulk {:g}: the tip advanced only {:.3g} mm in "
+      "calibration.max_iterations = {} iterations (target {:.3g} mm)", lambda,
+      1e3 * (crack_tip_x(m) - tip0), opt.max_iterations, 1e3 * opt.target_advance));
+}
+
+int lattice_period(const std::vector<TipRecord>& r, double dx) {
+  if (r.size() < 4) return 1;
+  const std::size_t a = r.size() / 2, b = r.size() - 1;
+  const double adv = (r[b].tip_x - r[a].tip_x) / dx;
+  if (adv <= 0.0) return 1;
+  return std::max(1, static_cast<int>(std::lround(static_cast<double>(b - a) / adv)));
+}
+
+PeriodicMean periodic_mean(const std::vector<double>& x, int period) {
+  PeriodicMean pm;
+  const int n = static_cast<int>(x.size());
+  const int p = std::clamp(period, 1, std::max(1, n));
+  pm.period = p;
+  if (n == 0) return pm;
+  std::vector<double> pre(n + 1, 0.0);
+  for (int i = 0; i < n; ++i) pre[i + 1] = pre[i] + x[i];
+  auto win = [&](int j, int len) { return (pre[j + len] - pre[j]) / len; };
+  auto blocks = [&](int from, std::vector<double>& means) {
+    means.clear();
+    const int count = (n - from) / p;
+    const int start = n - count * p;  // align whole periods to the end of the series
+    for (int k = 0; k < count; ++k) means.push_back(win(start + k * p, p));
+  };
+  auto stats = [](const std::vector<double>& v, double& mean, double& sd) {
+    mean = std::accumulate(v.begin(), v.end(), 0.0) / std::max<std::size_t>(1, v.size());
+    double s2 = 0;
+    for (double y : v) s2 += (y - mean) * (y - mean);
+    sd = v.size() > 1 ? std::sqrt(s2 / (v.size() - 1)) : 0.0;
+  };
+  std::vector<double> means;
+  blocks(n / 2, means);
+  if (means.empty()) {
+    pm.mean = win(0, n);
+    pm.transient_end = 0;
+    pm.periods = 0;
+    return pm;
+  }
+  double ref, sd;
+  stats(means, ref, sd);
+  const double band = std::max(3.0 * sd, 0.02 * std::abs(ref));
+  int k = n - p;
+  for (int j = 0; j <= n - p; ++j)
+    if (std::abs(win(j, p) - ref) <= band) {
+      k = j;
+      break;
+    }
+  pm.transient_end = k;
+  blocks(pm.transient_end, means);
+  stats(means, pm.mean, pm.spread);
+  pm.periods = static_cast<int>(means.size());
+  return pm;
+}
+
+double threshold_stretch(double mu, double height, double g_threshold) {
+  // mu/2 (l^2 + l^-2 - 2) H = G is increasing in l > 1: bisection.
+  double lo = 1.0, hi = 10.0;
+  for (int i = 0; i < 200; ++i) {
+    const double l = 0.5 * (lo + hi);
+    const double G = 0.5 * mu * (l * l + 1.0 / (l * l) - 2.0) * height;
+    (G < g_threshold ? lo : hi) = l;
+  }
+  return 0.5 * (lo + hi);
+}
+
+double threshold_load(const Config& c) {
+  const auto& cal = c.calibration;
+  return cal.threshold_load > 0.0 ? cal.threshold_load
+                                  : threshold_stretch(c.material.shear_modulus, c.geometry.height, cal.fatigue_threshold);
+}
+
+StudyResult tip_stretch_at(const Config& cfg, double lambda_bulk, bool quiet) {
+  Config c = cfg;
+  c.loading.lambda_bulk = lambda_bulk;
+  Model m = build_model(c);
+  return tip_stretch_study(m, c.calibration, [&](const TipRecord& r) {
+    if (!quiet && r.iteration % 20 == 0)
+      fmt::print(stderr, "  lambda_bulk {:.4f}: iteration {:4d}, tip stretch {:.3f}, tip at {:.2f} mm\n",
+                 lambda_bulk, r.iteration, r.tip_stretch, 1e3 * r.tip_x);
+  });
+}
+
+double tip_energy(const Config& c, const StudyResult& s, PeriodicMean* pm) {
+  std::vector<double> series;
+  for (const auto& r : s.records) series.push_back(r.tip_stretch);
+  const PeriodicMean p = periodic_mean(series, lattice_period(s.records, c.dx()));
+  if (pm) *pm = p;
+  return bond_energy_density(c.material.shear_modulus, p.mean);
+}
+
+void write_tip_csv(const std::string& file, const StudyResult& s) {
+  std::string t = "iteration,tip_stretch,max_stretch,tip_x_mm,bonds_broken,solver_iterations,retries\n";
+  for (const auto& r : s.records)
+    t += fmt::format("{},{:.10g},{:.10g},{:.10g},{},{},{}\n", r.iteration, r.tip_stretch, r.max_stretch,
+                     1e3 * r.tip_x, r.bonds_broken, r.solver_iterations, r.retries);
+  write_file_atomic(file, t);
+}
+
+namespace {
+const paper::Table1Row* paper_row(double lam) {
+  for (const auto& r : paper::kTable1)
+    if (std::abs(r.lambda_bulk - lam) < 5e-3) return &r;
+  return nullptr;
+}
+}  // namespace
+
+nlohmann::json calibrate(const CalibrateOptions& opt) {
+  const auto t0 = Clock::now();
+  const Config cfg = load_scene(opt.scene, opt.overrides);
+  check_memory(cfg);
+  if (cfg.geometry.notch_length <= 0.0)
+    throw InputError(fmt::format("{}: the crack-tip study needs a notch; geometry.notch_length = 0", cfg.source));
+  const fs::path out = opt.out;
+  prepare_output_dir(out);
+  const auto& cal = cfg.calibration;
+  const double mu = cfg.material.shear_modulus, H = cfg.geometry.height;
+  const double lam_th = threshold_load(cfg);
+  std::vector<double> loads = {lam_th};
+  loads.insert(loads.end(), cal.loads.begin(), cal.loads.end());
+  const int nl = static_cast<int>(loads.size());
+
+  // Loads are independent: run them side by side, one thread each where there are enough (a
+  // study's solves are short and serial phases - bond selection, density, shape refresh - do
+  // not scale). Each study is deterministic for any thread count.
+  std::vector<StudyResult> studies(nl);
+  const SideBySide placed = run_side_by_side(nl, [&](int k) {
+    try {
+      studies[k] = tip_stretch_at(cfg, loads[k], opt.quiet);
+      const fs::path dir = out / fmt::format("lambda_{:.4f}", loads[k]);
+      fs::create_directories(dir);
+      write_tip_csv((dir / "tip_stretch.csv").string(), studies[k]);
+    } catch (const std::exception& e) {
+      throw SolverError(fmt::format("lambda_bulk {:.4f}: {}", loads[k], e.what()));
+    }
+  });
+
+  // Table 1.
+  nlohmann::json rows = nlohmann::json::array();
+  std::string csv =
+      "lambda_bulk,lambda_tip,eps_bulk,eps_tip,eps_tip_minus_eps_inf,dadN_mm_per_cycle,"
+      "lambda_tip_spread,period,transient_end,periods,iterations,"
+      "paper_lambda_tip,paper_eps_bulk,paper_eps_tip,paper_eps_tip_minus_eps_inf,paper_dadN_mm_per_cycle\n";
+  std::vector<double> lam_tip(nl), eps_tip(nl);
+  std::vector<PeriodicMean> pms(nl);
+  for (int k = 0; k < nl; ++k) {
+    eps_tip[k] = tip_energy(cfg, studies[k], &pms[k]);
+    lam_tip[k] = pms[k].mean;
+  }
+  const double eps_inf = eps_tip[0];
+  std::vector<double> lx, ly;
+  std::string table = fmt::format("{:>8} {:>9} {:>9} {:>8} {:>8} {:>9} {:>9} {:>10} {:>10}\n", "lambda", "lam_tip",
+                                  "paper", "eps_tip", "paper", "d_eps", "paper", "da/dN", "paper");
+  for (int k = 0; k < nl; ++k) {
+    const double lam = loads[k];
+    const double eps_bulk = 0.5 * mu * (lam * lam + 1.0 / (lam * lam) - 2.0);  // Eq. 2
+    const double G = H * eps_bulk;                                             // Eq. 3
+    const double dG = G - cal.fatigue_threshold;
+    const double dadn = dG > 1e-9 * cal.fatigue_threshold ? cal.rate_slope * dG : 0.0;  // Eq. 4
+    const double de = eps_tip[k] - eps_inf;
+    if (k > 0 && de > 0 && dadn > 0) {
+      lx.push_back(std::log(de));
+      ly.push_back(std::log(dadn));
+    }
+    const paper::Table1Row* p = paper_row(lam);
+    auto pv = [&](double v) { return p ? fmt::format("{:g}", v) : std::string(); };
+    csv += fmt::format("{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.4g},{},{},{},{},{},{},{},{},{}\n", lam,
+                       lam_tip[k], eps_bulk / 1e3, eps_tip[k] / 1e3, de / 1e3, dadn, pms[k].spread,
+                       pms[k].period, pms[k].transient_end + 1, pms[k].periods, studies[k].records.size(),
+                       pv(p ? p->lambda_tip : 0), pv(p ? p->eps_bulk : 0), pv(p ? p->eps_tip : 0),
+                       pv(p ? p->eps_tip - paper::kEpsInf / 1e3 : 0), pv(p ? p->dadN * 1e-4 : 0));
+    table += fmt::format("{:8.4f} {:9.3f} {:>9} {:8.2f} {:>8} {:9.2f} {:>9} {:10.3e} {:>10}\n", lam, lam_tip[k],
+                         pv(p ? p->lambda_tip : 0), eps_tip[k] / 1e3, pv(p ? p->eps_tip : 0), de / 1e3,
+                         pv(p ? p->eps_tip - paper::kEpsInf / 1e3 : 0), dadn, p ? fmt::format("{:.3e}", p->dadN * 1e-4) : "");
+    nlohmann::json row = {{"lambda_bulk", lam},        {"lambda_tip", lam_tip[k]},
+                          {"lambda_tip_spread", pms[k].spread}, {"period", pms[k].period},
+                          {"transient_end", pms[k].transient_end + 1}, {"periods", pms[k].periods},
+                          {"eps_bulk_J_per_m3", eps_bulk}, {"eps_tip_J_per_m3", eps_tip[k]},
+                          {"dadN_mm_per_cycle", dadn}, {"iterations", studies[k].records.size()},
+                          {"study_wall_s", studies[k].wall_s}};
+    if (p) row["paper_lambda_tip"] = p->lambda_tip;
+    rows.push_back(row);
+  }
+  // B and R^2 of the log-log fit da/dN = c (eps_tip - eps_inf)^B (Eq. 14 with Eq. 4 data).
+  double Bfit = NAN, r2 = NAN;
+  if (lx.size() >= 2) {
+    const double n = static_cast<double>(lx.size());
+    const double mx = std::accumulate(lx.begin(), lx.end(), 0.0) / n, my = std::accumulate(ly.begin(), ly.end(), 0.0) / n;
+    double sxx = 0, sxy = 0, syy = 0;
+    for (std::size_t i = 0; i < lx.size(); ++i) {
+      sxx += (lx[i] - mx) * (lx[i] - mx);
+      sxy += (lx[i] - mx) * (ly[i] - my);
+      syy += (ly[i] - my) * (ly[i] - my);
+    }
+    Bfit = sxy / sxx;
+    r2 = syy > 0 ? sxy * sxy / (sxx * syy) : 1.0;
+  }
+  write_file_atomic(out / "table1.csv", csv);
+  write_file_atomic(out / "calibration.toml",
+                    fmt::format("# Written by pdfatigue calibrate from {} (threshold load {:.4f}).\n"
+                                "[fatigue]\neps_inf = {:.10g}  # J/m^3\nB = {:.10g}\n",
+                                cfg.source, lam_th, eps_inf, Bfit));
+  nlohmann::json res;
+  res["threshold_load"] = lam_th;
+  res["eps_inf"] = eps_inf;
+  res["eps_inf_paper"] = paper::kEpsInf;
+  res["B"] = std::isfinite(Bfit) ? nlohmann::json(Bfit) : nlohmann::json(nullptr);
+  res["B_R2"] = std::isfinite(r2) ? nlohmann::json(r2) : nlohmann::json(nullptr);
+  res["table1"] = rows;
+  res["parallel_loads"] = placed.parallel;
+  res["threads_per_load"] = placed.threads_per_job;
+  res["wall_s"] = std::chrono::duration<double>(Clock::now() - t0).count();
+  write_summary(out, cfg, res);
+  if (!opt.quiet) {
+    fmt::print("Table 1 (eps in kJ/m^3, da/dN in mm/cycle), ours beside the paper's:\n{}", table);
+    fmt::print("eps_inf = {:.3f} kJ/m^3 (paper {:g}), B = {:.3f} (paper 1), R^2 = {:.4f}; wall {:.1f} s -> {}\n",
+               eps_inf / 1e3, paper::kEpsInf / 1e3, Bfit, r2, res["wall_s"].get<double>(), out.string());
+  }
+  return res;
+}
+
+}  // namespace pdf

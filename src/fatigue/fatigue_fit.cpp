@@ -1,0 +1,457 @@
+#include "pdfatigue/fatigue/fatigue_fit.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include "pdfatigue/model/errors.hpp"
+#include "pdfatigue/fatigue/fatigue.hpp"
+#include "pdfatigue/io/output.hpp"
+#include "pdfatigue/fatigue/side_by_side.hpp"
+#include "pdfatigue/solve/solver.hpp"
+#include "pdfatigue/version.hpp"
+
+namespace pdf {
+
+namespace fs = std::filesystem;
+
+namespace {
+using Clock = std::chrono::steady_clock;
+
+bool same_load(double a, double b) { return std::abs(a - b) <= 1e-9 * std::max(1.0, std::abs(a)); }
+
+// The measured rate at `lambda` in `data`, or a negative number if there is none.
+double measured_at(const std::vector<RatePoint>& data, double lambda) {
+  for (const auto& d : data)
+    if (same_load(d.lambda_bulk, lambda)) return d.dadN;
+  return -1.0;
+}
+
+std::string loads_text(const std::vector<RatePoint>& data) {
+  std::vector<double> l;
+  for (const auto& d : data) l.push_back(d.lambda_bulk);
+  return fmt::format("[{}]", fmt::join(l, ", "));
+}
+}  // namespace
+
+std::vector<RatePoint> experiment_data(const Config& c) {
+  std::vector<RatePoint> out;
+  if (!c.calibration.experiment.empty()) {
+    for (const auto& p : c.calibration.experiment) out.push_back({p[0], p[1]});
+  } else {
+    for (const double l : c.calibration.loads) out.push_back({l, experimental_rate(c, l)});
+  }
+  std::stable_sort(out.begin(), out.end(), [](const RatePoint& a, const RatePoint& b) { return a.lambda_bulk < b.lambda_bulk; });
+  return out;
+}
+
+void check_fit_input(const Config& c) {
+  const auto& cal = c.calibration;
+  const std::string& src = c.source;
+  if (c.geometry.notch_length <= 0.0)
+    throw InputError(fmt::format("{}: the fatigue-law fit needs a notched sheet; key geometry.notch_length = 0; "
+                                 "accepted: (0, {:g})", src, c.geometry.length));
+  const bool table = !cal.experiment.empty();
+  const char* data_key = table ? "calibration.experiment" : "calibration.loads";
+  const std::vector<RatePoint> data = experiment_data(c);
+  const double lam_th = threshold_load(c);
+  for (std::size_t k = 0; k < data.size(); ++k) {
+    const RatePoint& d = data[k];
+    if (k > 0 && same_load(d.lambda_bulk, data[k - 1].lambda_bulk))
+      throw InputError(fmt::format("{}: key {} holds the load {:g} twice; accepted: each load once", src, data_key,
+                                   d.lambda_bulk));
+    if (d.lambda_bulk <= lam_th)
+      throw InputError(fmt::format(
+          "{}: key {} holds the load {:g}, at or below the threshold load {:.4g} (calibration.threshold_load, or where "
+          "G = calibration.fatigue_threshold): no fatigue growth to fit or predict there; accepted: loads above {:.4g}",
+          src, data_key, d.lambda_bulk, lam_th, lam_th));
+    if (!(d.dadN > 0.0))
+      throw InputError(fmt::format(
+          "{}: key {}: the rate at the load {:g} is {:g} mm/cycle; accepted: rates > 0{}", src, data_key, d.lambda_bulk,
+          d.dadN, table ? "" : " (Eq. 4 gives none at or below the threshold: raise the load or lower calibration.fatigue_threshold)"));
+  }
+  const auto& fl = cal.fit_loads;
+  const std::string fl_text = fmt::format("[{}]", fmt::join(fl, ", "));
+  if (fl.size() < 2)
+    throw InputError(fmt::format("{}: key calibration.fit_loads = {} has {} load; accepted: at least two loads, "
+                                 "each with data in {} (loads {})", src, fl_text, fl.size(), data_key, loads_text(data)));
+  for (std::size_t i = 0; i < fl.size(); ++i) {
+    for (std::size_t j = 0; j < i; ++j)
+      if (same_load(fl[i], fl[j]))
+        throw InputError(fmt::format("{}: key calibration.fit_loads = {} holds the load {:g} twice; accepted: "
+                                     "distinct loads", src, fl_text, fl[i]));
+    if (measured_at(data, fl[i]) < 0.0)
+      throw InputError(fmt::format("{}: key calibration.fit_loads = {} holds the load {:g}, which has no data; "
+                                   "accepted: loads of {} ({})", src, fl_text, fl[i], data_key, loads_text(data)));
+  }
+  const double ligament = c.geometry.length - c.geometry.notch_length;
+  if (cal.fit_extension > ligament)
+    throw InputError(fmt::format("{}: key calibration.fit_extension = {:g} m is longer than the ligament; "
+                                 "accepted: (fatigue.fit_from = {:g}, {:g}]", src, cal.fit_extension, c.fatigue.fit_from,
+                                 ligament));
+  if (cal.fit_extension <= c.fatigue.fit_from)
+    throw InputError(fmt::format("{}: key calibration.fit_extension = {:g} m leaves no window for the rate; "
+                                 "accepted: above fatigue.fit_from = {:g} m, up to {:g}", src, cal.fit_extension,
+                                 c.fatigue.fit_from, ligament));
+}
+
+namespace {
+// res_i = y_i - s_i - mean(y - s): the log misfit with A at its best; returns mean(y - s), i.e.
+// log(A / a_trial).
+double log_misfit(const std::vector<double>& y, const std::vector<double>& rates, std::vector<double>& res) {
+  const std::size_t n = y.size();
+  res.resize(n);
+  double m = 0.0;
+  for (std::size_t i = 0; i < n; ++i) m += y[i] - std::log(rates[i]);
+  m /= static_cast<double>(n);
+  for (std::size_t i = 0; i < n; ++i) res[i] = y[i] - std::log(rates[i]) - m;
+  return m;
+}
+
+// c_i: the slope ds_i/dB of a straight line through every evaluation, minus the mean slope (A
+// absorbs a common slope).
+std::vector<double> relative_slopes(const std::vector<FitEvaluation>& h, std::size_t n) {
+  const double nb = static_cast<double>(h.size());
+  double mB = 0.0, sbb = 0.0;
+  for (const auto& e : h) mB += e.B / nb;
+  for (const auto& e : h) sbb += (e.B - mB) * (e.B - mB);
+  std::vector<double> c(n, 0.0);
+  double mc = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    double ms = 0.0;
+    for (const auto& e : h) ms += std::log(e.rates[i]) / nb;
+    for (const auto& e : h) c[i] += (e.B - mB) * (std::log(e.rates[i]) - ms) / sbb;
+    mc += c[i] / static_cast<double>(n);
+  }
+  for (double& x : c) x -= mc;
+  return c;
+}
+
+// phi = sum_i res_i c_i, i.e. -1/2 dS/dB with the slopes c: zero at the fitted B.
+double stationarity(const FitEvaluation& e, const std::vector<double>& y, const std::vector<double>& c) {
+  std::vector<double> res;
+  log_misfit(y, e.rates, res);
+  double phi = 0.0;
+  for (std::size_t i = 0; i < y.size(); ++i) phi += res[i] * c[i];
+  return phi;
+}
+}  // namespace
+
+PowerLawFit fit_power_law(const std::function<std::vector<double>(double)>& simulate, const std::vector<double>& measured,
+                          const FitControl& ctl) {
+  const std::size_t n = measured.size();
+  std::vector<double> y(n);
+  for (std::size_t i = 0; i < n; ++i) y[i] = std::log(measured[i]);
+  PowerLawFit fit;
+  std::vector<FitEvaluation>& h = fit.history;
+  auto history_text = [&] {
+    std::string t;
+    for (const auto& e : h) t += fmt::format(" B {:.5g}: misfit {:.3e};", e.B, e.misfit);
+    return t;
+  };
+  auto evaluate = [&](double B) -> const FitEvaluation& {
+    if (static_cast<int>(h.size()) >= ctl.max_evaluations)
+      throw SolverError(fmt::format("fatigue-law fit: B has not settled within {} evaluations ({} next B {:.5g}); "
+                                    "raise calibration.fit_tolerance or lengthen calibration.fit_extension",
+                                    ctl.max_evaluations, history_text(), B));
+    FitEvaluation e;
+    e.B = B;
+    e.rates = simulate(B);
+    if (e.rates.size() != n) throw std::logic_error("fit_power_law: simulate returned the wrong number of rates");
+    for (const double r : e.rates)
+      if (!(r > 0.0) || !std::isfinite(r))
+        throw SolverError(fmt::format("fatigue-law fit: a simulated rate at B = {:g} is {:g}, not a positive number", B, r));
+    std::vector<double> res;
+    log_misfit(y, e.rates, res);
+    for (const double r : res) e.misfit += r * r;
+    h.push_back(e);
+    return h.back();
+  };
+  auto slopes = [&] {
+    std::vector<double> c = relative_slopes(h, n);
+    double cc = 0.0;
+    for (const double x : c) cc += x * x;
+    if (!(cc > 1e-12))
+      throw SolverError(fmt::format("fatigue-law fit: the simulated rate ratios do not change with B ({}), so B "
+                                    "cannot be fitted: are the fit loads distinct enough?", history_text()));
+    return c;
+  };
+  auto clamp_step = [&](double from, double to) {
+    return std::clamp(to, std::max(ctl.B_min, 0.5 * from), std::min(ctl.B_max, 2.0 * from));
+  };
+
+  // Matched: every fit load's rate (A at its best) within the tolerance of the measured one.
+  auto matched = [&](const FitEvaluation& e) {
+    std::vector<double> res;
+    log_misfit(y, e.rates, res);
+    for (const double r : res)
+      if (std::abs(r) > std::log1p(ctl.tolerance)) return false;
+    return true;
+  };
+  auto finish = [&](std::size_t k) {
+    fit.best = static_cast<int>(k);
+    std::vector<double> res;
+    fit.B = h[k].B;
+    fit.A = ctl.a_trial * std::exp(log_misfit(y, h[k].rates, res));
+    return fit;
+  };
+
+  // 1. Bracket the root of phi by secant steps through the two evaluations closest to it.
+  evaluate(std::clamp(ctl.B0, ctl.B_min, ctl.B_max));
+  if (matched(h[0])) return finish(0);
+  evaluate(clamp_step(h[0].B, 0.8 * h[0].B));
+  if (matched(h[1])) return finish(1);
+  std::vector<double> c;
+  std::size_t lo = 0, hi = 0;  // bracket ends (indices into h), phi(lo) and phi(hi) of opposite signs
+  for (;;) {
+    c = slopes();
+    std::vector<std::size_t> order(h.size());
+    std::iota(order.begin(), order.end(), 0);
+    std::vector<double> phi(h.size());
+    for (std::size_t k = 0; k < h.size(); ++k) phi[k] = stationarity(h[k], y, c);
+    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return h[a].B < h[b].B; });
+    double best_gap = INFINITY;
+    for (std::size_t k = 0; k + 1 < order.size(); ++k) {
+      const std::size_t a = order[k], b = order[k + 1];
+      if ((phi[a] <= 0.0) == (phi[b] <= 0.0)) continue;
+      const double gap = std::min(std::abs(phi[a]), std::abs(phi[b]));
+      if (gap < best_gap) best_gap = gap, lo = a, hi = b;
+    }
+    if (std::isfinite(best_gap)) break;
+    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return std::abs(phi[a]) < std::abs(phi[b]); });
+    const FitEvaluation &e1 = h[order[0]], &e2 = h[order[1]];
+    const double p1 = phi[order[0]], p2 = phi[order[1]];
+    const double Bnew = p1 == 0.0 ? e1.B : clamp_step(e1.B, e1.B - p1 * (e1.B - e2.B) / (p1 - p2));
+    bool seen = false;
+    for (const auto& e : h) seen = seen || std::abs(e.B - Bnew) <= ctl.tolerance * e.B;
+    if (seen && (Bnew == ctl.B_min || Bnew == ctl.B_max))
+      throw SolverError(fmt::format("fatigue-law fit: no B in [{:g}, {:g}] matches the measured rate ratios ({})",
+                                    ctl.B_min, ctl.B_max, history_text()));
+    if (seen) {  // the secant step lands on an evaluation: that one is the root
+      lo = hi = order[0];
+      break;
+    }
+    if (matched(evaluate(Bnew))) return finish(h.size() - 1);
+  }
+  // 2. Illinois regula falsi inside the bracket, with the slopes c frozen.
+  double pa = stationarity(h[lo], y, c), pb = stationarity(h[hi], y, c);
+  int side = 0;
+  while (std::abs(h[hi].B - h[lo].B) > ctl.tolerance * std::min(h[lo].B, h[hi].B) && pa != 0.0 && pb != 0.0) {
+    const double Bnew = (h[lo].B * pb - h[hi].B * pa) / (pb - pa);
+    // A step this short would not move B by more than the tolerance: converged.
+    if (std::min(std::abs(Bnew - h[lo].B), std::abs(Bnew - h[hi].B)) <= 0.5 * ctl.tolerance * Bnew) break;
+    if (matched(evaluate(Bnew))) return finish(h.size() - 1);
+    const std::size_t k = h.size() - 1;
+    const double p = stationarity(h[k], y, c);
+    if ((p <= 0.0) == (pb <= 0.0)) {
+      hi = k, pb = p;
+      if (side == -1) pa *= 0.5;
+      side = -1;
+    } else {
+      lo = k, pa = p;
+      if (side == +1) pb *= 0.5;
+      side = +1;
+    }
+  }
+  return finish(std::abs(stationarity(h[lo], y, c)) <= std::abs(stationarity(h[hi], y, c)) ? lo : hi);
+}
+
+std::vector<double> simulated_rates(const Config& c, const std::vector<double>& loads, double A, double B,
+                                    const std::vector<fs::path>& dirs) {
+  const int n = static_cast<int>(loads.size());
+  std::vector<double> rates(n, 0.0);
+  run_side_by_side(n, [&](int k) {
+    const double lam = loads[k];
+    try {
+      Config r = c;
+      r.loading.lambda_bulk = lam;
+      r.fatigue.enabled = true;
+      r.fatigue.A = A;
+      r.fatigue.B = B;
+      r.fatigue.target_crack_extension = c.calibration.fit_extension;
+      r.fatigue.max_cycles = 1e300;
+      r.output.vtu = false;
+      r.output.checkpoint_every = 0;
+      FatigueOutput out;
+      if (!dirs.empty()) {
+        out.dir = dirs[k];
+        fs::create_directories(out.dir);
+      }
+      Model m = build_model(r);
+      const FatigueRun run = run_fatigue(m, out);
+      const double da = run.records.back().da;
+      if (run.stop_reason == "arrested")
+        throw SolverError(fmt::format("the crack arrested at da = {:.3g} mm (no phase-II bond above fatigue.eps_inf "
+                                      "= {:g} J/m^3): the load is below the model's threshold",
+                                      1e3 * da, r.fatigue.eps_inf));
+      rates[k] = fit_rate_mm_per_cycle(run.records, r.fatigue.fit_from);
+      if (!(rates[k] > 0.0))
+        throw SolverError(fmt::format("no growth rate over da >= fatigue.fit_from = {:g} mm (da reached {:.3g} mm)",
+                                      1e3 * r.fatigue.fit_from, 1e3 * da));
+    } catch (const InputError& e) {
+      throw InputError(fmt::format("fatigue run at lambda_bulk {:g}: {}", lam, e.what()));
+    } catch (const std::exception& e) {
+      throw SolverError(fmt::format("fatigue run at lambda_bulk {:g} (A = {:.6g}, B = {:.6g}): {}", lam, A, B, e.what()));
+    }
+  });
+  return rates;
+}
+
+namespace {
+// The fit at the scene's fit loads, the predictions, and the files (see fatigue_fit.hpp).
+nlohmann::json fit_and_predict(const Config& cfg, const fs::path& out, bool quiet, const std::string& command,
+                               Clock::time_point t0, nlohmann::json res) {
+  const auto& cal = cfg.calibration;
+  const std::vector<RatePoint> data = experiment_data(cfg);
+  std::vector<double> measured;
+  for (const double l : cal.fit_loads) measured.push_back(measured_at(data, l));
+
+  FitControl ctl;
+  ctl.a_trial = cfg.fatigue.A;
+  ctl.B0 = cfg.fatigue.B;
+  ctl.tolerance = cal.fit_tolerance;
+  int runs = 0;
+  auto simulate = [&](double B) {
+    const auto t = Clock::now();
+    std::vector<double> r = simulated_rates(cfg, cal.fit_loads, ctl.a_trial, B);
+    runs += static_cast<int>(r.size());
+    if (!quiet) {
+      std::string rates;
+      for (std::size_t i = 0; i < r.size(); ++i)
+        rates += fmt::format("  {:g}: {:.4e}", cal.fit_loads[i], r[i]);
+      fmt::print(stderr, "  fit: B = {:.5f}, da/dN at A = {:.4g}:{}  ({:.1f} s)\n", B, ctl.a_trial, rates,
+                 std::chrono::duration<double>(Clock::now() - t).count());
+    }
+    return r;
+  };
+  const PowerLawFit fit = fit_power_law(simulate, measured, ctl);
+
+  // Final runs with the fitted law at every load with data: fit loads (a check of A's closed
+  // form) and predictions.
+  std::vector<double> loads;
+  std::vector<fs::path> dirs;
+  for (const auto& d : data) {
+    loads.push_back(d.lambda_bulk);
+    dirs.push_back(out / fmt::format("lambda_{:.4f}", d.lambda_bulk));
+  }
+  const std::vector<double> sim = simulated_rates(cfg, loads, fit.A, fit.B, dirs);
+  runs += static_cast<int>(sim.size());
+
+  nlohmann::json jl = nlohmann::json::array();
+  std::string table;
+  for (std::size_t k = 0; k < data.size(); ++k) {
+    bool is_fit = false;
+    for (const double l : cal.fit_loads) is_fit = is_fit || same_load(l, data[k].lambda_bulk);
+    const double err = sim[k] / data[k].dadN - 1.0;
+    jl.push_back({{"lambda_bulk", data[k].lambda_bulk}, {"role", is_fit ? "fit" : "predicted"},
+                  {"dadN_experiment", data[k].dadN}, {"dadN_simulated", sim[k]}, {"error", err}});
+    table += fmt::format("  {:11.4f}  {:9}  {:12.4e}  {:12.4e}  {:+7.2f} %\n", data[k].lambda_bulk,
+                         is_fit ? "fit" : "predicted", data[k].dadN, sim[k], 1e2 * err);
+  }
+  std::string hist = "evaluation,B,misfit";
+  for (const double l : cal.fit_loads) hist += fmt::format(",dadN_at_{:g}", l);
+  hist += "\n";
+  nlohmann::json jh = nlohmann::json::array();
+  for (std::size_t k = 0; k < fit.history.size(); ++k) {
+    const auto& e = fit.history[k];
+    hist += fmt::format("{},{:.10g},{:.6e}", k, e.B, e.misfit);
+    for (const double r : e.rates) hist += fmt::format(",{:.10g}", r);
+    hist += "\n";
+    jh.push_back({{"B", e.B}, {"misfit", e.misfit}, {"dadN_at_A_trial", e.rates}});
+  }
+
+  const double kJ = std::pow(1e3, fit.B);
+  res["version"] = kVersion;
+  res["command"] = command;
+  res["A"] = fit.A;
+  res["A_per_kJ_per_m3"] = fit.A * kJ;
+  res["B"] = fit.B;
+  res["eps_inf"] = cfg.fatigue.eps_inf;
+  res["grid"] = {{"nx", cfg.geometry.nx}, {"ny", cfg.geometry.ny}, {"dx_m", cfg.dx()},
+                 {"horizon_factor", cfg.peridynamics.horizon_factor}, {"horizon_m", cfg.delta()}};
+  res["rate_window_mm"] = {1e3 * cfg.fatigue.fit_from, 1e3 * cal.fit_extension};
+  res["loads"] = jl;
+  res["A_trial"] = ctl.a_trial;
+  res["history"] = jh;
+  res["evaluations"] = static_cast<int>(fit.history.size());
+  res["fatigue_runs"] = runs;
+  res["scene"] = scene_json(cfg);
+  res["wall_s"] = std::chrono::duration<double>(Clock::now() - t0).count();
+
+  Config fitted = cfg;
+  fitted.fatigue.A = fit.A;
+  fitted.fatigue.B = fit.B;
+  fitted.fatigue.enabled = true;
+  std::string fit_text;
+  for (const auto& l : jl)
+    fit_text += fmt::format("#   lambda_bulk {:g} ({}): experiment {:.4e}, model {:.4e} mm/cycle\n",
+                            l["lambda_bulk"].get<double>(), l["role"].get<std::string>(),
+                            l["dadN_experiment"].get<double>(), l["dadN_simulated"].get<double>());
+  const std::string header = fmt::format(
+      "# Written by pdfatigue {} {} from {}: the scene with the fatigue law fitted to the measured\n"
+      "# rates at calibration.fit_loads (A = {:.6g} (J/m^3)^-B per cycle, B = {:.6g}, eps_inf = {:.6g} J/m^3;\n"
+      "# rates over {:g} <= da <= {:g} mm on the {} x {} grid). `pdfatigue run` takes it as it is.\n{}",
+      kVersion, command, cfg.source, fit.A, fit.B, cfg.fatigue.eps_inf, 1e3 * cfg.fatigue.fit_from,
+      1e3 * cal.fit_extension, cfg.geometry.nx, cfg.geometry.ny, fit_text);
+  const std::string toml = scene_toml(fitted, header);
+  const Config back = load_scene_from_string(toml, (out / "calibrated.toml").string());
+  if (back.fatigue.A != fit.A || back.fatigue.B != fit.B || back.fatigue.eps_inf != cfg.fatigue.eps_inf)
+    throw std::logic_error("calibrated.toml does not read back to the fitted law");
+  write_file_atomic(out / "calibrated.toml", toml);
+  write_file_atomic(out / "fit_history.csv", hist);
+  write_file_atomic(out / "fatigue_fit.json", res.dump(2) + "\n");
+  if (!quiet)
+    fmt::print("{}: fatigue law fitted at lambda_bulk [{}] on the {} x {} grid (eps_inf {:.4g} J/m^3):\n"
+               "  A = {:.6g} (J/m^3)^-B per cycle ({:.6g} per (kJ/m^3)^B), B = {:.5f}; {} evaluations, "
+               "{} fatigue runs, wall {:.1f} s\n  lambda_bulk  role       da/dN exp.   da/dN model   error\n{}"
+               "  -> {}\n",
+               cfg.source, fmt::join(cal.fit_loads, ", "), cfg.geometry.nx, cfg.geometry.ny, cfg.fatigue.eps_inf, fit.A,
+               fit.A * kJ, fit.B, fit.history.size(), runs, res["wall_s"].get<double>(), table,
+               (out / "calibrated.toml").string());
+  return res;
+}
+}  // namespace
+
+nlohmann::json calibrate_fatigue(const CalibrateOptions& opt) {
+  const auto t0 = Clock::now();
+  const Config cfg = load_scene(opt.scene, opt.overrides);
+  check_memory(cfg);
+  check_fit_input(cfg);
+  prepare_output_dir(opt.out);
+  return fit_and_predict(cfg, opt.out, opt.quiet, "calibrate-fatigue", t0, nlohmann::json::object());
+}
+
+nlohmann::json calibrate_all(const CalibrateOptions& opt) {
+  const auto t0 = Clock::now();
+  Config cfg = load_scene(opt.scene, opt.overrides);
+  check_memory(cfg);
+  check_fit_input(cfg);
+  prepare_output_dir(opt.out);
+  // eps_inf: the crack-tip energy of the static study at the threshold load (Sec. 5.1-5.2).
+  const double lam_th = threshold_load(cfg);
+  StudyResult study;
+  try {
+    study = tip_stretch_at(cfg, lam_th, opt.quiet);
+  } catch (const std::exception& e) {
+    throw SolverError(fmt::format("crack-tip study at the threshold load lambda_bulk {:.4f}: {}", lam_th, e.what()));
+  }
+  PeriodicMean pm;
+  cfg.fatigue.eps_inf = tip_energy(cfg, study, &pm);
+  const fs::path out = opt.out;
+  fs::create_directories(out / "threshold");
+  write_tip_csv((out / "threshold" / "tip_stretch.csv").string(), study);
+  nlohmann::json res;
+  res["threshold"] = {{"lambda_bulk", lam_th},     {"lambda_tip", pm.mean},          {"lambda_tip_spread", pm.spread},
+                      {"iterations", study.records.size()}, {"eps_inf", cfg.fatigue.eps_inf},
+                      {"wall_s", study.wall_s}};
+  if (!opt.quiet)
+    fmt::print(stderr, "  threshold: lambda_bulk {:.4f}, tip stretch {:.4f}, eps_inf {:.4g} J/m^3 ({:.1f} s)\n", lam_th,
+               pm.mean, cfg.fatigue.eps_inf, study.wall_s);
+  return fit_and_predict(cfg, out, opt.quiet, "calibrate-all", t0, res);
+}
+
+}  // namespace pdf

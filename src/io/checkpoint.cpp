@@ -1,0 +1,68 @@
+#include "io/checkpoint.hpp"
+
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+#include <fmt/format.h>
+
+#include "pdfatigue/model/errors.hpp"
+#include "pdfatigue/io/output.hpp"
+#include "model/bytes.hpp"
+
+namespace pdf {
+
+namespace fs = std::filesystem;
+
+namespace {
+// Format 6: named sections, each owner writing its own (format 5: one block of raw structs).
+constexpr char kMagic[8] = {'P', 'D', 'F', 'C', 'K', 'P', 'T', '6'};
+}  // namespace
+
+void write_checkpoint(const fs::path& file, const std::vector<CheckpointSection>& sections) {
+  std::string b(kMagic, sizeof kMagic);
+  bytes::Writer w{b};
+  for (const auto& s : sections) {
+    std::string body;
+    s.save(body);
+    w.str(s.name);
+    w.str(body);
+  }
+  write_file_atomic(file, b);
+}
+
+void read_checkpoint(const fs::path& file, const std::vector<CheckpointSection>& sections) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in)
+    throw InputError(fmt::format("--resume: no checkpoint {} (fatigue runs write one every "
+                                 "output.checkpoint_every steps and at the end)", file.string()));
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string b = ss.str();
+  const char* p = b.data();
+  const char* end = p + b.size();
+  try {
+    if (b.size() < sizeof kMagic || std::memcmp(p, kMagic, sizeof kMagic) != 0)
+      throw std::runtime_error(b.size() >= sizeof kMagic && std::memcmp(p, kMagic, sizeof kMagic - 1) == 0
+                                   ? fmt::format("it was written by another pdfatigue (checkpoint format {:?}, this one "
+                                                 "reads {:?}); rerun without --resume", p[7], kMagic[7])
+                                   : "not a pdfatigue checkpoint");
+    p += sizeof kMagic;
+    bytes::Reader r{p, end};
+    for (const auto& s : sections) {
+      const std::string got = r.str();
+      if (got != s.name) throw std::runtime_error(fmt::format("section \"{}\" where \"{}\" belongs", got, s.name));
+      const std::string body = r.str();
+      const char* q = body.data();
+      const char* qend = q + body.size();
+      s.load(q, qend);
+      if (q != qend) throw std::runtime_error(fmt::format("section \"{}\" has trailing bytes", s.name));
+    }
+    if (p != end) throw std::runtime_error("trailing bytes");
+  } catch (const std::exception& e) {  // runtime_error, SolverError, bad_alloc / length_error on corrupt sizes
+    throw InputError(fmt::format("--resume: cannot use checkpoint {}: {}", file.string(), e.what()));
+  }
+}
+
+}  // namespace pdf

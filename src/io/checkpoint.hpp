@@ -1,0 +1,28 @@
+// Checkpoint files: a magic with the one format version, then named sections, each written and
+// read by the component that owns its state (the fatigue loop lists them: src/fatigue/fatigue.cpp).
+// Each section is its name, its length and its bytes (bytes.hpp). A reader refuses another
+// format, a section it does not expect, one that its reader does not consume exactly, and
+// trailing bytes. Same machine and build only (raw little-endian values).
+#pragma once
+
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace pdf {
+
+struct CheckpointSection {
+  std::string name;
+  std::function<void(std::string& out)> save;
+  // Throws std::runtime_error (or any std::exception) on bytes that do not fit.
+  std::function<void(const char*& p, const char* end)> load;
+};
+
+// Writes `sections` in order to `file` atomically (temporary file, then rename).
+void write_checkpoint(const std::filesystem::path& file, const std::vector<CheckpointSection>& sections);
+// Reads `file` section by section, in the same order; throws InputError naming the file and the
+// cause if it is missing, of another format, or any section's reader refuses its bytes.
+void read_checkpoint(const std::filesystem::path& file, const std::vector<CheckpointSection>& sections);
+
+}  // namespace pdf

@@ -1,0 +1,138 @@
+#include "pdfatigue/io/output.hpp"
+
+#include <cmath>
+#include <fstream>
+
+#include <fmt/format.h>
+#include <vtkCellType.h>
+#include <vtkDoubleArray.h>
+#include <vtkFieldData.h>
+#include <vtkNew.h>
+#include <vtkPointData.h>
+#include <vtkPoints.h>
+#include <vtkUnsignedCharArray.h>
+#include <vtkUnstructuredGrid.h>
+#include <vtkXMLUnstructuredGridWriter.h>
+
+#include "pdfatigue/model/errors.hpp"
+#include "pdfatigue/model/kernel.hpp"
+
+namespace pdf {
+
+namespace fs = std::filesystem;
+
+namespace {
+vtkNew<vtkDoubleArray> make_array(const char* name, int comps, vtkIdType n) {
+  vtkNew<vtkDoubleArray> a;
+  a->SetName(name);
+  a->SetNumberOfComponents(comps);
+  a->SetNumberOfTuples(n);
+  return a;
+}
+fs::path temp_name(const fs::path& file) {
+  return file.parent_path() / ("." + file.filename().string() + ".tmp");
+}
+}  // namespace
+
+void write_file_atomic(const fs::path& file, const std::string& text) {
+  const fs::path tmp = temp_name(file);
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    out << text;
+    out.flush();
+    if (!out) throw std::runtime_error(fmt::format("cannot write {}", tmp.string()));
+  }
+  fs::rename(tmp, file);
+}
+
+void prepare_output_dir(const fs::path& dir) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  const fs::path probe = dir / ".pdfatigue-write-test";
+  std::ofstream out(probe);
+  if (ec || !out)
+    throw InputError(fmt::format("output directory {} cannot be created or written", dir.string()));
+  out.close();
+  fs::remove(probe, ec);
+}
+
+void write_vtu(const fs::path& file, const Model& m, const SnapshotInfo& info) {
+  const vtkIdType n = static_cast<vtkIdType>(m.points());
+  for (const auto& u : m.u)
+    if (!std::isfinite(u.x()) || !std::isfinite(u.y()))
+      throw SolverError(fmt::format("refusing to write {}: the displacement holds NaN/Inf", file.string()));
+  vtkNew<vtkPoints> pts;
+  pts->SetDataTypeToDouble();
+  pts->SetNumberOfPoints(n);
+  for (vtkIdType i = 0; i < n; ++i) pts->SetPoint(i, m.cloud.X[i].x(), m.cloud.X[i].y(), 0.0);
+  vtkNew<vtkUnstructuredGrid> grid;
+  grid->SetPoints(pts);
+  grid->Allocate(n);
+  for (vtkIdType i = 0; i < n; ++i) grid->InsertNextCell(VTK_VERTEX, 1, &i);
+
+  auto disp = make_array("displacement", 3, n);
+  for (vtkIdType i = 0; i < n; ++i) disp->SetTuple3(i, m.u[i].x(), m.u[i].y(), 0.0);
+  grid->GetPointData()->AddArray(disp);
+  const auto D = damage(m);
+  auto dmg = make_array("damage", 1, n);
+  for (vtkIdType i = 0; i < n; ++i) dmg->SetValue(i, D[i]);
+  grid->GetPointData()->AddArray(dmg);
+  grid->GetPointData()->SetActiveScalars("damage");
+  vtkNew<vtkUnsignedCharArray> kind;
+  kind->SetName("point_kind");
+  kind->SetNumberOfTuples(n);
+  for (vtkIdType i = 0; i < n; ++i) kind->SetValue(i, static_cast<unsigned char>(m.cloud.kind[i]));
+  grid->GetPointData()->AddArray(kind);
+
+  if (m.cfg.output.stress) {
+    std::vector<Mat2> P;
+    std::vector<double> W;
+    point_stress_fields(m, P, W);
+    auto pk = make_array("first_pk_stress", 9, n);
+    auto we = make_array("strain_energy_density", 1, n);
+    for (vtkIdType i = 0; i < n; ++i) {
+      const Mat2& p = P[i];
+      const double t[9] = {p(0, 0), p(0, 1), 0.0, p(1, 0), p(1, 1), 0.0, 0.0, 0.0, 0.0};
+      pk->SetTuple(i, t);
+      we->SetValue(i, W[i]);
+    }
+    grid->GetPointData()->AddArray(pk);
+    grid->GetPointData()->AddArray(we);
+  }
+  for (const auto& [name, values] : info.point_scalars) {
+    auto a = make_array(name.c_str(), 1, n);
+    for (vtkIdType i = 0; i < n; ++i) a->SetValue(i, values[i]);
+    grid->GetPointData()->AddArray(a);
+  }
+  for (const auto& [name, value] : info.field) {
+    vtkNew<vtkDoubleArray> a;
+    a->SetName(name.c_str());
+    a->InsertNextValue(value);
+    grid->GetFieldData()->AddArray(a);
+  }
+
+  const fs::path tmp = temp_name(file);
+  vtkNew<vtkXMLUnstructuredGridWriter> w;
+  w->SetFileName(tmp.string().c_str());
+  w->SetInputData(grid);
+  w->SetDataModeToBinary();
+  w->SetCompressorTypeToZLib();
+  w->SetCompressionLevel(1);  // fastest zlib level
+  if (w->Write() != 1) throw std::runtime_error(fmt::format("VTK could not write {}", tmp.string()));
+  fs::rename(tmp, file);
+}
+
+void PvdSeries::add(double time, const std::string& vtu_name) {
+  entries_.emplace_back(time, vtu_name);
+  write();
+}
+
+void PvdSeries::write() const {
+  std::string s = "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n  <Collection>\n";
+  for (const auto& [t, f] : entries_)
+    s += fmt::format("    <DataSet timestep=\"{:.17g}\" group=\"\" part=\"0\" file=\"{}\"/>\n", t, f);
+  s += "  </Collection>\n</VTKFile>\n";
+  write_file_atomic(pvd_, s);
+}
+
+}  // namespace pdf

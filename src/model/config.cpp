@@ -1,0 +1,492 @@
+// Scene parsing and validation (see config.hpp).
+#include "pdfatigue/model/config.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+#include <nlohmann/json.hpp>
+
+#define TOML_EXCEPTIONS 1
+#include <toml++/toml.h>
+
+#include "pdfatigue/model/errors.hpp"
+
+namespace pdf {
+
+namespace {
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+KeySpec num(std::string s, std::string n, double* t, double lo, double hi, bool lo_open,
+            std::string unit, std::string doc) {
+  KeySpec k{std::move(s), std::move(n), t, lo, hi, lo_open, {}, std::move(unit), std::move(doc)};
+  return k;
+}
+KeySpec inum(std::string s, std::string n, int* t, double lo, double hi, std::string doc) {
+  return KeySpec{std::move(s), std::move(n), t, lo, hi, false, {}, "-", std::move(doc)};
+}
+// An enum key: `names` pairs each accepted value with its name in the scene.
+template <class E>
+KeySpec choice(std::string s, std::string n, E* t, std::vector<std::pair<E, std::string>> names, std::string doc) {
+  std::vector<std::string> c;
+  for (const auto& p : names) c.push_back(p.second);
+  EnumRef ref{[t, names] {
+                for (std::size_t i = 0; i < names.size(); ++i)
+                  if (names[i].first == *t) return static_cast<int>(i);
+                return 0;
+              },
+              [t, names](int i) { *t = names[static_cast<std::size_t>(i)].first; }};
+  return KeySpec{std::move(s), std::move(n), std::move(ref), 0, 0, false, std::move(c), "-", std::move(doc)};
+}
+KeySpec flag(std::string s, std::string n, bool* t, std::string doc) {
+  return KeySpec{std::move(s), std::move(n), t, 0, 1, false, {}, "-", std::move(doc)};
+}
+
+std::string range_text(const KeySpec& k) {
+  if (!k.choices.empty()) {
+    std::string out = "one of";
+    for (const auto& c : k.choices) out += " \"" + c + "\"";
+    return out;
+  }
+  if (std::holds_alternative<bool*>(k.target)) return "true or false";
+  if (std::holds_alternative<std::vector<double>*>(k.target))
+    return fmt::format("a list of numbers in {}{:g}, {:g}]", k.lo_open ? "(" : "[", k.lo, k.hi);
+  if (std::holds_alternative<std::vector<std::array<double, 2>>*>(k.target))
+    return fmt::format("a list of pairs [a, b], a in {}{:g}, {:g}], b in {}{:g}, {:g}]", k.lo_open ? "(" : "[", k.lo,
+                       k.hi, k.lo2_open ? "(" : "[", k.lo2, k.hi2);
+  auto f = [](double v) { return std::isinf(v) ? std::string("inf") : fmt::format("{:g}", v); };
+  const bool is_int = std::holds_alternative<int*>(k.target);
+  return fmt::format("{}{}{}, {}]", is_int ? "an integer in " : "", k.lo_open ? "(" : "[",
+                     f(k.lo), f(k.hi));
+}
+
+std::string value_text(const toml::node& v) {
+  std::ostringstream os;
+  v.visit([&](auto&& x) {
+    if constexpr (toml::is_string<decltype(x)>) os << '"' << x.get() << '"';
+    else os << x;
+  });
+  return os.str();
+}
+
+// A TOML number as a double. toml++ refuses to convert integers beyond +-2^53 to double
+// (value<double>() is empty), so integers go through int64.
+double as_double(const toml::node& v) {
+  if (v.is_integer()) return static_cast<double>(v.as_integer()->get());
+  return v.as_floating_point()->get();
+}
+
+// Where a key's value came from, for error messages.
+struct Origin {
+  std::string where;  // file path or "--set a.b=c"
+};
+
+void assign(const KeySpec& k, const toml::node& v, const std::string& where) {
+  auto fail = [&](const std::string& why) {
+    throw InputError(fmt::format("{}: key {} = {} {}; accepted: {}", where, k.full(),
+                                 value_text(v), why, range_text(k)));
+  };
+  if (auto* pd = std::get_if<double*>(&k.target)) {
+    if (!v.is_number()) fail("is not a number");
+    const double x = as_double(v);
+    if (!std::isfinite(x) || x < k.lo || x > k.hi || (k.lo_open && x == k.lo)) fail("is out of range");
+    **pd = x;
+  } else if (auto* pi = std::get_if<int*>(&k.target)) {
+    if (!v.is_integer()) fail("is not an integer");
+    const auto x = *v.value<int64_t>();
+    if (static_cast<double>(x) < k.lo || static_cast<double>(x) > k.hi) fail("is out of range");
+    **pi = static_cast<int>(x);
+  } else if (auto* pb = std::get_if<bool*>(&k.target)) {
+    if (!v.is_boolean()) fail("is not a boolean");
+    **pb = *v.value<bool>();
+  } else if (auto* pv = std::get_if<std::vector<double>*>(&k.target)) {
+    const auto* arr = v.as_array();
+    if (!arr || arr->empty()) fail("is not a non-empty array of numbers");
+    std::vector<double> out;
+    for (const auto& e : *arr) {
+      if (!e.is_number()) fail("holds a value that is not a number");
+      const double x = as_double(e);
+      if (!std::isfinite(x) || x < k.lo || x > k.hi || (k.lo_open && x == k.lo)) fail("holds a value out of range");
+      out.push_back(x);
+    }
+    **pv = out;
+  } else if (auto* pp = std::get_if<std::vector<std::array<double, 2>>*>(&k.target)) {
+    const auto* arr = v.as_array();
+    if (!arr) fail("is not an array of pairs");
+    auto in = [](double x, double lo, double hi, bool open) { return std::isfinite(x) && x >= lo && x <= hi && !(open && x == lo); };
+    std::vector<std::array<double, 2>> out;
+    for (const auto& e : *arr) {
+      const auto* pair = e.as_array();
+      if (!pair || pair->size() != 2 || !(*pair)[0].is_number() || !(*pair)[1].is_number())
+        fail("holds an entry that is not a pair of numbers [a, b]");
+      const std::array<double, 2> x{as_double((*pair)[0]), as_double((*pair)[1])};
+      if (!in(x[0], k.lo, k.hi, k.lo_open) || !in(x[1], k.lo2, k.hi2, k.lo2_open))
+        fail(fmt::format("holds the pair [{:g}, {:g}], out of range", x[0], x[1]));
+      out.push_back(x);
+    }
+    **pp = out;
+  } else if (auto* pe = std::get_if<EnumRef>(&k.target)) {
+    if (!v.is_string()) fail("is not a string");
+    const auto x = *v.value<std::string>();
+    const auto it = std::find(k.choices.begin(), k.choices.end(), x);
+    if (it == k.choices.end()) fail("is not accepted");
+    pe->set(static_cast<int>(it - k.choices.begin()));
+  }
+}
+
+// Splits "section.key=value" and parses value as TOML (a bare word becomes a string).
+std::pair<std::string, toml::table> parse_override(const std::string& ov) {
+  const auto eq = ov.find('=');
+  const auto dot = ov.find('.');
+  if (eq == std::string::npos || dot == std::string::npos || dot > eq)
+    throw InputError(fmt::format("--set {}: expected section.key=value", ov));
+  const std::string key = ov.substr(0, eq);
+  const std::string value = ov.substr(eq + 1);
+  toml::table frag;
+  try {
+    frag = toml::parse("v = " + value);
+  } catch (const toml::parse_error&) {
+    frag.insert_or_assign("v", value);
+  }
+  return {key, std::move(frag)};
+}
+
+void check_consistency(const Config& c, const std::string& where) {
+  const auto& p = c.peridynamics;
+  const auto& g = c.geometry;
+  const double dx = g.length / g.nx, dy = g.height / g.ny;
+  if (std::abs(dx - dy) > 1e-9 * dx)
+    throw InputError(fmt::format(
+        "{}: geometry.length/geometry.nx = {:g} m differs from geometry.height/geometry.ny = "
+        "{:g} m; the grid must be square (choose nx/ny = length/height = {:g})",
+        where, dx, dy, g.length / g.height));
+  if (g.notch_length >= g.length)
+    throw InputError(fmt::format(
+        "{}: key geometry.notch_length = {:g} reaches past the sheet; accepted: [0, {:g}) "
+        "(geometry.length)", where, g.notch_length, g.length));
+  if (uses_tangent(c.solver.method) && c.loading.ramp_iterations > 0)
+    throw InputError(fmt::format(
+        "{}: key loading.ramp_iterations = {} is a ramp of relaxation iterations, which "
+        "solver.method = {} does not take; accepted with {}: 0 (start from the affine field)",
+        where, c.loading.ramp_iterations, method_name(c.solver.method), method_name(c.solver.method)));
+  const auto& f = c.fatigue;
+  if (f.enabled && f.target_crack_extension > g.length - g.notch_length)
+    throw InputError(fmt::format(
+        "{}: key fatigue.target_crack_extension = {:g} m is longer than the ligament; accepted: "
+        "(0, {:g}] (geometry.length - geometry.notch_length)", where, f.target_crack_extension,
+        g.length - g.notch_length));
+  if (f.enabled && f.fit_from >= f.target_crack_extension)
+    throw InputError(fmt::format(
+        "{}: key fatigue.fit_from = {:g} m leaves nothing to fit; accepted: [0, {:g}) "
+        "(below fatigue.target_crack_extension; for a short run lower fatigue.fit_from too)",
+        where, f.fit_from, f.target_crack_extension));
+}
+
+Config load_table(toml::table root, const std::string& source,
+                  const std::vector<std::string>& overrides) {
+  Config c;
+  c.source = source;
+  auto specs = schema(c);
+  std::map<std::string, const KeySpec*> by_name;
+  std::set<std::string> sections;
+  for (const auto& k : specs) {
+    by_name[k.full()] = &k;
+    sections.insert(k.section);
+  }
+  auto known_in = [&](const std::string& sec) {
+    std::string out;
+    for (const auto& k : specs)
+      if (k.section == sec) out += (out.empty() ? "" : ", ") + k.name;
+    return out;
+  };
+  auto lookup = [&](const std::string& full, const std::string& where) -> const KeySpec& {
+    auto it = by_name.find(full);
+    if (it != by_name.end()) return *it->second;
+    const auto dot = full.find('.');
+    const std::string sec = full.substr(0, dot);
+    if (!sections.count(sec)) {
+      std::string all;
+      for (const auto& s : sections) all += (all.empty() ? "" : ", ") + s;
+      throw InputError(fmt::format("{}: unknown section [{}]; known sections: {}", where, sec, all));
+    }
+    throw InputError(fmt::format("{}: unknown key {}; known keys in [{}]: {}", where, full, sec,
+                                 known_in(sec)));
+  };
+
+  for (auto&& [sec, node] : root) {
+    const std::string s(sec.str());
+    if (!node.is_table()) {
+      if (!sections.count(s))
+        throw InputError(fmt::format("{}: unknown key {} at top level; keys belong in sections "
+                                     "such as [geometry]", source, s));
+      throw InputError(fmt::format("{}: {} must be a table [{}]", source, s, s));
+    }
+    for (auto&& [key, v] : *node.as_table()) {
+      const KeySpec& k = lookup(s + "." + std::string(key.str()), source);
+      assign(k, v, source);
+    }
+  }
+  for (const auto& ov : overrides) {
+    auto [full, frag] = parse_override(ov);
+    const KeySpec& k = lookup(full, "--set " + ov);
+    assign(k, *frag.get("v"), "--set " + ov);
+  }
+  check_consistency(c, source);
+  return c;
+}
+}  // namespace
+
+std::vector<KeySpec> schema(Config& c) {
+  auto& g = c.geometry;
+  auto& m = c.material;
+  auto& p = c.peridynamics;
+  auto& s = c.solver;
+  auto& o = c.output;
+  auto& cal = c.calibration;
+  auto& fa = c.fatigue;
+  return {
+      num("geometry", "length", &g.length, 0, 10, true, "m", "sheet length (x)"),
+      num("geometry", "height", &g.height, 0, 10, true, "m",
+          "sheet height H between the grips (y)"),
+      inum("geometry", "nx", &g.nx, 4, 100000, "points along x; length/nx = height/ny = dx"),
+      inum("geometry", "ny", &g.ny, 4, 100000, "points along y"),
+      num("geometry", "notch_length", &g.notch_length, 0, 10, false, "m",
+          "pre-notch at mid-height from the left edge; 0 = intact sheet"),
+      num("material", "shear_modulus", &m.shear_modulus, 0, 1e12, true, "Pa", "mu"),
+      num("material", "bulk_modulus", &m.bulk_modulus, 0, 1e15, true, "Pa",
+          "K (slight compressibility, Eq. 11); default 50 mu"),
+      num("material", "density", &m.density, 0, 1e5, true, "kg/m^3",
+          "physical mass density; recorded only: the quasi-static solvers use a fictitious "
+          "density, and equilibrium does not depend on either"),
+      num("peridynamics", "horizon_factor", &p.horizon_factor, 1.0, 8.0, true, "-",
+          "delta/dx"),
+      choice("peridynamics", "weight", &p.weight,
+             {{WeightKind::inverse_distance, "inverse_distance"}, {WeightKind::constant, "constant"},
+              {WeightKind::gaussian, "gaussian"}},
+             "influence function w: delta/|xi|, 1, or exp(-|xi|^2/delta^2)"),
+      num("peridynamics", "min_family_fraction", &p.min_family_fraction, 0, 1, false, "-",
+          "a bond carries no force once the intact share of its bond-associated family (by "
+          "volume) falls below this"),
+      num("peridynamics", "min_shape_rcond", &p.min_shape_rcond, 0, 1, false, "-",
+          "a bond carries no force when lambda_min/lambda_max of its shape tensor K_xi falls "
+          "below this"),
+      num("loading", "lambda_bulk", &c.loading.lambda_bulk, 1.0, 10.0, false, "-",
+          "grip stretch; the far field reaches F = diag(~1, lambda_bulk)"),
+      inum("loading", "ramp_iterations", &c.loading.ramp_iterations, 0, 10000000,
+           "first solve: 0 starts from the affine pure-shear field at lambda_bulk; n > 0 starts "
+           "from the reference state and raises the grips linearly over n iterations (a "
+           "relaxation only: under auto that solve is made by adr)"),
+      choice("solver", "method", &s.method,
+             {{SolverMethod::automatic, "auto"}, {SolverMethod::adr, "adr"},
+              {SolverMethod::damped_explicit, "damped_explicit"}, {SolverMethod::newton, "newton"},
+              {SolverMethod::chord, "chord"}},
+             "quasi-static solver: auto is chord when its band factor needs at most "
+             "solver.chord_max_mb, else adr (chord on the paper's 150 x 30 grid and up to about "
+             "300 x 60, adr from about 305 x 61 up); adr: adaptive dynamic relaxation; damped_explicit: the paper's damped "
+             "explicit dynamics (Eq. 6); newton: Newton's method with the assembled tangent and a "
+             "sparse LU (a reference for tight tolerances); chord: one band LU factorisation of "
+             "that tangent kept over many solves, its steps accelerated by Anderson mixing "
+             "(docs/performance.md: when each pays)"),
+      num("solver", "chord_max_mb", &s.chord_max_mb, 0, 1e7, false, "MB",
+          "auto: the largest band factor (single-precision factors, the double-precision rows "
+          "being eliminated and the separator's Schur blocks) for which auto picks chord; 35 MB on "
+          "the paper's grid, 245 MB at 300 x 60, growing as nx * ny^2"),
+      num("solver", "tolerance", &s.tolerance, 0, 1, true, "-",
+          "stop when |net force on free points| <= tolerance * |grip reaction|"),
+      inum("solver", "max_iterations", &s.max_iterations, 1, 100000000,
+           "iteration cap per solve (reaching it is an error); newton: at most min(this, 100) Newton steps; chord: min(this, 500)"),
+      num("solver", "damping_factor", &s.damping_factor, 0, 100, true, "-",
+          "damped_explicit: c = damping_factor * mu / dx^2 with the unit time step"),
+      num("solver", "density_safety", &s.density_safety, 0.01, 1000, false, "-",
+          "multiplies the Gershgorin fictitious density bound (larger = more stable, slower: "
+          "iterations scale as its square root; 0.5 is stable on the paper's scenes, 0.2 is "
+          "not; a divergence is detected, and every solve restarts from its last equilibrium "
+          "with twice the density, up to 3 times)"),
+      num("solver", "divergence_factor", &s.divergence_factor, 10, 1e12, false, "-",
+          "a residual this many times above its best value is a divergence"),
+      inum("solver", "stall_iterations", &s.stall_iterations, 10, 100000000,
+           "a solve whose best residual has not dropped by 1 % in this many iterations has "
+           "stalled (a neutral oscillation of a step at the stability limit) and is treated as "
+           "a divergence"),
+      inum("solver", "continuation_steps", &s.continuation_steps, 0, 1000,
+           "fatigue: when a re-solve fails even after the density restarts, fade the step's "
+           "broken bonds out in this many cuts from the last equilibrium (each cut solved, a "
+           "failing cut halved); the end state is the same, only the path differs; 0: off"),
+      flag("output", "vtu", &o.vtu, "write VTU snapshots and a .pvd collection"),
+      inum("output", "every", &o.every, 1, 1000000, "a VTU every k fatigue steps"),
+      flag("output", "stress", &o.stress,
+           "include first_pk_stress and strain_energy_density point arrays"),
+      inum("output", "checkpoint_every", &o.checkpoint_every, 0, 1000000,
+           "fatigue runs: write DIR/checkpoint.bin every k steps (0: only at the end); "
+           "`run --resume` continues from it"),
+      inum("calibration", "bonds_per_iteration", &cal.bonds_per_iteration, 1, 50,
+           "crack-tip study: intact bonds of largest stretch broken per iteration"),
+      num("calibration", "target_advance", &cal.target_advance, 0, 10, true, "m",
+          "crack-tip study: stop once the tip has advanced this far"),
+      inum("calibration", "max_iterations", &cal.max_iterations, 1, 1000000,
+           "crack-tip study: breaking iterations per load before giving up (an error)"),
+      num("calibration", "threshold_load", &cal.threshold_load, 0, 10, false, "-",
+          "threshold row of Table 1; 0 = the stretch where H W(lambda) = fatigue_threshold "
+          "(1.395 for the paper's sheet); the printed 1.495 is an option"),
+      KeySpec{"calibration", "loads", &cal.loads, 1.0, 10.0, false, {}, "-",
+              "lambda_bulk of the other rows of Table 1"},
+      num("calibration", "fatigue_threshold", &cal.fatigue_threshold, 0, 1e6, true, "J/m^2",
+          "G_th of Eq. 4"),
+      num("calibration", "rate_slope", &cal.rate_slope, 0, 1, true, "mm/cycle per J/m^2",
+          "experimental da/dN = rate_slope (G - G_th) (Eq. 4 corrected: 1.99e-4, docs/paper-errata.md)"),
+      KeySpec{"calibration", "experiment", &cal.experiment, 1.0, 10.0, true, {}, "-, mm/cycle",
+              "calibrate-fatigue: measured crack growth rates as [lambda_bulk, da/dN] pairs; [] = "
+              "Eq. 4 (rate_slope, fatigue_threshold) at calibration.loads",
+              0.0, 1e6, true},
+      KeySpec{"calibration", "fit_loads", &cal.fit_loads, 1.0, 10.0, true, {}, "-",
+              "calibrate-fatigue: the loads (at least two, each with data) whose simulated da/dN is "
+              "fitted to the experiment by A and B; every other load with data is predicted"},
+      num("calibration", "fit_extension", &cal.fit_extension, 0, 10, true, "m",
+          "calibrate-fatigue: each fatigue run of the fit grows the crack this far; its da/dN is "
+          "the slope over da >= fatigue.fit_from"),
+      num("calibration", "fit_tolerance", &cal.fit_tolerance, 1e-6, 0.1, false, "-",
+          "calibrate-fatigue: the fit stops once B is bracketed within this share of B, or the "
+          "simulated rate at every fit load is within this share of the measured one"),
+      flag("fatigue", "enabled", &fa.enabled,
+           "`run` performs the fatigue loop of Sec. 5.3 (otherwise one equilibrium solve)"),
+      num("fatigue", "A", &fa.A, 0, 1e6, true, "(J/m^3)^-B per cycle",
+          "Eq. 14 rate coefficient (the paper's 1.74e-3 per kJ/m^3 is 1.74e-6 here for B = 1); "
+          "`pdfatigue calibrate-A` computes it by Eq. 15"),
+      num("fatigue", "B", &fa.B, 0, 10, true, "-", "Eq. 14 exponent"),
+      num("fatigue", "eps_inf", &fa.eps_inf, 0, 1e9, false, "J/m^3",
+          "fatigue limit: bonds at eps <= eps_inf never lose life (`pdfatigue calibrate` "
+          "writes ours)"),
+      num("fatigue", "D0", &fa.D0, 0, 1, true, "-",
+          "phase II: a bond pair loses life when an end point or a member of an end point's "
+          "family has damage >= D0"),
+      inum("fatigue", "bonds_per_step", &fa.bonds_per_step, 1, 50,
+           "each step jumps by the k-th smallest remaining life (Eq. 18), breaking at least k pairs"),
+      num("fatigue", "target_crack_extension", &fa.target_crack_extension, 0, 10, true, "m",
+          "stop once the crack has grown this far beyond the notch tip"),
+      num("fatigue", "max_cycles", &fa.max_cycles, 0, 1e300, true, "cycles",
+          "stop (run-out) once N exceeds this"),
+      inum("fatigue", "max_steps", &fa.max_steps, 1, 100000000,
+           "fatigue steps before giving up (an error)"),
+      num("fatigue", "fit_from", &fa.fit_from, 0, 10, false, "m",
+          "da/dN is the least-squares slope of da against N over da >= fit_from"),
+  };
+}
+
+Config load_scene(const std::string& path, const std::vector<std::string>& overrides) {
+  toml::table root;
+  try {
+    root = toml::parse_file(path);
+  } catch (const toml::parse_error& e) {
+    const auto& b = e.source().begin;
+    if (b.line == 0)
+      throw InputError(fmt::format("{}: cannot read scene: {}", path, e.description()));
+    throw InputError(fmt::format("{}:{}:{}: malformed TOML: {}", path, b.line, b.column,
+                                 e.description()));
+  }
+  if (root.empty())
+    throw InputError(fmt::format("{}: the scene sets no key (the file is empty or holds only comments); a scene "
+                                 "names at least one section and key, e.g. [loading] lambda_bulk = 1.65 "
+                                 "(input/README.md lists them)", path));
+  std::size_t keys = 0;
+  for (auto&& [sec, node] : root) keys += node.is_table() ? node.as_table()->size() : 1;
+  if (keys == 0)
+    throw InputError(fmt::format("{}: the scene sets no key (its sections are empty); a scene names at least one "
+                                 "key, e.g. [loading] lambda_bulk = 1.65 (input/README.md lists them)", path));
+  return load_table(std::move(root), path, overrides);
+}
+
+Config load_scene_from_string(const std::string& text, const std::string& source_name,
+                              const std::vector<std::string>& overrides) {
+  toml::table root;
+  try {
+    root = toml::parse(text, source_name);
+  } catch (const toml::parse_error& e) {
+    const auto& b = e.source().begin;
+    throw InputError(fmt::format("{}:{}:{}: malformed TOML: {}", source_name, b.line, b.column,
+                                 e.description()));
+  }
+  return load_table(std::move(root), source_name, overrides);
+}
+
+nlohmann::json scene_json(const Config& c0) {
+  Config c = c0;
+  nlohmann::json j = nlohmann::json::object();
+  for (const auto& k : schema(c)) {
+    std::visit(
+        [&](const auto& t) {
+          if constexpr (std::is_same_v<std::decay_t<decltype(t)>, EnumRef>) j[k.section][k.name] = k.choices[t.get()];
+          else j[k.section][k.name] = *t;
+        },
+        k.target);
+  }
+  return j;
+}
+
+namespace {
+// A key's value in TOML syntax: numbers in their shortest exact form (`exact`, which reads back
+// to the same double) or with 6 significant digits (for tables).
+std::string toml_value(const KeySpec& k, bool exact) {
+  auto n = [exact](double x) { return exact ? fmt::format("{}", x) : fmt::format("{:g}", x); };
+  return std::visit(
+      [&](const auto& t) -> std::string {
+        using P = std::decay_t<decltype(t)>;
+        if constexpr (std::is_same_v<P, EnumRef>) {
+          return "\"" + k.choices[t.get()] + "\"";
+        } else {
+          using T = std::decay_t<decltype(*t)>;
+          if constexpr (std::is_same_v<T, bool>) return *t ? "true" : "false";
+          else if constexpr (std::is_same_v<T, int>) return fmt::format("{}", *t);
+          else if constexpr (std::is_same_v<T, double>) return n(*t);
+          else if constexpr (std::is_same_v<T, std::vector<double>>) {
+            std::string v;
+            for (std::size_t q = 0; q < t->size(); ++q) v += (q ? ", " : "") + n((*t)[q]);
+            return "[" + v + "]";
+          } else {
+            std::string v;
+            for (std::size_t q = 0; q < t->size(); ++q) v += fmt::format("{}[{}, {}]", q ? ", " : "", n((*t)[q][0]), n((*t)[q][1]));
+            return "[" + v + "]";
+          }
+        }
+      },
+      k.target);
+}
+}  // namespace
+
+std::string scene_toml(const Config& c0, const std::string& header) {
+  Config c = c0;
+  std::string out = header, section;
+  for (const auto& k : schema(c)) {
+    if (k.section != section) {
+      section = k.section;
+      out += fmt::format("\n[{}]\n", section);
+    }
+    out += fmt::format("{} = {}\n", k.name, toml_value(k, true));
+  }
+  return out;
+}
+
+std::string schema_markdown() {
+  Config c;
+  std::string out = "| key | unit | default | accepted | meaning |\n|---|---|---|---|---|\n";
+  for (const auto& k : schema(c))
+    out += fmt::format("| `{}` | {} | {} | {} | {} |\n", k.full(), k.unit, toml_value(k, false), range_text(k), k.doc);
+  return out;
+}
+
+const char* method_name(SolverMethod k) {
+  switch (k) {
+    case SolverMethod::adr: return "adr";
+    case SolverMethod::damped_explicit: return "damped_explicit";
+    case SolverMethod::newton: return "newton";
+    case SolverMethod::chord: return "chord";
+    case SolverMethod::automatic: return "auto";
+  }
+  return "?";
+}
+
+}  // namespace pdf

@@ -1,0 +1,236 @@
+#include "pdfatigue/model/model.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+
+#include "pdfatigue/model/weight.hpp"
+#include "model/bytes.hpp"
+
+namespace pdf {
+
+Model build_model(const Config& cfg) {
+  Model m;
+  m.cfg = cfg;
+  m.cloud = build_sheet(cfg);
+  m.bonds = build_bonds(m.cloud.X, m.cloud.volume, cfg.delta());
+  m.mat = NeoHookean{cfg.material.shear_modulus, cfg.material.bulk_modulus};
+  const std::size_t n = m.points(), nb = m.bonds.size();
+  const auto& B = m.bonds;
+  m.weight.resize(nb);
+  m.bs.intact.assign(nb, 1);
+  m.bs.active.assign(nb, 0);
+  m.bs.g.resize(nb);
+  m.bs.kinv.assign(nb, Sym2{});
+  m.bs.a.assign(nb, Vec2::Zero());
+  m.bs.stiff.assign(nb, 0.0);
+  m.bs.z.assign(nb, 1.0);
+  m.bs.t.assign(nb, Vec2::Zero());
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::uint32_t e = B.offset[i]; e < B.offset[i + 1]; ++e) {
+      m.weight[e] = influence(cfg.peridynamics.weight, B.xi[e].norm(), B.delta);
+      m.bs.g[e] = m.weight[e] * m.cloud.volume[B.nbr[e]] * B.xi[e];
+    }
+  m.u.assign(n, Vec2::Zero());
+  m.v.assign(n, Vec2::Zero());
+  m.f.assign(n, Vec2::Zero());
+  m.dirty.assign(n, 1);
+
+  // Pre-notch along the crack line from outside the left edge to notch_length.
+  if (cfg.geometry.notch_length > 0.0) {
+    const Vec2 q0(-B.delta, cfg.crack_line_y()), q1(cfg.geometry.notch_length, cfg.crack_line_y());
+    for (std::size_t i = 0; i < n; ++i)
+      for (std::uint32_t e = B.offset[i]; e < B.offset[i + 1]; ++e)
+        if (B.nbr[e] > i && segments_cross(m.cloud.X[i], m.cloud.X[B.nbr[e]], q0, q1)) break_bond(m, e);
+  }
+  apply_grips(m, cfg.loading.lambda_bulk, true);
+  refresh_shapes(m);
+  return m;
+}
+
+std::size_t refresh_shapes(Model& m) {
+  const auto& B = m.bonds;
+  const auto& P = m.cfg.peridynamics;
+  const std::size_t n = m.points();
+  std::size_t count = 0;
+#pragma omp parallel for schedule(dynamic, 64) reduction(+ : count)
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!m.dirty[i]) continue;
+    const std::uint32_t base = B.offset[i];
+    for (std::uint32_t e = base; e < B.offset[i + 1]; ++e) {
+      ++count;
+      Mat2 K = Mat2::Zero();
+      double vol_all = 0.0, vol_intact = 0.0;
+      B.for_each_member(e, [&](std::uint32_t k) {
+        const std::uint32_t mb = base + k;
+        const double V = m.cloud.volume[B.nbr[mb]];
+        vol_all += V;
+        if (m.bs.intact[mb]) vol_intact += V;
+        K += m.bs.g[mb] * B.xi[mb].transpose();  // Eq. 8: sum w V xi (x) xi over intact members
+      });
+      const double tr = K.trace(), det = K.determinant();
+      const double disc = std::sqrt(std::max(0.0, 0.25 * tr * tr - det));
+      const double lmax = 0.5 * tr + disc, lmin = 0.5 * tr - disc;
+      const bool ok = m.bs.intact[e] && vol_intact >= P.min_family_fraction * vol_all &&
+                      lmax > 0.0 && lmin > P.min_shape_rcond * lmax;
+      m.bs.active[e] = ok;
+      if (!ok) {
+        m.bs.kinv[e] = Sym2{};
+        m.bs.a[e].setZero();
+        m.bs.stiff[e] = 0.0;
+        m.bs.t[e].setZero();
+        continue;
+      }
+      // K is symmetric up to round-off ((w V xi_x) xi_y and (w V xi_y) xi_x round differently):
+      // symmetrise it, so that its inverse is symmetric to the bit and stored as such.
+      K(0, 1) = K(1, 0) = 0.5 * (K(0, 1) + K(1, 0));
+      const Mat2 Ki = K.inverse();
+      m.bs.kinv[e] = Sym2{Ki(0, 0), Ki(0, 1), Ki(1, 1)};
+      m.bs.a[e] = 0.5 * B.phi_ratio[e] * m.weight[e] * (Ki * B.xi[e]);  // Eq. 9 factors
+      for (const auto& [fb, share] : m.fading)
+        if (fb == e) m.bs.a[e] *= share;
+      double sum = 0.0;
+      B.for_each_member(e, [&](std::uint32_t k) { sum += (Ki * m.bs.g[base + k]).norm(); });
+      m.bs.stiff[e] = m.bs.a[e].norm() * sum;
+    }
+    m.dirty[i] = 0;
+  }
+  return count;
+}
+
+bool break_bond(Model& m, std::uint32_t b) {
+  if (!m.bs.intact[b]) return false;
+  const std::uint32_t r = m.bonds.rev[b];
+  for (std::uint32_t e : {b, r}) {
+    m.bs.intact[e] = 0;
+    m.bs.active[e] = 0;
+    m.bs.g[e].setZero();
+    m.bs.a[e].setZero();
+    m.bs.t[e].setZero();
+  }
+  m.dirty[m.bonds.nbr[b]] = 1;
+  m.dirty[m.bonds.nbr[r]] = 1;
+  return true;
+}
+
+void fade_bond(Model& m, std::uint32_t b, double s) {
+  const std::uint32_t r = m.bonds.rev[b];
+  std::erase_if(m.fading, [&](const auto& f) { return f.first == b || f.first == r; });
+  if (s <= 0.0) {
+    m.bs.intact[b] = m.bs.intact[r] = 1;  // so that break_bond() does break it
+    break_bond(m, b);
+    return;
+  }
+  for (std::uint32_t e : {b, r}) {
+    m.bs.intact[e] = 1;
+    m.bs.g[e] = s * m.weight[e] * m.cloud.volume[m.bonds.nbr[e]] * m.bonds.xi[e];
+    if (s < 1.0) m.fading.emplace_back(e, s);
+  }
+  m.dirty[m.bonds.nbr[b]] = 1;
+  m.dirty[m.bonds.nbr[r]] = 1;
+}
+
+void fade_force(Model& m, std::uint32_t b, double s) {
+  std::erase_if(m.fading, [&](const auto& f) { return f.first == b; });
+  if (s > 0.0 && s < 1.0) m.fading.emplace_back(b, s);
+  m.dirty[m.bonds.nbr[m.bonds.rev[b]]] = 1;
+}
+
+void apply_grips(Model& m, double lambda, bool affine_all) {
+  const double H = m.cfg.geometry.height;
+  for (std::size_t i = 0; i < m.points(); ++i)
+    if (affine_all || !m.is_free(i)) {
+      m.u[i] = grip_displacement(m.cloud.X[i], lambda, H);
+      m.v[i].setZero();
+    }
+}
+
+std::vector<double> damage(const Model& m) {
+  const auto& B = m.bonds;
+  std::vector<double> d(m.points(), 0.0);
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < m.points(); ++i) {
+    double all = 0.0, intact = 0.0;
+    for (std::uint32_t e = B.offset[i]; e < B.offset[i + 1]; ++e) {
+      const double V = m.cloud.volume[B.nbr[e]];
+      all += V;
+      if (m.bs.intact[e]) intact += V;
+    }
+    d[i] = all > 0.0 ? 1.0 - intact / all : 0.0;  // Eq. 17
+  }
+  return d;
+}
+
+double bond_stretch(const Model& m, std::uint32_t b) {
+  const std::uint32_t j = m.bonds.nbr[b], i = m.bonds.nbr[m.bonds.rev[b]];
+  return (m.bonds.xi[b] + m.u[j] - m.u[i]).norm() / m.bonds.xi[b].norm();
+}
+
+double crack_tip_x(const Model& m) {
+  const double yc = m.cfg.crack_line_y();
+  double tip = 0.0;
+  for (std::size_t i = 0; i < m.points(); ++i) {
+    if (!m.is_free(i)) continue;
+    const Vec2& a = m.cloud.X[i];
+    for (std::uint32_t e = m.bonds.offset[i]; e < m.bonds.offset[i + 1]; ++e) {
+      const std::uint32_t j = m.bonds.nbr[e];
+      if (m.bs.intact[e] || j < i || !m.is_free(j)) continue;
+      const Vec2& b = m.cloud.X[j];
+      if ((a.y() - yc) * (b.y() - yc) >= 0.0) continue;
+      const double t = (yc - a.y()) / (b.y() - a.y());
+      tip = std::max(tip, a.x() + t * (b.x() - a.x()));
+    }
+  }
+  return tip;
+}
+
+std::size_t count_intact(const Model& m) {
+  std::size_t c = 0;
+  for (auto x : m.bs.intact) c += x;
+  return c / 2;
+}
+
+void save_model_state(const Model& m, std::string& out) {
+  bytes::Writer w{out};
+  w.vec(m.u);
+  w.vec(m.bs.z);
+  w.vec(m.bs.intact);
+}
+
+void load_model_state(Model& m, const char*& p, const char* end) {
+  bytes::Reader r{p, end};
+  std::vector<Vec2> u;
+  std::vector<double> z;
+  std::vector<std::uint8_t> intact;
+  r.vec(u);
+  r.vec(z);
+  r.vec(intact);
+  if (u.size() != m.points() || z.size() != m.bonds.size() || intact.size() != m.bonds.size())
+    throw std::runtime_error("it does not match the model's size");
+  for (const Vec2& x : u)
+    if (!x.allFinite()) throw std::runtime_error("it holds a non-finite displacement");
+  for (const double x : z)
+    if (!std::isfinite(x)) throw std::runtime_error("it holds a non-finite z");
+  for (std::uint32_t e = 0; e < m.bonds.size(); ++e) {
+    if (intact[e] > 1) throw std::runtime_error("it holds a bond flag that is not 0/1");
+    if (!m.bs.intact[e] && intact[e]) throw std::runtime_error("it has a bond intact that the scene breaks");
+  }
+  for (std::uint32_t e = 0; e < m.bonds.size(); ++e)
+    if (m.bs.intact[e] && !intact[e]) break_bond(m, e);
+  refresh_shapes(m);
+  m.u = std::move(u);
+  m.bs.z = std::move(z);
+  for (auto& v : m.v) v.setZero();
+}
+
+double estimate_model_bytes(const Config& c) {
+  const double hf = c.peridynamics.horizon_factor;
+  const double grip_rows = 2.0 * std::floor(hf + 1e-9);
+  const double points = double(c.geometry.nx) * (c.geometry.ny + grip_rows);
+  const double bonds = points * std::numbers::pi * hf * hf;
+  const double members = bonds * 0.6 * std::numbers::pi * hf * hf;
+  return points * 200.0 + bonds * 120.0 + members * 2.0;
+}
+
+}  // namespace pdf

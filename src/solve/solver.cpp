@@ -1,0 +1,360 @@
+// The relaxation solvers (adr, damped_explicit), the recovery around every solver (density
+// restarts, continuation) and the dispatch to newton and chord (src/solve/solver_tangent.cpp).
+#include "pdfatigue/solve/solver.hpp"
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+
+#include <fmt/format.h>
+
+#include "pdfatigue/model/errors.hpp"
+#include "pdfatigue/model/kernel.hpp"
+#include "pdfatigue/model/reduce.hpp"
+#include "solve/solver_detail.hpp"
+
+namespace pdf {
+
+using namespace solver_detail;
+
+namespace solver_detail {
+double force_scale(const Model& m, double reaction) {
+  return std::max(reaction, 1e-6 * m.mat.mu * m.cfg.geometry.length);
+}
+
+std::string no_state_message(const Model& m, std::uint32_t b, int it, const char* method) {
+  const std::uint32_t i = m.bonds.nbr[m.bonds.rev[b]];
+  const Mat2 F = bond_deformation_gradient(m, b);
+  return fmt::format("solver ({}) diverged at iteration {}: bond {} of point {} at ({:.4g}, {:.4g}) mm has "
+                     "det F = {:.3g}, no plane-stress state", method, it, b, i, 1e3 * m.cloud.X[i].x(),
+                     1e3 * m.cloud.X[i].y(), F.determinant());
+}
+
+Totals totals(Model& m, BlockSum<4>& sum) {
+  const auto t = sum([&](std::size_t i, std::array<double, 4>& acc) {
+    const Vec2 F = m.f[i] * m.cloud.volume[i];
+    if (m.cloud.kind[i] == PointKind::free) acc[0] += F.squaredNorm();
+    else if (m.cloud.kind[i] == PointKind::grip_top) {
+      acc[1] += F.x();
+      acc[2] += F.y();
+    } else if (!std::isfinite(F.x() + F.y())) acc[0] += F.squaredNorm();
+    if (!std::isfinite(m.u[i].x() + m.u[i].y())) acc[3] += 1.0;
+  });
+  Totals o;
+  o.residual2 = t[0] + (t[3] > 0 ? NAN : 0.0);
+  o.reaction_y = -t[2];
+  o.reaction2 = t[1] * t[1] + t[2] * t[2];
+  return o;
+}
+}  // namespace solver_detail
+
+namespace {
+// |dP/dF| bound at F: the largest column norm of the tangent (material.hpp), floored at mu;
+// 4 mu where F has no plane-stress state. `z0`: the bond's last plane-stress unknown z.
+double tangent_bound(const NeoHookean& mat, const Mat2& F, double z0) {
+  const double J = F.determinant();
+  const PlaneStressState st = solve_plane_stress(mat, J, F.squaredNorm(), z0);
+  if (st.status != MaterialStatus::ok) return 4.0 * mat.mu;
+  return std::max(pk1_tangent_bound(mat, Tensor2{F(0, 0), F(0, 1), F(1, 0), F(1, 1)}, J, st.z), mat.mu);
+}
+
+}  // namespace
+
+std::vector<double> fictitious_density(Model& m, double safety) {
+  const Bonds& B = m.bonds;
+  const std::size_t nb = B.size(), n = m.points();
+  std::vector<double> cs(nb, 0.0);  // C_b * S_b
+#pragma omp parallel
+  {
+    std::array<Mat2, kMaxFamily> F;  // one owner's bonds: its family's bond vectors built once
+#pragma omp for schedule(dynamic, 64)
+    for (std::size_t i = 0; i < n; ++i) {
+      point_deformation_gradients(m, i, F.data());
+      for (std::uint32_t e = B.offset[i]; e < B.offset[i + 1]; ++e)
+        if (m.bs.active[e]) cs[e] = tangent_bound(m.mat, F[e - B.offset[i]], m.bs.z[e]) * m.bs.stiff[e];
+    }
+  }
+  std::vector<double> rho(n, 0.0);
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    double s = 0.0;
+    for (std::uint32_t e = B.offset[i]; e < B.offset[i + 1]; ++e)
+      s += (cs[e] + cs[B.rev[e]]) * m.cloud.volume[B.nbr[e]];
+    // The smallest positive value keeps isolated points (all bonds inactive) finite.
+    rho[i] = safety * 0.5 * std::max(s, 1e-300);
+  }
+  return rho;
+}
+
+SolveResult evaluate_residual(Model& m) {
+  BlockSum<4> sum(m.points());
+  const ForceStatus fs = compute_forces(m);
+  const Totals t = totals(m, sum);
+  SolveResult r;
+  r.reaction_force = t.reaction_y;
+  r.residual = std::sqrt(t.residual2) / force_scale(m, std::sqrt(t.reaction2));
+  if (!fs.ok) r.residual = NAN;
+  return r;
+}
+
+SolveResult solve_with_recovery(Model& m, SolverState& st, const std::vector<Vec2> u_eq, double lambda, int ramp,
+                                int& restarts, int max_restarts, bool auto_adr) {
+  SolverConfig opt = m.cfg.solver;
+  if (auto_adr && opt.method == SolverMethod::automatic) opt.method = SolverMethod::adr;
+  int fallback = 0;         // 1 once auto's chord failed and adr took over
+  std::string chord_error;  // what chord said then
+  for (restarts = 0;; ++restarts) {
+    try {
+      return solve_equilibrium(m, st, opt, lambda, ramp);
+    } catch (const SolverError& e) {
+      m.u = u_eq;
+      for (auto& v : m.v) v.setZero();
+      const SolverMethod kind = resolve_method(m, st, opt, ramp);
+      if (kind == SolverMethod::chord && opt.method == SolverMethod::automatic) {
+        opt.method = SolverMethod::adr;  // auto: this solve again by adr, from the same start
+        fallback = 1;
+        chord_error = e.what();
+        continue;
+      }
+      if (uses_tangent(kind)) throw;  // no fictitious density to raise
+      if (restarts - fallback == max_restarts)
+        throw SolverError(fmt::format("{} (after {} restarts from the last equilibrium with up to "
+                                      "{:g}x the fictitious density{})",
+                                      e.what(), max_restarts, opt.density_safety / m.cfg.solver.density_safety,
+                                      fallback ? "; solver.method = auto had tried chord first: " + chord_error : ""));
+      opt.density_safety *= 2.0;
+    }
+  }
+}
+
+SolveResult solve_by_continuation(Model& m, SolverState& st, std::vector<Vec2> u_eq, double lambda,
+                                  const std::vector<std::uint32_t>& bonds, int& restarts) {
+  const int cuts = m.cfg.solver.continuation_steps;
+  if (cuts <= 0) throw SolverError("solve_by_continuation: solver.continuation_steps = 0 (off)");
+  if (bonds.empty()) throw SolverError("solve_by_continuation: no bonds to fade");
+  SolveResult total;
+  restarts = 0;
+  m.u = u_eq;
+  for (auto& v : m.v) v.setZero();
+  // The bonds that breaking `bonds` deactivates (their family drops below min_family_fraction)
+  // lose their force gradually as well.
+  for (const std::uint32_t b : bonds) fade_bond(m, b, 1.0);
+  refresh_shapes(m);
+  const std::vector<std::uint8_t> before = m.bs.active;
+  for (const std::uint32_t b : bonds) fade_bond(m, b, 0.0);
+  refresh_shapes(m);
+  std::vector<std::uint32_t> lost;
+  for (std::uint32_t e = 0; e < m.bonds.size(); ++e)
+    if (before[e] && !m.bs.active[e] && m.bs.intact[e]) lost.push_back(e);
+  auto set_share = [&](double s) {
+    for (const std::uint32_t b : bonds) fade_bond(m, b, s);
+    for (const std::uint32_t e : lost) fade_force(m, e, s);
+  };
+
+  const double ds0 = 1.0 / cuts, ds_min = ds0 / 64.0;
+  double s = 1.0, ds = ds0;
+  auto give_up = [&] {  // leave the bonds broken and the shapes consistent
+    set_share(0.0);
+    refresh_shapes(m);
+  };
+  try {
+    while (s > 0.0) {
+      const double next = ds >= s - 1e-12 ? 0.0 : s - ds;
+      set_share(next);
+      try {
+        int r = 0;
+        const SolveResult part = solve_with_recovery(m, st, u_eq, lambda, 0, r, 1, true);
+        restarts += r;
+        total.iterations += part.iterations;
+        total.kernel_s += part.kernel_s;
+        total.bond_steps += part.bond_steps;
+        total.factorizations += part.factorizations;
+        total.method = part.method;
+        total.wall_s += part.wall_s;
+        total.residual = part.residual;
+        total.reaction_force = part.reaction_force;
+        ++total.cuts;
+        u_eq = m.u;
+        s = next;
+      } catch (const SolverError& e) {
+        ++restarts;
+        set_share(s);  // back to the last equilibrium
+        if (ds * 0.5 < ds_min)
+          throw SolverError(fmt::format("{}; continuation (solver.continuation_steps = {}: {} bonds faded, {} "
+                                        "bonds deactivated with them) found no equilibrium between bond share "
+                                        "{:.4g} and {:.4g}", e.what(), cuts, bonds.size(), lost.size(), s, next));
+        ds *= 0.5;
+      }
+    }
+  } catch (...) {
+    give_up();
+    throw;
+  }
+  return total;
+}
+
+SolveResult solve_initial(Model& m, SolverState& st, int* restarts) {
+  const int ramp = m.cfg.loading.ramp_iterations;
+  apply_grips(m, ramp > 0 ? 1.0 : m.cfg.loading.lambda_bulk, true);
+  int r = 0;
+  const SolveResult s = solve_with_recovery(m, st, m.u, m.cfg.loading.lambda_bulk, ramp, r);
+  if (restarts) *restarts = r;
+  return s;
+}
+
+SolveResult solve_equilibrium(Model& m, const SolverConfig& opt, double lambda, int ramp) {
+  SolverState st;
+  return solve_equilibrium(m, st, opt, lambda, ramp);
+}
+SolveResult solve_initial(Model& m, int* restarts) {
+  SolverState st;
+  return solve_initial(m, st, restarts);
+}
+SolveResult solve_with_recovery(Model& m, std::vector<Vec2> u_eq, double lambda, int ramp, int& restarts,
+                                int max_restarts, bool auto_adr) {
+  SolverState st;
+  return solve_with_recovery(m, st, std::move(u_eq), lambda, ramp, restarts, max_restarts, auto_adr);
+}
+
+SolverMethod resolve_method(const Model& m, SolverState& st, const SolverConfig& opt, int ramp) {
+  if (opt.method != SolverMethod::automatic) return opt.method;
+  if (ramp > 0) return SolverMethod::adr;
+  if (st.chord_bytes == SolverState::kUnknown) st.chord_bytes = chord_factor_bytes(m);
+  return static_cast<double>(st.chord_bytes) <= opt.chord_max_mb * 1e6 ? SolverMethod::chord : SolverMethod::adr;
+}
+
+SolveResult solve_equilibrium(Model& m, SolverState& st, const SolverConfig& opt, double lambda, int ramp) {
+  const SolverMethod kind = resolve_method(m, st, opt, ramp);
+  if (uses_tangent(kind)) {
+    SolveResult r = kind == SolverMethod::newton ? solve_newton(m, opt, lambda) : solve_chord(m, st, opt, lambda);
+    r.method = kind;
+    return r;
+  }
+  const auto t0 = Clock::now();
+  // Grip stretch at the start, read back from a top grip point.
+  double lambda0 = lambda;
+  for (std::size_t i = 0; i < m.points(); ++i)
+    if (m.cloud.kind[i] == PointKind::grip_top) {
+      lambda0 = 1.0 + m.u[i].y() / (m.cloud.X[i].y() - 0.5 * m.cfg.geometry.height);
+      break;
+    }
+  if (ramp <= 0) apply_grips(m, lambda, false);
+  refresh_shapes(m);
+  const std::size_t n = m.points();
+  const std::vector<double> rho = fictitious_density(m, opt.density_safety);
+  const bool adr = kind == SolverMethod::adr;
+  const double c_fixed = opt.damping_factor * m.mat.mu / (m.cloud.dx * m.cloud.dx);
+  std::vector<Vec2> f_prev(n, Vec2::Zero());
+  const std::vector<Vec2> u_start = m.u;  // ADR's Rayleigh quotient uses the change in this solve
+  BlockSum<4> sum(n);
+  BlockSum<2> rq(n);
+  std::size_t active = 0;
+  for (auto a : m.bs.active) active += a;
+
+  SolveResult r;
+  r.method = kind;
+  double kernel_s = 0.0;
+  auto forces = [&](int it) {
+    const auto tk = Clock::now();
+    const ForceStatus fs = compute_forces(m);
+    kernel_s += seconds_since(tk);
+    r.bond_steps += active;
+    if (!fs.ok)
+      throw SolverError(no_state_message(m, fs.bad_bond, it, method_name(kind)) +
+                        " (try a larger solver.density_safety)");
+  };
+
+  forces(0);
+  const char* trace_env = std::getenv("PDF_TRACE");
+  const int trace = trace_env ? std::max(1, std::atoi(trace_env)) : 0;
+  double best = HUGE_VAL;
+  double stall_ref = HUGE_VAL;  // residual at the last 1 % gain on it, and that iteration
+  int stall_it = ramp;
+  double c_adr = 0.0;
+  for (int it = 1;; ++it) {
+    const Totals t = totals(m, sum);
+    const double reaction = std::sqrt(t.reaction2);
+    const double res = std::sqrt(t.residual2) / force_scale(m, reaction);
+    r.iterations = it - 1;
+    r.residual = res;
+    r.reaction_force = t.reaction_y;
+    if (!std::isfinite(res))
+      throw SolverError(fmt::format("solver diverged at iteration {}: NaN or Inf in the state", it - 1));
+    if (trace && (it - 1) % trace == 0) {
+      std::size_t worst = 0;
+      double fw = -1.0;
+      for (std::size_t i = 0; i < n; ++i)
+        if (m.is_free(i) && m.f[i].squaredNorm() > fw) fw = m.f[worst = i].squaredNorm();
+      fmt::print(stderr, "  iteration {:7d}  residual {:.3e}  reaction {:.5g} N/m  c {:.3e}  worst point {} at ({:.3f}, {:.3f}) mm |f| {:.3e} rho {:.3e}\n",
+                 it - 1, res, t.reaction_y, c_adr, worst, 1e3 * m.cloud.X[worst].x(), 1e3 * m.cloud.X[worst].y(),
+                 m.f[worst].norm() * m.cloud.volume[worst] / force_scale(m, reaction), rho[worst]);
+    }
+    const bool ramping = it <= ramp;
+    if (ramping) {
+      apply_grips(m, lambda0 + (lambda - lambda0) * it / ramp, false);
+    } else {
+      if (res <= opt.tolerance) break;
+      best = std::min(best, res);
+      if (res < 0.99 * stall_ref) {
+        stall_ref = res;
+        stall_it = it;
+      }
+      if (it - stall_it >= opt.stall_iterations)
+        throw SolverError(fmt::format(
+            "solver stalled at iteration {}: the residual has not dropped by 1 % in "
+            "solver.stall_iterations = {} iterations (best {:.3g}; a step at the stability limit "
+            "oscillates without converging: try a larger solver.density_safety; or "
+            "solver.tolerance {:g} is below what round-off allows)",
+            it - 1, opt.stall_iterations, best, opt.tolerance));
+    }
+    if (res > opt.divergence_factor * best)
+      throw SolverError(fmt::format(
+          "solver diverged at iteration {}: residual {:.3g} is {:.3g} times its best value "
+          "{:.3g} (limit solver.divergence_factor = {:g}; try a larger solver.density_safety)",
+          it - 1, res, res / best, best, opt.divergence_factor));
+    if (it > opt.max_iterations + ramp)
+      throw SolverError(fmt::format(
+          "solver did not converge in solver.max_iterations = {} iterations: residual {:.3g} > "
+          "solver.tolerance {:g}", opt.max_iterations, res, opt.tolerance));
+
+    if (adr && it > 1) {
+      // Kilic & Madenci (2010): Rayleigh quotient of the diagonal local stiffness.
+      const auto q = rq([&](std::size_t i, std::array<double, 2>& acc) {
+        if (!m.is_free(i)) return;
+        for (int d = 0; d < 2; ++d) {
+          const double vi = m.v[i][d];
+          if (vi == 0.0) continue;
+          const double k = -(m.f[i][d] - f_prev[i][d]) / (rho[i] * vi);
+          const double du = m.u[i][d] - u_start[i][d];
+          acc[0] += du * k * du;
+          acc[1] += du * du;
+        }
+      });
+      c_adr = (q[0] > 0.0 && q[1] > 0.0) ? std::min(2.0 * std::sqrt(q[0] / q[1]), 1.99) : 0.0;
+    }
+    const bool first = it == 1;
+#pragma omp parallel for schedule(static)
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!m.is_free(i)) continue;
+      const Vec2 a = m.f[i] / rho[i];
+      if (first) {
+        m.v[i] = 0.5 * a;  // v^{1/2} from rest
+      } else {
+        const double c = adr ? c_adr : c_fixed / rho[i];
+        m.v[i] = ((2.0 - c) * m.v[i] + 2.0 * a) / (2.0 + c);
+      }
+      m.u[i] += m.v[i];
+      f_prev[i] = m.f[i];
+    }
+    forces(it);
+  }
+  // Leave the model at rest at equilibrium.
+  for (auto& x : m.v) x.setZero();
+  r.kernel_s = kernel_s;
+  r.wall_s = seconds_since(t0);
+  return r;
+}
+
+}  // namespace pdf

@@ -1,0 +1,74 @@
+// Private to the solvers (src/solve/solver.cpp: the relaxations and the recovery; src/solve/solver_tangent.cpp:
+// newton and chord): what they share.
+#pragma once
+
+#include <array>
+#include <chrono>
+#include <cstdint>
+#include <string>
+
+#include "pdfatigue/solve/band_lu.hpp"
+#include "pdfatigue/model/model.hpp"
+#include "pdfatigue/model/reduce.hpp"
+#include "pdfatigue/solve/solver.hpp"
+#include "pdfatigue/solve/tangent.hpp"
+
+namespace pdf::solver_detail {
+
+using Clock = std::chrono::steady_clock;
+inline double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+// Force scale of the convergence test: the grip reaction, floored at 1e-6 mu L (the reaction
+// of a strain of about 1e-6), so an unloaded sheet (lambda_bulk = 1) converges too.
+double force_scale(const Model& m, double reaction);
+
+// The message for bond b without a plane-stress state at iteration `it` of `method`.
+std::string no_state_message(const Model& m, std::uint32_t b, int it, const char* method);
+
+struct Totals {
+  double residual2 = 0, reaction_y = 0, reaction2 = 0;
+};
+// Squared net force on free points (NaN if the state is not finite) and the top grip's
+// reaction, from m.f (deterministic block sums).
+Totals totals(Model& m, BlockSum<4>& sum);
+
+// The tangent-based solvers (solver_tangent.cpp); solve_equilibrium dispatches to them.
+SolveResult solve_newton(Model& m, const SolverConfig& opt, double lambda);
+SolveResult solve_chord(Model& m, SolverState& st, const SolverConfig& opt, double lambda);
+
+}  // namespace pdf::solver_detail
+
+namespace pdf {
+
+// What chord's factor K0 was computed from: u (every point), the plane-stress z the assembly
+// started from, and the intact flags at the factorisation. K0 is a function of these alone
+// (Stiffness::assemble, refresh_shapes), so a checkpoint that stores them lets a resumed run
+// rebuild K0 to the bit (SolverState::load) instead of refactorising at the current state.
+// With them go the counts the refactorisation rule keeps for K0 (solver_tangent.cpp): the
+// solves made entirely on it, their iterations, and the fewest any of them took, and the
+// Anderson history the next solve starts from: the last differences of the iterates (du) and
+// of K0^-1 f (dg) over the free dofs, at most kAndersonDepth pairs, from the solves on K0.
+struct ChordOrigin {
+  std::vector<Vec2> u;
+  std::vector<double> z;
+  std::vector<std::uint8_t> intact;
+  std::int64_t solves = 0, iterations = 0, best = 0;
+  std::vector<std::vector<double>> du, dg;
+};
+
+// The chord solver's state between solves (SolverState::chord): the stiffness pattern and one
+// band LU factorisation of K at some earlier state.
+struct ChordFactor {
+  explicit ChordFactor(const Model& m) : S(m) {}
+  Stiffness S;
+  BandLU lu;
+  bool analysed = false;
+  bool stale = true;       // factorise at the start of the next solve
+  ChordOrigin origin;      // the state lu was factorised at (when `carryable`), and the
+                           // counts of the refactorisation rule (solve_chord)
+  bool carryable = false;  // lu is a function of `origin` (no bond was fading)
+};
+
+}  // namespace pdf

@@ -1,0 +1,572 @@
+// The tangent-based solvers, newton and chord (solver.hpp): the assembled stiffness
+// (tangent.hpp); for newton Eigen's sparse LU, for chord a band LU (band_lu.hpp) kept between
+// solves.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <memory>
+#include <tuple>
+
+#include <unistd.h>
+
+#include <fmt/format.h>
+
+#include <Eigen/QR>
+#include <Eigen/SparseLU>
+
+#include "pdfatigue/solve/band_lu.hpp"
+#include "pdfatigue/model/errors.hpp"
+#include "pdfatigue/model/kernel.hpp"
+#include "pdfatigue/solve/solver.hpp"
+#include "pdfatigue/solve/tangent.hpp"
+#include "model/bytes.hpp"
+#include "solve/solver_detail.hpp"
+
+namespace pdf {
+
+using namespace solver_detail;
+
+namespace {
+// The force evaluation of the tangent solvers (newton, chord): forces at m.u, the relative
+// residual (NaN, with the smallest bad bond in `bad`, when a bond has no plane-stress state),
+// the reaction into r, and the kernel's time and bond count added to r. Constructing it starts
+// a solve: the grips go to `lambda` and the shapes are refreshed, then the active bonds counted.
+struct TangentEvaluation {
+  TangentEvaluation(Model& model, SolveResult& result, double lambda)
+      : m(model), r(result), sum((apply_grips(model, lambda, false), refresh_shapes(model), model.points())) {
+    for (auto a : m.bs.active) active += a;
+  }
+  double operator()() {
+    const auto tk = Clock::now();
+    const ForceStatus fs = compute_forces(m);
+    r.kernel_s += seconds_since(tk);
+    r.bond_steps += active;
+    if (!fs.ok) {
+      bad = fs.bad_bond;
+      return NAN;
+    }
+    const Totals t = totals(m, sum);
+    r.reaction_force = t.reaction_y;
+    return std::sqrt(t.residual2) / force_scale(m, std::sqrt(t.reaction2));
+  }
+  Model& m;
+  SolveResult& r;
+  BlockSum<4> sum;
+  std::size_t active = 0;
+  std::uint32_t bad = 0;
+};
+
+}  // namespace
+
+namespace solver_detail {
+// Newton's method on f(u) = 0 with the assembled stiffness K = -df/du (tangent.hpp) and
+// Eigen's sparse LU (COLAMD ordering); each step du = K^-1 f is halved until the residual
+// drops (up to 10 times). At most min(max_iterations, 100) steps. PDF_TRACE prints the
+// residual per step and the time split (assembly, factorisation, solve, kernel).
+SolveResult solve_newton(Model& m, const SolverConfig& opt, double lambda) {
+  const auto t0 = Clock::now();
+  SolveResult r;
+  TangentEvaluation evaluate(m, r, lambda);
+  const std::size_t n = m.points();
+  const char* trace_env = std::getenv("PDF_TRACE");
+  std::uint32_t& bad = evaluate.bad;
+  double res = evaluate();
+  if (!std::isfinite(res)) throw SolverError(no_state_message(m, bad, 0, "newton"));
+  Stiffness S(m);
+  Eigen::SparseLU<Eigen::SparseMatrix<double>, Eigen::COLAMDOrdering<int>> lu;
+  bool analysed = false;
+  Eigen::VectorXd rhs(S.size()), du;
+  std::vector<Vec2> u0;
+  double t_asm = 0, t_fact = 0, t_solve = 0;
+  for (int it = 0;; ++it) {
+    r.iterations = it;
+    r.residual = res;
+    if (trace_env) fmt::print(stderr, "  newton {:3d}  residual {:.3e}\n", it, res);
+    if (res <= opt.tolerance) break;
+    if (it >= std::min(opt.max_iterations, 100))
+      throw SolverError(fmt::format("solver (newton) did not converge in {} steps: residual {:.3g} > "
+                                    "solver.tolerance {:g}", it, res, opt.tolerance));
+    auto ta = Clock::now();
+    if (!S.assemble(m, &bad)) throw SolverError(no_state_message(m, bad, it, "newton"));
+    t_asm += seconds_since(ta);
+    ta = Clock::now();
+    if (!analysed) {
+      lu.analyzePattern(S.matrix());
+      analysed = true;
+    }
+    lu.factorize(S.matrix());
+    if (lu.info() != Eigen::Success)
+      throw SolverError(fmt::format("solver (newton): the stiffness matrix is singular at step {} ({})", it,
+                                    lu.lastErrorMessage()));
+    ++r.factorizations;
+    t_fact += seconds_since(ta);
+    for (std::size_t i = 0; i < n; ++i)
+      if (S.dof(i) >= 0) rhs.segment<2>(S.dof(i)) = m.f[i];
+    ta = Clock::now();
+    du = lu.solve(rhs);
+    t_solve += seconds_since(ta);
+    u0 = m.u;
+    double alpha = 1.0, res_new = NAN;
+    for (int half = 0; half <= 10; ++half, alpha *= 0.5) {
+      for (std::size_t i = 0; i < n; ++i)
+        if (S.dof(i) >= 0) m.u[i] = u0[i] + alpha * du.segment<2>(S.dof(i));
+      res_new = evaluate();
+      if (std::isfinite(res_new) && res_new < res) break;
+    }
+    if (!(std::isfinite(res_new) && res_new < res)) {
+      m.u = u0;
+      evaluate();
+      throw SolverError(fmt::format("solver (newton) stopped at iteration {}: no step along the Newton "
+                                    "direction (down to 1/1024 of it) lowers the residual {:.3g}{}", it, res,
+                                    std::isfinite(res_new) ? "" : " (the last trial had a bond without a plane-stress state)"));
+    }
+    res = res_new;
+  }
+  if (trace_env)
+    fmt::print(stderr, "  newton: {} dofs, {} non-zeros, assemble {:.3f} s, factorize {:.3f} s, solve {:.3f} s, kernel {:.3f} s\n",
+               S.size(), S.nonzeros(), t_asm, t_fact, t_solve, r.kernel_s);
+  for (auto& x : m.v) x.setZero();
+  r.wall_s = seconds_since(t0);
+  return r;
+}
+}  // namespace solver_detail
+
+namespace {
+// The band ordering: free points by their grid column along the longer side of the sheet, then
+// by the coordinate across it; rank[i] is free point i's place (-1: held). The stiffness's
+// bandwidth is then set by the short side: 2 * (2 delta / dx = 6 columns) * 30 + 1 = 361 on the
+// paper's grid.
+std::vector<int> band_ranks(const Model& m) {
+  Eigen::Vector2d lo = m.cloud.X[0], hi = lo;
+  for (const auto& x : m.cloud.X) {
+    lo = lo.cwiseMin(x);
+    hi = hi.cwiseMax(x);
+  }
+  const int along = (hi - lo).x() >= (hi - lo).y() ? 0 : 1;
+  std::vector<std::size_t> free;
+  for (std::size_t i = 0; i < m.points(); ++i)
+    if (m.is_free(i)) free.push_back(i);
+  auto key = [&](std::size_t i) {
+    const Eigen::Vector2d& x = m.cloud.X[i];
+    return std::make_tuple(std::llround((x[along] - lo[along]) / m.cloud.dx), x[1 - along], i);
+  };
+  std::sort(free.begin(), free.end(), [&](std::size_t a, std::size_t b) { return key(a) < key(b); });
+  std::vector<int> rank(m.points(), -1);
+  for (std::size_t k = 0; k < free.size(); ++k) rank[free[k]] = static_cast<int>(k);
+  return rank;
+}
+
+// BandLU's ordering of the stiffness's unknowns (x and y of a point stay adjacent).
+std::vector<int> band_order(const Model& m, const Stiffness& S) {
+  const std::vector<int> rank = band_ranks(m);
+  std::vector<int> order(S.size());
+  for (std::size_t i = 0; i < m.points(); ++i)
+    if (S.dof(i) >= 0) {
+      order[S.dof(i)] = 2 * rank[i];
+      order[S.dof(i) + 1] = 2 * rank[i] + 1;
+    }
+  return order;
+}
+}  // namespace
+
+double estimate_chord_bytes(const Config& c) {
+  // chord_factor_bytes on the grid: both bands 2 * (2 delta / dx columns) * (points across) + 1,
+  // over 2 nx ny unknowns.
+  const auto dofs = static_cast<std::size_t>(2) * c.geometry.nx * c.geometry.ny;
+  const auto band = static_cast<std::size_t>(
+      2 * static_cast<long>(std::floor(2.0 * c.peridynamics.horizon_factor + 1e-9)) * std::min(c.geometry.nx, c.geometry.ny) + 1);
+  const double bytes = static_cast<double>(BandLU::bytes(dofs, band, band));
+  const SolverMethod k = c.solver.method;
+  if (k == SolverMethod::chord) return bytes;
+  if (k == SolverMethod::automatic && bytes <= c.solver.chord_max_mb * 1e6) return bytes;
+  return 0.0;
+}
+
+void check_memory(const Config& c) {
+  const auto& g = c.geometry;
+  const double chord = estimate_chord_bytes(c);
+  const double need = estimate_model_bytes(c) + chord;
+  const double have = static_cast<double>(sysconf(_SC_PHYS_PAGES)) * sysconf(_SC_PAGE_SIZE);
+  if (need <= 0.8 * have) return;
+  throw InputError(fmt::format(
+      "{}: a {} x {} grid with horizon_factor {:g} needs about {:.1f} GiB, more than 80 % of this machine's "
+      "{:.1f} GiB; reduce geometry.nx/geometry.ny{}",
+      c.source, g.nx, g.ny, c.peridynamics.horizon_factor, need / (1 << 30), have / (1 << 30),
+      chord > 0.5 * need
+          ? fmt::format(" (most of it, {:.1f} GiB, is the band factor of solver.method = {}: use adr{})", chord / (1 << 30),
+                        method_name(c.solver.method),
+                        c.solver.method == SolverMethod::automatic ? " or lower solver.chord_max_mb" : "")
+          : ""));
+}
+
+std::size_t chord_factor_bytes(const Model& m) {
+  // The stiffness couples free points within two family hops (tangent.hpp): the widest such
+  // pair in band order sets both bandwidths, as BandLU::analyse finds them.
+  const std::vector<int> rank = band_ranks(m);
+  const Bonds& B = m.bonds;
+  int reach = 0, free = 0;
+  for (std::size_t i = 0; i < m.points(); ++i) {
+    if (rank[i] < 0) continue;
+    ++free;
+    for (std::uint32_t e = B.offset[i]; e < B.offset[i + 1]; ++e) {
+      const std::uint32_t j = B.nbr[e];
+      if (rank[j] >= 0) reach = std::max(reach, std::abs(rank[j] - rank[i]));
+      for (std::uint32_t f = B.offset[j]; f < B.offset[j + 1]; ++f)
+        if (rank[B.nbr[f]] >= 0) reach = std::max(reach, std::abs(rank[B.nbr[f]] - rank[i]));
+    }
+  }
+  const std::size_t n = 2 * static_cast<std::size_t>(free), band = 2 * static_cast<std::size_t>(reach) + 1;
+  return BandLU::bytes(n, band, band);
+}
+
+namespace {
+// Assembles K at m's state and factorises it into C (iteration `it` for the messages); records
+// the origin. Throws SolverError (C is then stale).
+void factorize_chord(ChordFactor& C, const Model& m, int it, bool trace) {
+  C.stale = true;
+  C.carryable = false;
+  std::uint32_t bad = 0;
+  if (!C.S.assemble(m, &bad, false)) throw SolverError(no_state_message(m, bad, it, "chord"));
+  if (!C.analysed) {
+    C.lu.analyse(C.S.rows(), band_order(m, C.S));
+    C.analysed = true;
+  }
+  if (!C.lu.factorize(C.S.rows()))
+    throw SolverError(fmt::format("solver (chord): the stiffness matrix is singular at iteration {} (no "
+                                  "pivot at unknown {} of the band LU)", it, C.lu.pivot_row()));
+  if (trace)
+    fmt::print(stderr, "  chord: factorised K ({} non-zeros) at iteration {}: bands {} + {}, {:.0f} MB\n",
+               C.S.nonzeros(), it, C.lu.lower(), C.lu.upper(), C.lu.bytes() / 1e6);
+  C.stale = false;
+  C.origin.solves = C.origin.iterations = C.origin.best = 0;
+  C.origin.du.clear();
+  C.origin.dg.clear();
+  if (m.fading.empty()) {
+    C.origin.u = m.u;
+    C.origin.z = m.bs.z;
+    C.origin.intact = m.bs.intact;
+    C.carryable = true;
+  }
+}
+
+// What a factorisation costs in chord iterations (a force evaluation and a triangular solve),
+// from the operation counts with per-operation costs measured on this machine's 2 vCPUs (the
+// paper's grid: 0.094 s with the assembly against 2.1 + 1.1 ms, 29 iterations). Computed from sizes only,
+// so the refactorisation rule, and with it the results, do not depend on timings or threads.
+double factor_cost_in_iterations(const BandLU& lu, std::size_t active_bonds) {
+  const double n = lu.size(), p = lu.lower(), q = lu.upper();
+  const double factor_s = 0.080e-9 * n * p * q;                               // multiply-adds
+  const double iteration_s = 17e-9 * active_bonds + 0.17e-9 * n * (p + q);  // kernel + solve
+  return factor_s / iteration_s;
+}
+
+constexpr int kAndersonDepth = 5;     // iterates mixed
+constexpr int kRefactorAfter = 8;     // more iterations on one factor: refactorise for the next solve
+constexpr int kPatience = 12;         // iterations without halving the residual: a fresh factor
+constexpr int kMaxFreshFactors = 3;   // fresh factorisations within one solve before giving up
+constexpr int kMaxChordIterations = 500;
+}  // namespace
+
+namespace solver_detail {
+
+// chord: modified Newton with Anderson acceleration. One band LU factorisation of K0 = K(u0) (the
+// tangent of newton, at an earlier state u0) preconditions the fixed-point map
+//   u <- u + g(u),   g(u) = K0^-1 f(u),
+// whose error contracts by rho(I - K0^-1 K(u)); Anderson mixing (type II) over the last
+// kAndersonDepth iterates, u+ = u + g - (dU + dG) gamma with gamma = argmin |g - dG gamma|,
+// takes care of what K0 misses (the bonds broken since u0, the nonlinearity). A step that turns
+// a bond inside out or more than doubles the residual is halved, up to 10 times.
+// K0 outlives the solve (in the SolverState). It is rebuilt at the current state when there is
+// none or it is stale: after a solve that took more than kRefactorAfter iterations on it, once
+// the solves on it have taken a factorisation's worth of iterations more than the fewest any of
+// them took (factor_cost_in_iterations), after a failed solve, or when it was made while bonds
+// fade (a continuation cut); a checkpoint carries it (carry_chord_factor). Within a solve it is rebuilt (at
+// the best state so far, with a new history) when the residual is NaN or tenfold above its best
+// value after the halvings, or has not halved in kPatience iterations; the kMaxFreshFactors-th
+// such failure, or kMaxChordIterations (or solver.max_iterations), ends the solve with a
+// SolverError. Fixed rules: divergence_factor and stall_iterations do not apply. An iteration
+// is one force evaluation and one triangular solve, plus one evaluation per halving.
+SolveResult solve_chord(Model& m, SolverState& st, const SolverConfig& opt, double lambda) {
+  const auto t0 = Clock::now();
+  SolveResult r;
+  TangentEvaluation evaluate(m, r, lambda);
+  const std::size_t n = m.points();
+  const char* trace_env = std::getenv("PDF_TRACE");
+  std::uint32_t& bad = evaluate.bad;
+  if (!st.chord) st.chord = std::make_shared<ChordFactor>(m);
+  ChordFactor& C = *st.chord;
+  const int nd = C.S.size();
+  double t_fact = 0.0, t_solve = 0.0;
+  auto factorize = [&](int it) {
+    const auto tf = Clock::now();
+    factorize_chord(C, m, it, trace_env != nullptr);
+    ++r.factorizations;
+    t_fact += seconds_since(tf);
+  };
+  auto gather = [&](const std::vector<Vec2>& a, Eigen::VectorXd& x) {
+    for (std::size_t i = 0; i < n; ++i)
+      if (C.S.dof(i) >= 0) x.segment<2>(C.S.dof(i)) = a[i];
+  };
+  auto scatter = [&](const Eigen::VectorXd& x) {
+    for (std::size_t i = 0; i < n; ++i)
+      if (C.S.dof(i) >= 0) m.u[i] = x.segment<2>(C.S.dof(i));
+  };
+
+  double res = evaluate();
+  if (!std::isfinite(res)) throw SolverError(no_state_message(m, bad, 0, "chord"));
+  if (C.stale && res > opt.tolerance) factorize(0);
+  // The last kAndersonDepth differences of u and g; on a kept factor, the history of the solves
+  // before this one: the crack-opening directions they found recur, and the mixing reuses them
+  // (the main job: 1,455 iterations against 1,677 with each solve starting afresh, at the
+  // refactorisation costs of then).
+  std::vector<Eigen::VectorXd> dU, dG;
+  for (std::size_t j = 0; j < C.origin.du.size(); ++j) {
+    dU.push_back(Eigen::Map<const Eigen::VectorXd>(C.origin.du[j].data(), nd));
+    dG.push_back(Eigen::Map<const Eigen::VectorXd>(C.origin.dg[j].data(), nd));
+  }
+  Eigen::VectorXd u(nd), f(nd), g(nd), u_prev, g_prev, u_best;
+  gather(m.u, u);
+  u_best = u;
+  double best = res;
+  double gain_ref = res;  // the residual at the last halving of it (or the last factorisation)
+  int since = 0, since_gain = 0, fresh = 0;
+  const int cap = std::min(opt.max_iterations, kMaxChordIterations);
+  try {
+  for (int it = 0;; ++it) {
+    r.iterations = it;
+    r.residual = res;
+    if (trace_env) fmt::print(stderr, "  chord {:3d}  residual {:.3e}\n", it, res);
+    if (res <= opt.tolerance) break;
+    if (it >= cap)
+      throw SolverError(fmt::format("solver (chord) did not converge in {} iterations: residual {:.3g} > "
+                                    "solver.tolerance {:g}", it, res, opt.tolerance));
+    gather(m.f, f);
+    const auto ts = Clock::now();
+    g = C.lu.solve(f);
+    t_solve += seconds_since(ts);
+    Eigen::VectorXd u_new = u + g;
+    if (u_prev.size() > 0) {
+      dU.push_back(u - u_prev);
+      dG.push_back(g - g_prev);
+      if (static_cast<int>(dU.size()) > kAndersonDepth) {
+        dU.erase(dU.begin());
+        dG.erase(dG.begin());
+      }
+      const int k = static_cast<int>(dG.size());
+      Eigen::MatrixXd Gm(nd, k), Um(nd, k);
+      for (int j = 0; j < k; ++j) {
+        Gm.col(j) = dG[j];
+        Um.col(j) = dU[j];
+      }
+      const Eigen::VectorXd gamma = Gm.colPivHouseholderQr().solve(g);
+      u_new -= (Um + Gm) * gamma;
+    }
+    // Backtracking: a step that turns a bond inside out or more than doubles the residual is
+    // halved (up to 10 times) towards the current iterate. The history keeps the iterates
+    // actually taken, which is all Anderson mixing needs.
+    u_prev = u;
+    g_prev = g;
+    const double res_now = res;
+    u = u_new;
+    scatter(u);
+    res = evaluate();
+    for (int half = 0; half < 10 && !(std::isfinite(res) && res <= 2.0 * res_now); ++half) {
+      u = u_prev + 0.5 * (u - u_prev);
+      scatter(u);
+      res = evaluate();
+    }
+    ++since;
+    if (std::isfinite(res) && res < best) {
+      best = res;
+      u_best = u;
+    }
+    if (std::isfinite(res) && res < 0.5 * gain_ref) {
+      gain_ref = res;
+      since_gain = 0;
+    } else {
+      ++since_gain;
+    }
+    if (!std::isfinite(res) || res > 10.0 * best || (since_gain >= kPatience && res > opt.tolerance)) {
+      if (fresh == kMaxFreshFactors)
+        throw SolverError(fmt::format(
+            "solver (chord) did not converge at iteration {}: residual {:.3g} (best {:.3g}) after {} fresh "
+            "factorisations of the stiffness{}", it + 1, res, best, fresh,
+            std::isfinite(res) ? "" : " (the last trial had a bond without a plane-stress state)"));
+      u = u_best;
+      scatter(u);
+      res = evaluate();
+      factorize(it + 1);
+      ++fresh;
+      since = since_gain = 0;
+      gain_ref = res;
+      dU.clear();
+      dG.clear();
+      u_prev.resize(0);
+    }
+  }
+  } catch (...) {
+    C.stale = true;  // a factor that failed this solve is not trusted with the next
+    throw;
+  }
+  // A factor lags the crack more with every bond broken since it was made. The next solve
+  // starts with a new one when this one needed more than kRefactorAfter iterations, or when the
+  // iterations its solves took beyond the fewest any of them took add up to what a
+  // factorisation costs (factor_cost_in_iterations): past that, refactorising is cheaper.
+  ChordOrigin& o = C.origin;
+  o.du.assign(dU.size(), {});
+  o.dg.assign(dG.size(), {});
+  for (std::size_t j = 0; j < dU.size(); ++j) {
+    o.du[j].assign(dU[j].data(), dU[j].data() + nd);
+    o.dg[j].assign(dG[j].data(), dG[j].data() + nd);
+  }
+  if (r.factorizations == 0) {
+    o.best = o.solves == 0 ? since : std::min<std::int64_t>(o.best, since);
+    ++o.solves;
+    o.iterations += since;
+    const double excess = static_cast<double>(o.iterations - o.solves * o.best);
+    if (excess >= factor_cost_in_iterations(C.lu, evaluate.active)) C.stale = true;
+  }
+  if (since > kRefactorAfter) C.stale = true;
+  // A factor of a state with fading bonds (a continuation cut) is not kept beyond its solve:
+  // it is of a transitional sheet, and a checkpoint could not carry it.
+  if (!C.carryable) C.stale = true;
+  if (trace_env)
+    fmt::print(stderr, "  chord: {} iterations, {} factorisations ({:.3f} s), triangular solves {:.3f} s, kernel {:.3f} s\n",
+               r.iterations, r.factorizations, t_fact, t_solve, r.kernel_s);
+  for (auto& x : m.v) x.setZero();
+  r.factor_bytes = C.lu.bytes();
+  r.wall_s = seconds_since(t0);
+  return r;
+}
+}  // namespace solver_detail
+
+double chord_refactor_iterations(const Model& m, const SolverState& st) {
+  const ChordFactor* C = st.chord.get();
+  if (!C || !C->analysed) return NAN;
+  std::size_t active = 0;
+  for (auto a : m.bs.active) active += a;
+  return factor_cost_in_iterations(C->lu, active);
+}
+
+SolverState::SolverState() = default;
+SolverState::~SolverState() = default;
+SolverState::SolverState(SolverState&&) noexcept = default;
+SolverState& SolverState::operator=(SolverState&&) noexcept = default;
+
+namespace {
+// A stored state (u, z, intact flags) that a run could have: finite, flags 0 or 1.
+void check_state(const std::vector<Vec2>& u, const std::vector<double>& z, const std::vector<std::uint8_t>& intact) {
+  for (const Vec2& x : u)
+    if (!x.allFinite()) throw std::runtime_error("its chord factor state holds a non-finite displacement");
+  for (const double x : z)
+    if (!std::isfinite(x)) throw std::runtime_error("its chord factor state holds a non-finite z");
+  for (const std::uint8_t f : intact)
+    if (f > 1) throw std::runtime_error("its chord factor state holds a bond flag that is not 0/1");
+}
+
+// Reads a ChordOrigin and checks that a run on m could have written it.
+ChordOrigin read_origin(bytes::Reader& r, const Model& m) {
+  ChordOrigin o;
+  r.vec(o.u);
+  r.vec(o.z);
+  r.vec(o.intact);
+  o.solves = r.pod<std::int64_t>();
+  o.iterations = r.pod<std::int64_t>();
+  o.best = r.pod<std::int64_t>();
+  if (o.u.size() != m.points() || o.z.size() != m.bonds.size() || o.intact.size() != m.bonds.size())
+    throw std::runtime_error("its chord factor state does not match the model's size");
+  check_state(o.u, o.z, o.intact);
+  for (std::uint32_t e = 0; e < m.bonds.size(); ++e)
+    if (m.bs.intact[e] && !o.intact[e])
+      throw std::runtime_error("its chord factor state has a bond broken that the checkpoint has intact");
+  // The counts of a real run: at most ~1e9 iterations, the fewest per solve times the solves at
+  // most all of them (keeps the rule's arithmetic far from overflow).
+  if (o.solves < 0 || o.best < 0 || o.iterations < 0 || o.iterations > 1000000000 || o.solves > o.iterations + 1 ||
+      o.best * o.solves > o.iterations)
+    throw std::runtime_error("its chord factor state has counts no run can have");
+  const auto pairs = r.pod<std::uint64_t>();
+  if (pairs > static_cast<std::uint64_t>(kAndersonDepth))
+    throw std::runtime_error("its chord factor state has an Anderson history no run can have");
+  std::size_t dofs = 0;
+  for (std::size_t i = 0; i < m.points(); ++i) dofs += 2 * m.is_free(i);
+  o.du.resize(pairs);
+  o.dg.resize(pairs);
+  for (std::size_t j = 0; j < pairs; ++j) {
+    r.vec(o.du[j]);
+    r.vec(o.dg[j]);
+    if (o.du[j].size() != dofs || o.dg[j].size() != dofs)
+      throw std::runtime_error("its chord factor state has an Anderson history that does not match the model's size");
+    for (const auto* v : {&o.du[j], &o.dg[j]})
+      for (const double x : *v)
+        if (!std::isfinite(x)) throw std::runtime_error("its chord factor state holds a non-finite Anderson history");
+  }
+  return o;
+}
+
+// Rebuilds chord's factor from `origin` on m (whose intact bonds include the origin's).
+std::shared_ptr<ChordFactor> rebuild_factor(const Model& m, ChordOrigin origin) {
+  // m at the factorisation: the bonds broken since then revived (a bond is never revived
+  // otherwise, so none can be intact now and broken then), its shapes refreshed, u and z as then.
+  Model at = m;
+  for (std::uint32_t e = 0; e < m.bonds.size(); ++e)
+    if (origin.intact[e] != at.bs.intact[e]) fade_bond(at, e, 1.0);
+  refresh_shapes(at);
+  at.u = std::move(origin.u);
+  at.bs.z = std::move(origin.z);
+  auto C = std::make_shared<ChordFactor>(at);
+  const std::size_t nd = static_cast<std::size_t>(C->S.size());
+  for (std::size_t j = 0; j < origin.du.size(); ++j)
+    if (origin.du[j].size() != nd || origin.dg[j].size() != nd)
+      throw SolverError("solver (chord): the kept factor's Anderson history does not match the free dofs");
+  factorize_chord(*C, at, 0, std::getenv("PDF_TRACE") != nullptr);
+  C->origin.solves = origin.solves;
+  C->origin.iterations = origin.iterations;
+  C->origin.best = origin.best;
+  C->origin.du = std::move(origin.du);
+  C->origin.dg = std::move(origin.dg);
+  return C;
+}
+}  // namespace
+
+namespace {
+const ChordOrigin* carried_origin(const ChordFactor* C) { return C && !C->stale && C->carryable ? &C->origin : nullptr; }
+}  // namespace
+
+SolverState::Carried SolverState::carried() const {
+  const ChordOrigin* o = carried_origin(chord.get());
+  return o ? Carried{true, o->solves, o->du.size()} : Carried{};
+}
+
+void SolverState::save(std::string& out) const {
+  bytes::Writer w{out};
+  const ChordOrigin* o = carried_origin(chord.get());
+  w.pod<std::uint8_t>(o != nullptr);
+  if (!o) return;
+  w.vec(o->u);
+  w.vec(o->z);
+  w.vec(o->intact);
+  w.pod(o->solves);
+  w.pod(o->iterations);
+  w.pod(o->best);
+  w.pod<std::uint64_t>(o->du.size());
+  for (std::size_t j = 0; j < o->du.size(); ++j) {
+    w.vec(o->du[j]);
+    w.vec(o->dg[j]);
+  }
+}
+
+void SolverState::load(const char*& p, const char* end, const Model& m) {
+  bytes::Reader r{p, end};
+  chord.reset();
+  chord_bytes = kUnknown;
+  if (!r.pod<std::uint8_t>()) return;
+  ChordOrigin o = read_origin(r, m);
+  try {
+    chord = rebuild_factor(m, std::move(o));
+  } catch (const SolverError& e) {  // a state that solved once cannot fail now: corrupt bytes
+    throw std::runtime_error(fmt::format("its chord factor cannot be rebuilt ({})", e.what()));
+  }
+}
+
+}  // namespace pdf
