@@ -84,6 +84,7 @@ add_executable(pdftests
   tests/test_calibration.cpp
   tests/test_fatigue.cpp
   tests/test_fatigue_fit.cpp
+  tests/test_properties.cpp
   tests/test_stability.cpp
   tests/test_tangent.cpp
   tests/test_band_auto.cpp)

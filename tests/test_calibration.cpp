@@ -13,6 +13,7 @@
 #include "pdfatigue/fatigue/calibration.hpp"
 #include "pdfatigue/model/material.hpp"
 #include "small_sheet.hpp"
+#include "temp_dir.hpp"
 
 namespace {
 pdf::Config small_notched() {
@@ -67,18 +68,18 @@ TEST_CASE("study breaks the largest-stretch bonds and the tip runs along the not
 
 TEST_CASE("tip_stretch.csv is identical for 1 and 2 threads") {
   std::string text[2];
+  const TempDir tmp("tip_csv");
   for (int t = 1; t <= 2; ++t) {
     omp_set_num_threads(t);
     pdf::Config c = small_notched();
     pdf::Model m = pdf::build_model(c);
     const auto s = pdf::tip_stretch_study(m, c.calibration);
-    const auto f = std::filesystem::temp_directory_path() / ("pdf_tip_" + std::to_string(t) + ".csv");
+    const auto f = tmp.path / ("tip_" + std::to_string(t) + ".csv");
     pdf::write_tip_csv(f.string(), s);
     std::ifstream in(f);
     std::stringstream ss;
     ss << in.rdbuf();
     text[t - 1] = ss.str();
-    std::filesystem::remove(f);
   }
   omp_set_num_threads(2);
   CHECK(text[0].size() > 100);

@@ -14,6 +14,7 @@
 #include "pdfatigue/model/material.hpp"
 #include "pdfatigue/solve/solver.hpp"
 #include "small_sheet.hpp"
+#include "temp_dir.hpp"
 
 namespace {
 pdf::Config small_fatigue() {
@@ -293,8 +294,8 @@ TEST_CASE("fatigue with chord: a run stopped at any step and resumed repeats the
   REQUIRE(full.stop_reason == "target_crack_extension");
   const int steps = full.records.back().step;
   REQUIRE(steps >= 8);
-  const std::filesystem::path dir =
-      std::filesystem::temp_directory_path() / ("pdfatigue_test_resume_chord_" + std::to_string(::getpid()));
+  const TempDir tmp("resume_chord");
+  const std::filesystem::path dir = tmp.path / "run";
   int factor_carried = 0;
   for (int stop = 2; stop < steps; stop += 3) {
     CAPTURE(stop);
@@ -320,5 +321,4 @@ TEST_CASE("fatigue with chord: a run stopped at any step and resumed repeats the
     }
   }
   CHECK(factor_carried >= 2);  // most stops fall inside a factor's life, not on a stale factor
-  std::filesystem::remove_all(dir);
 }

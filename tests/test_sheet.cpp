@@ -3,6 +3,7 @@
 #include <doctest/doctest.h>
 
 #include "small_sheet.hpp"
+#include "temp_dir.hpp"
 
 #include <filesystem>
 
@@ -82,8 +83,8 @@ TEST_CASE("results identical for 1 and 2 threads; adr, damped_explicit and auto 
 }
 
 TEST_CASE("a run writes a VTU that VTK reads back with its arrays, and summary.json") {
-  const fs::path dir = fs::temp_directory_path() / "pdfatigue_test_vtu";
-  fs::remove_all(dir);
+  const TempDir tmp("vtu");
+  const fs::path dir = tmp.path / "run";
   pdf::RunOptions opt;
   opt.scene = std::string(PDF_SOURCE_DIR) + "/input/pure_shear_notched.toml";
   opt.out = dir;
