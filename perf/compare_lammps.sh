@@ -37,22 +37,16 @@
 # Output: a Markdown table on stdout, perf/results/compare_lammps.csv and compare_lammps.md,
 #   and the raw runs in perf/results/compare_lammps/<grid>/{bench.json,in.sheet,log.lammps}.
 set -euo pipefail
-cd "$(dirname "$0")/.."
+. "$(dirname "$0")/lib.sh"
 
-PDFATIGUE=${PDFATIGUE:-build/pdfatigue}
 STEPS=${COMPARE_STEPS:-300}
 REPEATS=${COMPARE_REPEATS:-3}
 POINTS=${COMPARE_POINTS:-"4500 72000"}
 OUTROOT=${COMPARE_OUT:-perf/results}
 RUNS=$OUTROOT/compare_lammps
-PY=/usr/bin/python3; [ -x $PY ] || PY=python3
 DX=3.3333333333333335e-4   # 1/3 mm
 
-if [ ! -x "$PDFATIGUE" ]; then
-  echo "building $PDFATIGUE ..." >&2
-  make build >&2 || cmake --build build >&2
-fi
-[ -x "$PDFATIGUE" ] || { echo "error: no executable $PDFATIGUE (set PDFATIGUE=...)" >&2; exit 2; }
+perf_build
 
 if [ -z "${LMP:-}" ]; then
   for c in lmp lmp_serial lammps lmp_mpi; do
@@ -61,13 +55,8 @@ if [ -z "${LMP:-}" ]; then
 fi
 if [ -z "${LMP:-}" ]; then
   echo "no LAMMPS binary on PATH: installing Debian package 'lammps' (provides /usr/bin/lmp)" >&2
-  if [ "$(id -u)" = 0 ]; then
-    DEBIAN_FRONTEND=noninteractive apt-get install -y lammps >&2 \
-      || { apt-get update >&2 && DEBIAN_FRONTEND=noninteractive apt-get install -y lammps >&2; }
-  else
-    sudo DEBIAN_FRONTEND=noninteractive apt-get install -y lammps >&2
-  fi
-  LMP=$(command -v lmp)
+  perf_apt lammps
+  LMP=/usr/bin/lmp
 fi
 [ -x "$LMP" ] || { echo "error: LAMMPS binary '$LMP' not executable (set LMP=...)" >&2; exit 2; }
 
@@ -139,10 +128,7 @@ echo "code,grid,points,bonds,bonds_per_point,threads,steps,wall_s,point_steps_pe
 } > "$md"
 
 echo "pdfatigue: $PDFATIGUE    LAMMPS: $LMP ($("$LMP" -h 2>/dev/null | sed -n 's/^Large-scale[^-]*- //p' | head -1))    steps: $STEPS    OMP_NUM_THREADS=1" >&2
-load=$(cut -d' ' -f1 /proc/loadavg 2>/dev/null || echo 0)
-if awk -v l="$load" 'BEGIN{exit !(l > 0.5)}'; then
-  echo "warning: load average $load before the first run: something else is running, timings will be noisy" >&2
-fi
+perf_load_check
 for g in $GRIDS; do
   nx=${g%x*}; ny=${g#*x}; nyt=$((ny + 6))
   d=$RUNS/$g

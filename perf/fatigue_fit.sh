@@ -7,14 +7,15 @@
 #   SCENE=input/fatigue_paper.toml perf/fatigue_fit.sh [variant ...]   (default: all below)
 # About 50 s per variant on 2 cores (the one-thread variant about 90 s).
 set -eu
-cd "$(dirname "$0")/.."
-exe=${PDFATIGUE:-build/pdfatigue}
-[ -x "$exe" ] || make build >/dev/null
+. "$(dirname "$0")/lib.sh"
+exe=$PDFATIGUE
+perf_build
+perf_load_check
 scene=${SCENE:-input/fatigue_paper.toml}
 out=out/fatigue_fit
 res=perf/results
 mkdir -p $out $res
-py=/usr/bin/python3
+py=$PY
 variants=${*:-"default loo_1.65 loo_1.55 all3 window4 window10 threads1"}
 args_of() {
   case $1 in
@@ -27,9 +28,7 @@ args_of() {
     *) echo "unknown variant $1" >&2; exit 2 ;;
   esac
 }
-load=$(cut -d' ' -f1 /proc/loadavg)
-awk -v l="$load" 'BEGIN{exit !(l > 0.5)}' && echo "warning: load average $load: timings are disturbed" >&2
-commit=$(git rev-parse --short HEAD 2>/dev/null || echo unknown)
+commit=$PERF_COMMIT
 csv=$res/fatigue_fit.csv
 md=$res/fatigue_fit.md
 echo "variant,fit_loads,A,B,A_per_kJ_per_m3,window_mm,evaluations,fatigue_runs,wall_s,load,role,dadN_experiment,dadN_simulated,error" > $csv
@@ -44,7 +43,7 @@ for v in $variants; do
   threads=${OMP_NUM_THREADS:-$(nproc)}
   [ "$v" = threads1 ] && threads=1
   # shellcheck disable=SC2046
-  if ! OMP_NUM_THREADS=$threads nice -n 19 "$exe" calibrate-fatigue "$scene" --out "$d" --quiet $(args_of $v) 2> "$d.err"; then
+  if ! OMP_NUM_THREADS=$threads $NICE "$exe" calibrate-fatigue "$scene" --out "$d" --quiet $(args_of $v) 2> "$d.err"; then
     echo "| $v | failed: $(head -c 160 "$d.err" | tr '\n|' '  ') |||||||||" >> $md
     continue
   fi

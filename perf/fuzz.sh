@@ -17,21 +17,13 @@
 # (or libFuzzer failed), 2 on a setup or build error.
 # Run a single input again: $FUZZ_BUILD/fuzz_scene $FUZZ_BUILD/artifacts/<run>/crash-...
 set -u
-cd "$(dirname "$0")/.." || exit 2
+. "$(dirname "$0")/lib.sh"
 root=$(pwd)
 seconds=${FUZZ_SECONDS:-60}
 build=${FUZZ_BUILD:-/tmp/pdf-fuzz}
 cxx=${FUZZ_CXX:-clang++}
 
-as_root() {
-  if [ "$(id -u)" -eq 0 ]; then "$@"; elif command -v sudo >/dev/null 2>&1; then sudo "$@"; else
-    echo "fuzz.sh: need root to run: $*" >&2; return 1; fi
-}
-apt_install() {
-  echo "fuzz.sh: installing $*"
-  as_root apt-get update -qq &&
-    as_root env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "$@"
-}
+apt_install() { perf_apt "$@"; }
 
 # --- toolchain -----------------------------------------------------------------------------
 if ! command -v "$cxx" >/dev/null 2>&1; then

@@ -7,21 +7,22 @@
 # table and writes perf/results/predictions.{csv,md} (viz/figures --predictions reads the CSV).
 #   LOADS="1.35 1.39 1.45 1.50 1.55 1.60 1.65 1.70 1.80" perf/predictions.sh
 set -eu
-cd "$(dirname "$0")/.."
-exe=${PDFATIGUE:-build/pdfatigue}
-[ -x "$exe" ] || make build >/dev/null
+. "$(dirname "$0")/lib.sh"
+exe=$PDFATIGUE
+perf_build
+perf_load_check
 loads=${LOADS:-"1.35 1.39 1.45 1.50 1.55 1.60 1.65 1.70 1.80"}
 scenes="fatigue_fitted fatigue_paper"
 out=out/predictions
 res=perf/results
 mkdir -p $out $res
-py=/usr/bin/python3
-commit=$(git rev-parse --short HEAD 2>/dev/null || echo unknown)
+py=$PY
+commit=$PERF_COMMIT
 jobs=""
 for s in $scenes; do for l in $loads; do jobs="$jobs $s@$l"; done; done
 run_one() {  # run_one scene@load
   s=${1%@*}; l=${1#*@}
-  OMP_NUM_THREADS=1 nice -n 19 "$exe" run "input/$s.toml" --out "$out/${s}_$l" --quiet \
+  OMP_NUM_THREADS=1 $NICE "$exe" run "input/$s.toml" --out "$out/${s}_$l" --quiet \
     --set loading.lambda_bulk="$l" --set output.vtu=false 2> "$out/${s}_$l.err" || true
 }
 set -- $jobs

@@ -35,9 +35,8 @@
 # Output: Markdown on stdout and in perf/results/profile.md; perf/results/profile_top.csv
 #   (tool,rank,self_pct,dso,symbol); the full reports in perf/results/profile/.
 set -euo pipefail
-cd "$(dirname "$0")/.."
+. "$(dirname "$0")/lib.sh"
 
-PDFATIGUE=${PDFATIGUE:-build/pdfatigue}
 DA=${PROFILE_DA:-0.003}
 THR=${PROFILE_THREADS:-1}
 TOP=${PROFILE_TOP:-15}
@@ -52,18 +51,9 @@ WORK=${PROFILE_WORK:-out/profile}
 SCENE=input/fatigue_paper.toml
 
 case $MODE in auto|perf|callgrind|both) ;; *) echo "error: PROFILE_MODE=$MODE (auto|perf|callgrind|both)" >&2; exit 2 ;; esac
-if [ ! -x "$PDFATIGUE" ]; then
-  echo "building $PDFATIGUE ..." >&2
-  make build >&2 || cmake --build build >&2
-fi
-[ -x "$PDFATIGUE" ] || { echo "error: no executable $PDFATIGUE (set PDFATIGUE=...)" >&2; exit 2; }
+perf_build
 
-apt_install() {  # $1 = package
-  echo "installing Debian package '$1' ..." >&2
-  local sudo=""; [ "$(id -u)" = 0 ] || sudo=sudo
-  $sudo env DEBIAN_FRONTEND=noninteractive apt-get install -y "$1" >&2 \
-    || { $sudo apt-get update >&2 && $sudo env DEBIAN_FRONTEND=noninteractive apt-get install -y "$1" >&2; }
-}
+apt_install() { perf_apt "$1"; }  # $1 = package
 
 # fatigue.fit_from (0.002 m in the scene) must be below the target extension, or the run is
 # refused (exit 2); for short runs put it at half the target (it only changes the da/dN fit).

@@ -7,23 +7,22 @@
 #   GRIDS="75x15 150x30 300x60" perf/refinement.sh
 # Wall time on 2 cores: seconds at 75 x 15, about 2 minutes at 150 x 30, tens of minutes at 300 x 60.
 set -eu
-cd "$(dirname "$0")/.."
-exe=${PDFATIGUE:-build/pdfatigue}
-[ -x "$exe" ] || make build >/dev/null
+. "$(dirname "$0")/lib.sh"
+exe=$PDFATIGUE
+perf_build
+perf_load_check
 grids=${GRIDS:-"75x15 150x30 300x60"}
 scene=${SCENE:-input/fatigue_paper.toml}
 out=out/refinement
 res=perf/results
 mkdir -p $out $res
-py=/usr/bin/python3
-load=$(cut -d' ' -f1 /proc/loadavg)
-awk -v l="$load" 'BEGIN{exit !(l > 0.5)}' && echo "warning: load average $load: timings are disturbed" >&2
-commit=$(git rev-parse --short HEAD 2>/dev/null || echo unknown)
+py=$PY
+commit=$PERF_COMMIT
 for g in $grids; do
   nx=${g%x*}; ny=${g#*x}
   d=$out/$g
-  if nice -n 19 "$exe" calibrate-all "$scene" --out "$d/cal" --quiet --set geometry.nx="$nx" --set geometry.ny="$ny" 2> "$d.err"; then
-    nice -n 19 "$exe" run "$d/cal/calibrated.toml" --out "$d/run" --quiet --set output.vtu=false 2>> "$d.err" || true
+  if $NICE "$exe" calibrate-all "$scene" --out "$d/cal" --quiet --set geometry.nx="$nx" --set geometry.ny="$ny" 2> "$d.err"; then
+    $NICE "$exe" run "$d/cal/calibrated.toml" --out "$d/run" --quiet --set output.vtu=false 2>> "$d.err" || true
   fi
 done
 $py - "$out" "$commit" "$grids" > $res/refinement.md 3> $res/refinement.csv <<'PY'

@@ -53,9 +53,8 @@
 #   RTE_DRY=0                      1: only print the commands
 #   RTE_OUT=perf/results           where run_time_vs_error.csv/.md and rte/ go
 set -euo pipefail
-cd "$(dirname "$0")/.."
+. "$(dirname "$0")/lib.sh"
 
-PDFATIGUE=${PDFATIGUE:-build/pdfatigue}
 DA=${RTE_DA:-0.010}
 ONLY=${RTE_ONLY:-tolerance,bps,resolution,solver}
 TOLS=${RTE_TOLS:-"1e-3 3e-4 1e-4 3e-5 1e-5"}
@@ -74,13 +73,8 @@ DRY=${RTE_DRY:-0}
 OUTROOT=${RTE_OUT:-perf/results}
 RUNS=$OUTROOT/rte
 SCENE=input/fatigue_paper.toml
-PY=/usr/bin/python3; [ -x $PY ] || PY=python3
 
-if [ "$DRY" != 1 ] && [ ! -x "$PDFATIGUE" ]; then
-  echo "building $PDFATIGUE ..." >&2
-  make build >&2 || cmake --build build >&2
-fi
-[ "$DRY" = 1 ] || [ -x "$PDFATIGUE" ] || { echo "error: no executable $PDFATIGUE (set PDFATIGUE=...)" >&2; exit 2; }
+[ "$DRY" = 1 ] || perf_build
 case $NKEY in 5|10|15) ;; *) echo "error: RTE_NKEY=$NKEY (5, 10 or 15)" >&2; exit 2 ;; esac
 [ "$NKEY" = 10 ] || echo "note: RTE_NKEY=$NKEY: the N10 / err_N10_pct columns hold N at da = $NKEY mm" >&2
 
@@ -147,7 +141,8 @@ fi
 nruns=$(wc -l < "$RUNLIST")
 msg="run_time_vs_error: $nruns runs, RTE_DA=$DA m, OMP_NUM_THREADS=$THR, reference $REF (tolerance $TOLREF)"
 want resolution && msg="$msg, resolution reference $RESREF ($GRIDREF)"
-echo "$msg; load average $(cut -d' ' -f1-3 /proc/loadavg)" >&2
+echo "$msg" >&2
+perf_load_check
 mkdir -p "$RUNS"
 i=0
 while IFS="$(printf '\t')" read -r name args; do

@@ -31,9 +31,8 @@
 #   SCALING_OUT=perf/results           where scaling.csv / scaling.md (and scaling_fatigue.csv)
 #                                      and the run folders (scaling/<grid>_t<threads>/) go
 set -euo pipefail
-cd "$(dirname "$0")/.."
+. "$(dirname "$0")/lib.sh"
 
-PDFATIGUE=${PDFATIGUE:-build/pdfatigue}
 GRIDS=${SCALING_GRIDS:-"150x30 600x120"}
 THREADS=${SCALING_THREADS:-"1 2 4 8 16"}
 STEPS=${SCALING_STEPS:-200}
@@ -41,18 +40,9 @@ REPEAT=${SCALING_REPEAT:-3}
 OUTROOT=${SCALING_OUT:-perf/results}
 RUNS=$OUTROOT/scaling
 NPROC=$(nproc)
-PY=/usr/bin/python3; [ -x $PY ] || PY=python3
 
-if [ ! -x "$PDFATIGUE" ]; then
-  echo "building $PDFATIGUE ..." >&2
-  make build >&2 || cmake --build build >&2
-fi
-[ -x "$PDFATIGUE" ] || { echo "error: no executable $PDFATIGUE (set PDFATIGUE=...)" >&2; exit 2; }
-if [ ! -x /usr/bin/time ]; then
-  echo "no /usr/bin/time: installing Debian package 'time'" >&2
-  if [ "$(id -u)" = 0 ]; then DEBIAN_FRONTEND=noninteractive apt-get install -y time >&2
-  else sudo DEBIAN_FRONTEND=noninteractive apt-get install -y time >&2; fi
-fi
+perf_build
+[ -x /usr/bin/time ] || perf_apt time
 
 json() {  # $1 = file, $2 = python expression on d
   $PY -c "import json,sys; d=json.load(open(sys.argv[1])); print($2)" "$1"
@@ -73,10 +63,7 @@ echo "grid,threads,points,bonds,steps,wall_s,point_steps_per_s,ns_per_bond_step,
 } > "$md"
 
 echo "pdfatigue: $PDFATIGUE    nproc: $NPROC    steps: $STEPS" >&2
-load=$(cut -d' ' -f1 /proc/loadavg 2>/dev/null || echo 0)
-if awk -v l="$load" 'BEGIN{exit !(l > 0.5)}'; then
-  echo "warning: load average $load before the first run: something else is running, timings will be noisy" >&2
-fi
+perf_load_check
 for g in $GRIDS; do
   nx=${g%x*}; ny=${g#*x}
   declare -A best=()

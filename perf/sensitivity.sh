@@ -4,9 +4,10 @@
 # two loads side by side; prints a Markdown table and writes out/sensitivity/table.csv.
 #   ADVANCE=0.005 perf/sensitivity.sh [variant ...]      (default: all variants below)
 set -eu
-cd "$(dirname "$0")/.."
-exe=build/pdfatigue
-[ -x $exe ] || make build >/dev/null
+. "$(dirname "$0")/lib.sh"
+exe=$PDFATIGUE
+perf_build
+perf_load_check
 adv=${ADVANCE:-0.005}
 out=out/sensitivity
 mkdir -p $out
@@ -34,7 +35,7 @@ printf '| variant | lambda_tip 1.55 (paper 3.42) | lambda_tip 1.65 (paper 3.88) 
 for v in $variants; do
   d=$out/$v
   t0=$(date +%s.%N)
-  if $exe calibrate input/paper_calibration.toml --out $d --quiet \
+  if $NICE "$exe" calibrate input/paper_calibration.toml --out $d --quiet \
       --set calibration.threshold_load=1.55 --set calibration.loads=[1.65] \
       --set calibration.target_advance=$adv $(args_of $v) 2>$d.err; then
     t1=$(date +%s.%N)

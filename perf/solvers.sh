@@ -26,8 +26,7 @@
 #   SOLVERS_OUT=perf/results     writes solvers.csv and solvers.md there (runs under OUT/solvers/)
 #   PDFATIGUE=build/pdfatigue
 set -euo pipefail
-cd "$(dirname "$0")/.."
-PDFATIGUE=${PDFATIGUE:-build/pdfatigue}
+. "$(dirname "$0")/lib.sh"
 METHODS=${SOLVERS_METHODS:-"adr damped_explicit damped_explicit@1 newton chord"}
 TOLS=${SOLVERS_TOLS:-"1e-4 1e-6"}
 REF_TOL=${SOLVERS_REF_TOL:-1e-9}
@@ -36,11 +35,8 @@ export SOLVERS_REF_METHOD=$REF_METHOD SOLVERS_REF_TOL=$REF_TOL
 DA=${SOLVERS_DA:-0.001}
 OUT=${SOLVERS_OUT:-perf/results}
 export OMP_NUM_THREADS=${OMP_NUM_THREADS:-$(nproc)}
-if [ ! -x "$PDFATIGUE" ]; then
-  echo "building $PDFATIGUE ..." >&2
-  make build >&2
-fi
-[ -x "$PDFATIGUE" ] || { echo "error: no executable $PDFATIGUE (set PDFATIGUE=...)" >&2; exit 2; }
+perf_build
+perf_load_check
 RUNS=$OUT/solvers
 mkdir -p "$RUNS"
 fit=$(awk -v a="$DA" 'BEGIN{ printf "%g", a / 2 }')
@@ -51,7 +47,7 @@ run() {  # run LABEL METHOD DENSITY TOL
   [ -n "$3" ] && dens=(--set solver.density_safety="$3")
   echo "[$1] solver.method=$2 ${3:+density_safety=$3 }tolerance=$4 ..." >&2
   rm -rf "$d"
-  "$PDFATIGUE" run input/fatigue_paper.toml --out "$d" --quiet --set output.vtu=false \
+  $NICE "$PDFATIGUE" run input/fatigue_paper.toml --out "$d" --quiet --set output.vtu=false \
     --set solver.method="$2" "${dens[@]}" --set solver.tolerance="$4" \
     --set fatigue.target_crack_extension="$DA" --set fatigue.fit_from="$fit" > "$d.stdout" 2> "$d.stderr" \
     || echo "  exit $? (see $d.stderr)" >&2

@@ -7,9 +7,10 @@
 # Full size: about 10-20 minutes on 2 cores. Env: PDFATIGUE (binary), STRESS_DA (m),
 # STRESS_FATIGUE=0 to skip the fatigue runs. Writes perf/results/stress.md.
 set -u
-cd "$(dirname "$0")/.."
-exe=${PDFATIGUE:-build/pdfatigue}
-[ -x "$exe" ] || make build >/dev/null || exit 1
+. "$(dirname "$0")/lib.sh"
+exe=$PDFATIGUE
+perf_build
+perf_load_check
 da=${STRESS_DA:-0.002}
 fat=${STRESS_FATIGUE:-1}
 out=perf/results/stress
@@ -20,14 +21,14 @@ printf '| case | equilibrium | iterations | fatigue to %s mm | N at end | restar
 field() { /usr/bin/python3 -c "import json,sys; r=json.load(open(sys.argv[1]))['results']; print(r.get(sys.argv[2], '-'))" "$1" "$2" 2>/dev/null || echo -; }
 run_case() {
   label=$1; shift
-  "$exe" run input/pure_shear_notched.toml --out "$out/$label/eq" --quiet "$@" 2>"$out/$label.eq.err"
+  $NICE "$exe" run input/pure_shear_notched.toml --out "$out/$label/eq" --quiet "$@" 2>"$out/$label.eq.err"
   rc=$?
   eq=$([ $rc -eq 0 ] && echo converged || echo "exit $rc")
   it=$([ $rc -eq 0 ] && field "$out/$label/eq/summary.json" iterations || echo -)
   msg=$(tail -c 160 "$out/$label.eq.err" | tr '\n|' '  ')
   fres=-; fn=-; frs=-
   if [ "$fat" = 1 ]; then
-    "$exe" run input/fatigue_paper.toml --out "$out/$label/fat" --quiet --set output.vtu=false \
+    $NICE "$exe" run input/fatigue_paper.toml --out "$out/$label/fat" --quiet --set output.vtu=false \
       --set fatigue.target_crack_extension="$da" --set fatigue.fit_from=0 "$@" 2>"$out/$label.fat.err"
     frc=$?
     if [ $frc -eq 0 ]; then
