@@ -51,6 +51,7 @@ add_library(pdfcore
   src/io/vtu_writer.cpp
   src/io/summary.cpp
   src/cli/run.cpp
+  src/cli/commands.cpp
   src/fatigue/calibration.cpp
   src/fatigue/side_by_side.cpp
   src/fatigue/fatigue_fit.cpp

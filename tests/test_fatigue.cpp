@@ -311,7 +311,7 @@ TEST_CASE("fatigue with chord: a run stopped at any step and resumed repeats the
     factor_carried += carried.factor && carried.solves >= 1;  // mid-way through a factor's life
     if (carried.factor && carried.solves >= 1) CHECK(carried.history > 0);  // with an Anderson history
     pdf::Model b = pdf::build_model(c);
-    const auto resumed = pdf::run_fatigue(b, {dir, false, true});
+    const auto resumed = pdf::run_fatigue(b, {dir, true});
     REQUIRE(resumed.records.size() == full.records.size());
     for (std::size_t k = 0; k < full.records.size(); ++k) {
       CAPTURE(k);

@@ -8,11 +8,9 @@
 #include <fmt/format.h>
 
 #include "pdfatigue/cli/bench.hpp"
-#include "pdfatigue/fatigue/calibration.hpp"
+#include "pdfatigue/cli/commands.hpp"
 #include "pdfatigue/model/config.hpp"
 #include "pdfatigue/model/errors.hpp"
-#include "pdfatigue/fatigue/fatigue.hpp"
-#include "pdfatigue/fatigue/fatigue_fit.hpp"
 #include "pdfatigue/cli/run.hpp"
 #include "pdfatigue/version.hpp"
 
@@ -49,18 +47,18 @@ int main(int argc, char** argv) {
   int kill_at_step = -1;
   cmd_run->add_option("--test-kill-at-step", kill_at_step, "")->group("");
 
-  pdf::CalibrateOptions cal;
+  pdf::SceneCommand cal;
   auto* cmd_cal = add_scene_command(app, "calibrate", "crack-tip stretch study at the threshold load and calibration.loads: Table 1, eps_inf, B",
                                     cal, "scene file (TOML) with a notch", "", "no table on stdout, no progress on stderr");
 
-  pdf::CalibrateAOptions cala;
+  pdf::SceneCommand cala;
   auto* cmd_cala = add_scene_command(app, "calibrate-A", "Eq. 15: run the fatigue scene with its A as the trial, fit da/dN, write the A that gives the experimental rate (Eq. 4)",
                                      cala, "fatigue scene file (TOML)", "_calibrate_A", "no result on stdout, no progress on stderr");
 
-  pdf::CalibrateOptions calf;
+  pdf::SceneCommand calf;
   auto* cmd_calf = add_scene_command(app, "calibrate-fatigue", "fit the fatigue law's A and B (Eq. 14) so that simulated da/dN matches the measured rates at calibration.fit_loads; predict the other loads; writes DIR/fatigue_fit.json and DIR/calibrated.toml",
                                      calf, "fatigue scene file (TOML) with a notch", "_fit", "no table on stdout, no progress on stderr");
-  pdf::CalibrateOptions calall;
+  pdf::SceneCommand calall;
   auto* cmd_calall = add_scene_command(app, "calibrate-all", "the whole calibration at the scene's grid: eps_inf from the crack-tip study at the threshold load, then calibrate-fatigue; writes DIR/calibrated.toml",
                                        calall, "fatigue scene file (TOML) with a notch", "_calibrated", "no table on stdout, no progress on stderr");
 
@@ -100,8 +98,8 @@ int main(int argc, char** argv) {
     if (*cmd_run) {
       default_out(run, "");
       if (kill_at_step >= 0)
-        run.after_step = [kill_at_step](int step) {
-          if (step == kill_at_step) std::raise(SIGKILL);
+        run.after_step = [kill_at_step](const pdf::FatigueRecord& r) {
+          if (r.step == kill_at_step) std::raise(SIGKILL);
         };
       pdf::run_scene(run);
     }

@@ -1,9 +1,12 @@
 #include "pdfatigue/cli/run.hpp"
 
+#include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <cmath>
 
 #include <omp.h>
+#include <unistd.h>
 
 #include <fmt/format.h>
 
@@ -45,9 +48,21 @@ nlohmann::json equilibrium_results(const Model& m, const SolveResult& s) {
 namespace {
 nlohmann::json run_fatigue_scene(Model& m, const RunOptions& opt, std::chrono::steady_clock::time_point t0) {
   const Config& cfg = m.cfg;
-  FatigueOutput out{opt.out, !opt.quiet, opt.resume};
-  out.after_step = opt.after_step;
+  FatigueOutput out{opt.out, opt.resume};
+  // On a terminal, a progress line on stderr: step, da, N and the time left.
+  const bool tty = !opt.quiet && isatty(fileno(stderr));
+  const auto t1 = std::chrono::steady_clock::now();
+  out.after_step = [&](const FatigueRecord& r) {
+    if (tty) {
+      const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+      const double frac = std::clamp(r.da / cfg.fatigue.target_crack_extension, 1e-9, 1.0);
+      fmt::print(stderr, "\r  step {:5d}  da {:6.2f} mm  N {:9.1f}  dN {:7.2f}  {:5.1f} s, ~{:.0f} s left   ", r.step,
+                 1e3 * r.da, r.cycles, r.dN, wall, wall * (1.0 - frac) / frac);
+    }
+    if (opt.after_step) opt.after_step(r);
+  };
   const FatigueRun run = run_fatigue(m, out);
+  if (tty) fmt::print(stderr, "\n");
   nlohmann::json res = fatigue_results(m, run);
   res["fatigue_wall_s_all_parts"] = run.wall_s;  // a resumed run adds its earlier parts
   res["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

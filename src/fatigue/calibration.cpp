@@ -151,15 +151,11 @@ double threshold_load(const Config& c) {
                                   : threshold_stretch(c.material.shear_modulus, c.geometry.height, cal.fatigue_threshold);
 }
 
-StudyResult tip_stretch_at(const Config& cfg, double lambda_bulk, bool quiet) {
+StudyResult tip_stretch_at(const Config& cfg, double lambda_bulk, const std::function<void(const TipRecord&)>& progress) {
   Config c = cfg;
   c.loading.lambda_bulk = lambda_bulk;
   Model m = build_model(c);
-  return tip_stretch_study(m, c.calibration, [&](const TipRecord& r) {
-    if (!quiet && r.iteration % 20 == 0)
-      fmt::print(stderr, "  lambda_bulk {:.4f}: iteration {:4d}, tip stretch {:.3f}, tip at {:.2f} mm\n",
-                 lambda_bulk, r.iteration, r.tip_stretch, 1e3 * r.tip_x);
-  });
+  return tip_stretch_study(m, c.calibration, progress);
 }
 
 double tip_energy(const Config& c, const StudyResult& s, PeriodicMean* pm) {
@@ -179,125 +175,63 @@ void write_tip_csv(const std::string& file, const StudyResult& s) {
 }
 
 namespace {
-const paper::Table1Row* paper_row(double lam) {
-  for (const auto& r : paper::kTable1)
-    if (std::abs(r.lambda_bulk - lam) < 5e-3) return &r;
-  return nullptr;
+// B and R^2 of the least-squares line log y = log c + B log x.
+std::pair<double, double> log_log_fit(const std::vector<double>& lx, const std::vector<double>& ly) {
+  if (lx.size() < 2) return {NAN, NAN};
+  const double n = static_cast<double>(lx.size());
+  const double mx = std::accumulate(lx.begin(), lx.end(), 0.0) / n, my = std::accumulate(ly.begin(), ly.end(), 0.0) / n;
+  double sxx = 0, sxy = 0, syy = 0;
+  for (std::size_t i = 0; i < lx.size(); ++i) {
+    sxx += (lx[i] - mx) * (lx[i] - mx);
+    sxy += (lx[i] - mx) * (ly[i] - my);
+    syy += (ly[i] - my) * (ly[i] - my);
+  }
+  return {sxy / sxx, syy > 0 ? sxy * sxy / (sxx * syy) : 1.0};
 }
 }  // namespace
 
-nlohmann::json calibrate(const CalibrateOptions& opt) {
-  const auto t0 = Clock::now();
-  const Config cfg = load_scene(opt.scene, opt.overrides);
-  check_memory(cfg);
-  if (cfg.geometry.notch_length <= 0.0)
-    throw InputError(fmt::format("{}: the crack-tip study needs a notch; geometry.notch_length = 0", cfg.source));
-  const fs::path out = opt.out;
-  prepare_output_dir(out);
+Table1Result table1_study(const Config& cfg, const std::function<void(double, const TipRecord&)>& progress) {
   const auto& cal = cfg.calibration;
   const double mu = cfg.material.shear_modulus, H = cfg.geometry.height;
-  const double lam_th = threshold_load(cfg);
-  std::vector<double> loads = {lam_th};
+  std::vector<double> loads = {threshold_load(cfg)};
   loads.insert(loads.end(), cal.loads.begin(), cal.loads.end());
   const int nl = static_cast<int>(loads.size());
-
   // Loads are independent: run them side by side, one thread each where there are enough (a
   // study's solves are short and serial phases - bond selection, density, shape refresh - do
   // not scale). Each study is deterministic for any thread count.
-  std::vector<StudyResult> studies(nl);
+  Table1Result t;
+  t.studies.resize(nl);
   const SideBySide placed = run_side_by_side(nl, [&](int k) {
     try {
-      studies[k] = tip_stretch_at(cfg, loads[k], opt.quiet);
-      const fs::path dir = out / fmt::format("lambda_{:.4f}", loads[k]);
-      fs::create_directories(dir);
-      write_tip_csv((dir / "tip_stretch.csv").string(), studies[k]);
+      t.studies[k] = tip_stretch_at(cfg, loads[k], [&](const TipRecord& r) {
+        if (progress) progress(loads[k], r);
+      });
     } catch (const std::exception& e) {
       throw SolverError(fmt::format("lambda_bulk {:.4f}: {}", loads[k], e.what()));
     }
   });
-
-  // Table 1.
-  nlohmann::json rows = nlohmann::json::array();
-  std::string csv =
-      "lambda_bulk,lambda_tip,eps_bulk,eps_tip,eps_tip_minus_eps_inf,dadN_mm_per_cycle,"
-      "lambda_tip_spread,period,transient_end,periods,iterations,"
-      "paper_lambda_tip,paper_eps_bulk,paper_eps_tip,paper_eps_tip_minus_eps_inf,paper_dadN_mm_per_cycle\n";
-  std::vector<double> lam_tip(nl), eps_tip(nl);
-  std::vector<PeriodicMean> pms(nl);
-  for (int k = 0; k < nl; ++k) {
-    eps_tip[k] = tip_energy(cfg, studies[k], &pms[k]);
-    lam_tip[k] = pms[k].mean;
-  }
-  const double eps_inf = eps_tip[0];
+  t.parallel = placed.parallel;
+  t.threads_per_load = placed.threads_per_job;
   std::vector<double> lx, ly;
-  std::string table = fmt::format("{:>8} {:>9} {:>9} {:>8} {:>8} {:>9} {:>9} {:>10} {:>10}\n", "lambda", "lam_tip",
-                                  "paper", "eps_tip", "paper", "d_eps", "paper", "da/dN", "paper");
   for (int k = 0; k < nl; ++k) {
+    Table1Row row;
+    row.lambda_bulk = loads[k];
+    row.eps_tip = tip_energy(cfg, t.studies[k], &row.pm);
+    row.lambda_tip = row.pm.mean;
     const double lam = loads[k];
-    const double eps_bulk = 0.5 * mu * (lam * lam + 1.0 / (lam * lam) - 2.0);  // Eq. 2
-    const double G = H * eps_bulk;                                             // Eq. 3
-    const double dG = G - cal.fatigue_threshold;
-    const double dadn = dG > 1e-9 * cal.fatigue_threshold ? cal.rate_slope * dG : 0.0;  // Eq. 4
-    const double de = eps_tip[k] - eps_inf;
-    if (k > 0 && de > 0 && dadn > 0) {
+    row.eps_bulk = 0.5 * mu * (lam * lam + 1.0 / (lam * lam) - 2.0);  // Eq. 2
+    const double dG = H * row.eps_bulk - cal.fatigue_threshold;        // Eq. 3
+    row.dadN = dG > 1e-9 * cal.fatigue_threshold ? cal.rate_slope * dG : 0.0;  // Eq. 4
+    if (k == 0) t.eps_inf = row.eps_tip;
+    const double de = row.eps_tip - t.eps_inf;
+    if (k > 0 && de > 0 && row.dadN > 0) {
       lx.push_back(std::log(de));
-      ly.push_back(std::log(dadn));
+      ly.push_back(std::log(row.dadN));
     }
-    const paper::Table1Row* p = paper_row(lam);
-    auto pv = [&](double v) { return p ? fmt::format("{:g}", v) : std::string(); };
-    csv += fmt::format("{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.4g},{},{},{},{},{},{},{},{},{}\n", lam,
-                       lam_tip[k], eps_bulk / 1e3, eps_tip[k] / 1e3, de / 1e3, dadn, pms[k].spread,
-                       pms[k].period, pms[k].transient_end + 1, pms[k].periods, studies[k].records.size(),
-                       pv(p ? p->lambda_tip : 0), pv(p ? p->eps_bulk : 0), pv(p ? p->eps_tip : 0),
-                       pv(p ? p->eps_tip - paper::kEpsInf / 1e3 : 0), pv(p ? p->dadN * 1e-4 : 0));
-    table += fmt::format("{:8.4f} {:9.3f} {:>9} {:8.2f} {:>8} {:9.2f} {:>9} {:10.3e} {:>10}\n", lam, lam_tip[k],
-                         pv(p ? p->lambda_tip : 0), eps_tip[k] / 1e3, pv(p ? p->eps_tip : 0), de / 1e3,
-                         pv(p ? p->eps_tip - paper::kEpsInf / 1e3 : 0), dadn, p ? fmt::format("{:.3e}", p->dadN * 1e-4) : "");
-    nlohmann::json row = {{"lambda_bulk", lam},        {"lambda_tip", lam_tip[k]},
-                          {"lambda_tip_spread", pms[k].spread}, {"period", pms[k].period},
-                          {"transient_end", pms[k].transient_end + 1}, {"periods", pms[k].periods},
-                          {"eps_bulk_J_per_m3", eps_bulk}, {"eps_tip_J_per_m3", eps_tip[k]},
-                          {"dadN_mm_per_cycle", dadn}, {"iterations", studies[k].records.size()},
-                          {"study_wall_s", studies[k].wall_s}};
-    if (p) row["paper_lambda_tip"] = p->lambda_tip;
-    rows.push_back(row);
+    t.rows.push_back(row);
   }
-  // B and R^2 of the log-log fit da/dN = c (eps_tip - eps_inf)^B (Eq. 14 with Eq. 4 data).
-  double Bfit = NAN, r2 = NAN;
-  if (lx.size() >= 2) {
-    const double n = static_cast<double>(lx.size());
-    const double mx = std::accumulate(lx.begin(), lx.end(), 0.0) / n, my = std::accumulate(ly.begin(), ly.end(), 0.0) / n;
-    double sxx = 0, sxy = 0, syy = 0;
-    for (std::size_t i = 0; i < lx.size(); ++i) {
-      sxx += (lx[i] - mx) * (lx[i] - mx);
-      sxy += (lx[i] - mx) * (ly[i] - my);
-      syy += (ly[i] - my) * (ly[i] - my);
-    }
-    Bfit = sxy / sxx;
-    r2 = syy > 0 ? sxy * sxy / (sxx * syy) : 1.0;
-  }
-  write_file_atomic(out / "table1.csv", csv);
-  write_file_atomic(out / "calibration.toml",
-                    fmt::format("# Written by pdfatigue calibrate from {} (threshold load {:.4f}).\n"
-                                "[fatigue]\neps_inf = {:.10g}  # J/m^3\nB = {:.10g}\n",
-                                cfg.source, lam_th, eps_inf, Bfit));
-  nlohmann::json res;
-  res["threshold_load"] = lam_th;
-  res["eps_inf"] = eps_inf;
-  res["eps_inf_paper"] = paper::kEpsInf;
-  res["B"] = std::isfinite(Bfit) ? nlohmann::json(Bfit) : nlohmann::json(nullptr);
-  res["B_R2"] = std::isfinite(r2) ? nlohmann::json(r2) : nlohmann::json(nullptr);
-  res["table1"] = rows;
-  res["parallel_loads"] = placed.parallel;
-  res["threads_per_load"] = placed.threads_per_job;
-  res["wall_s"] = std::chrono::duration<double>(Clock::now() - t0).count();
-  write_summary(out, cfg, res);
-  if (!opt.quiet) {
-    fmt::print("Table 1 (eps in kJ/m^3, da/dN in mm/cycle), ours beside the paper's:\n{}", table);
-    fmt::print("eps_inf = {:.3f} kJ/m^3 (paper {:g}), B = {:.3f} (paper 1), R^2 = {:.4f}; wall {:.1f} s -> {}\n",
-               eps_inf / 1e3, paper::kEpsInf / 1e3, Bfit, r2, res["wall_s"].get<double>(), out.string());
-  }
-  return res;
+  std::tie(t.B, t.B_R2) = log_log_fit(lx, ly);
+  return t;
 }
 
 }  // namespace pdf

@@ -9,7 +9,6 @@
 #include <optional>
 
 #include <fmt/format.h>
-#include <unistd.h>
 
 #include "pdfatigue/model/errors.hpp"
 #include "pdfatigue/model/material.hpp"
@@ -400,7 +399,6 @@ FatigueRun run_fatigue(Model& m, const FatigueOutput& out) {
     snapshot(r0);
   }
   std::vector<Vec2> u_eq = m.u;
-  const bool tty = out.progress && isatty(fileno(stderr));
   int last_snapshot = run.records.back().step;
 
   auto finished = [&](const FatigueRecord& r) {
@@ -451,15 +449,8 @@ FatigueRun run_fatigue(Model& m, const FatigueOutput& out) {
     }
     const int ce = m.cfg.output.checkpoint_every;
     if (ce > 0 && step % ce == 0 && run.stop_reason.empty()) checkpoint();
-    if (out.after_step) out.after_step(step);
-    if (tty) {
-      const double wall = h.wall_offset + since(t0);
-      const double frac = std::clamp(r.da / fc.target_crack_extension, 1e-9, 1.0);
-      fmt::print(stderr, "\r  step {:5d}  da {:6.2f} mm  N {:9.1f}  dN {:7.2f}  {:5.1f} s, ~{:.0f} s left   ", step,
-                 1e3 * r.da, r.cycles, r.dN, wall, wall * (1.0 - frac) / frac);
-    }
+    if (out.after_step) out.after_step(run.records.back());
   }
-  if (tty) fmt::print(stderr, "\n");
   if (last_snapshot != run.records.back().step) snapshot(run.records.back());
   checkpoint();
   run.wall_s = h.wall_offset + since(t0);
@@ -519,45 +510,21 @@ nlohmann::json fatigue_results(const Model& m, const FatigueRun& run) {
   return res;
 }
 
-nlohmann::json calibrate_A(const CalibrateAOptions& opt) {
-  const Config cfg = load_scene(opt.scene, opt.overrides);
-  check_memory(cfg);
-  if (!cfg.fatigue.enabled)
-    throw InputError(fmt::format("{}: calibrate-A needs a fatigue scene (fatigue.enabled = true)", cfg.source));
-  if (cfg.geometry.notch_length <= 0.0)
-    throw InputError(fmt::format("{}: calibrate-A needs a notch; geometry.notch_length = 0", cfg.source));
-  prepare_output_dir(opt.out);
-  Model m = build_model(cfg);
-  const FatigueRun run = run_fatigue(m, {opt.out, !opt.quiet});
-  nlohmann::json res = fatigue_results(m, run);
-  const double trial = res["dadN_mm_per_cycle"].is_number() ? res["dadN_mm_per_cycle"].get<double>() : NAN;
-  const double target = experimental_rate(cfg, cfg.loading.lambda_bulk);
-  if (!(trial > 0.0))
+RateCalibration calibrate_A(const Config& cfg, const FatigueRun& run) {
+  RateCalibration c;
+  c.A_trial = cfg.fatigue.A;
+  c.trial = fit_rate_mm_per_cycle(run.records, cfg.fatigue.fit_from);
+  c.target = experimental_rate(cfg, cfg.loading.lambda_bulk);
+  if (!(c.trial > 0.0))
     throw SolverError(fmt::format("{}: the trial run gave no steady crack growth to fit (stop: {}, da = {:.3g} mm); "
                                   "raise fatigue.target_crack_extension or lower fatigue.fit_from",
                                   cfg.source, run.stop_reason, 1e3 * run.records.back().da));
-  if (!(target > 0.0))
+  if (!(c.target > 0.0))
     throw InputError(fmt::format("{}: at loading.lambda_bulk = {:g} the energy release rate is below "
                                  "calibration.fatigue_threshold: the experiment predicts no growth to calibrate against",
                                  cfg.source, cfg.loading.lambda_bulk));
-  const double A = cfg.fatigue.A * target / trial;  // Eq. 15
-  res["A_trial"] = cfg.fatigue.A;
-  res["dadN_trial_mm_per_cycle"] = trial;
-  res["dadN_target_mm_per_cycle"] = target;
-  res["A"] = A;
-  res["A_per_kJ_per_m3_calibrated"] = A * std::pow(1e3, cfg.fatigue.B);
-  write_file_atomic(opt.out / "calibrated_A.toml",
-                    fmt::format("# Written by pdfatigue calibrate-A from {} (Eq. 15: A_trial {:.6g} x target "
-                                "{:.6g} / trial {:.6g} mm/cycle at lambda_bulk {:g}).\n[fatigue]\nA = {:.10g}\n",
-                                cfg.source, cfg.fatigue.A, target, trial, cfg.loading.lambda_bulk, A));
-  write_summary(opt.out, cfg, res);
-  if (!opt.quiet)
-    fmt::print("{}: trial A {:.6g} gave da/dN {:.5g} mm/cycle; experiment (Eq. 4) {:.5g} mm/cycle at "
-               "lambda_bulk {:g}\ncalibrated A = {:.6g} (J/m^3)^-B per cycle = {:.6g} per (kJ/m^3)^B "
-               "(paper {:g}, B = 1); wall {:.1f} s -> {}\n",
-               cfg.source, cfg.fatigue.A, trial, target, cfg.loading.lambda_bulk, A,
-               A * std::pow(1e3, cfg.fatigue.B), paper::kA_per_kJ_per_m3, run.wall_s, opt.out.string());
-  return res;
+  c.A = c.A_trial * c.target / c.trial;  // Eq. 15
+  return c;
 }
 
 }  // namespace pdf

@@ -10,10 +10,8 @@
 
 #include "pdfatigue/model/errors.hpp"
 #include "pdfatigue/fatigue/fatigue.hpp"
-#include "pdfatigue/io/output.hpp"
 #include "pdfatigue/fatigue/side_by_side.hpp"
 #include "pdfatigue/solve/solver.hpp"
-#include "pdfatigue/version.hpp"
 
 namespace pdf {
 
@@ -301,157 +299,52 @@ std::vector<double> simulated_rates(const Config& c, const std::vector<double>& 
   return rates;
 }
 
-namespace {
-// The fit at the scene's fit loads, the predictions, and the files (see fatigue_fit.hpp).
-nlohmann::json fit_and_predict(const Config& cfg, const fs::path& out, bool quiet, const std::string& command,
-                               Clock::time_point t0, nlohmann::json res) {
+FatigueFitResult fit_fatigue_law(const Config& cfg, const fs::path& runs_dir, const FitProgress& progress) {
   const auto& cal = cfg.calibration;
   const std::vector<RatePoint> data = experiment_data(cfg);
   std::vector<double> measured;
   for (const double l : cal.fit_loads) measured.push_back(measured_at(data, l));
-
+  FatigueFitResult out;
   FitControl ctl;
-  ctl.a_trial = cfg.fatigue.A;
+  ctl.a_trial = out.a_trial = cfg.fatigue.A;
   ctl.B0 = cfg.fatigue.B;
   ctl.tolerance = cal.fit_tolerance;
-  int runs = 0;
   auto simulate = [&](double B) {
     const auto t = Clock::now();
     std::vector<double> r = simulated_rates(cfg, cal.fit_loads, ctl.a_trial, B);
-    runs += static_cast<int>(r.size());
-    if (!quiet) {
-      std::string rates;
-      for (std::size_t i = 0; i < r.size(); ++i)
-        rates += fmt::format("  {:g}: {:.4e}", cal.fit_loads[i], r[i]);
-      fmt::print(stderr, "  fit: B = {:.5f}, da/dN at A = {:.4g}:{}  ({:.1f} s)\n", B, ctl.a_trial, rates,
-                 std::chrono::duration<double>(Clock::now() - t).count());
-    }
+    out.runs += static_cast<int>(r.size());
+    if (progress) progress(B, r, std::chrono::duration<double>(Clock::now() - t).count());
     return r;
   };
-  const PowerLawFit fit = fit_power_law(simulate, measured, ctl);
-
-  // Final runs with the fitted law at every load with data: fit loads (a check of A's closed
-  // form) and predictions.
+  out.fit = fit_power_law(simulate, measured, ctl);
+  // Final runs with the fitted law at every load with data: the fit loads (a check of A's closed
+  // form) and the predictions.
   std::vector<double> loads;
   std::vector<fs::path> dirs;
   for (const auto& d : data) {
     loads.push_back(d.lambda_bulk);
-    dirs.push_back(out / fmt::format("lambda_{:.4f}", d.lambda_bulk));
+    if (!runs_dir.empty()) dirs.push_back(runs_dir / fmt::format("lambda_{:.4f}", d.lambda_bulk));
   }
-  const std::vector<double> sim = simulated_rates(cfg, loads, fit.A, fit.B, dirs);
-  runs += static_cast<int>(sim.size());
-
-  nlohmann::json jl = nlohmann::json::array();
-  std::string table;
+  const std::vector<double> sim = simulated_rates(cfg, loads, out.fit.A, out.fit.B, dirs);
+  out.runs += static_cast<int>(sim.size());
   for (std::size_t k = 0; k < data.size(); ++k) {
     bool is_fit = false;
     for (const double l : cal.fit_loads) is_fit = is_fit || same_load(l, data[k].lambda_bulk);
-    const double err = sim[k] / data[k].dadN - 1.0;
-    jl.push_back({{"lambda_bulk", data[k].lambda_bulk}, {"role", is_fit ? "fit" : "predicted"},
-                  {"dadN_experiment", data[k].dadN}, {"dadN_simulated", sim[k]}, {"error", err}});
-    table += fmt::format("  {:11.4f}  {:9}  {:12.4e}  {:12.4e}  {:+7.2f} %\n", data[k].lambda_bulk,
-                         is_fit ? "fit" : "predicted", data[k].dadN, sim[k], 1e2 * err);
+    out.loads.push_back({data[k].lambda_bulk, is_fit, data[k].dadN, sim[k]});
   }
-  std::string hist = "evaluation,B,misfit";
-  for (const double l : cal.fit_loads) hist += fmt::format(",dadN_at_{:g}", l);
-  hist += "\n";
-  nlohmann::json jh = nlohmann::json::array();
-  for (std::size_t k = 0; k < fit.history.size(); ++k) {
-    const auto& e = fit.history[k];
-    hist += fmt::format("{},{:.10g},{:.6e}", k, e.B, e.misfit);
-    for (const double r : e.rates) hist += fmt::format(",{:.10g}", r);
-    hist += "\n";
-    jh.push_back({{"B", e.B}, {"misfit", e.misfit}, {"dadN_at_A_trial", e.rates}});
-  }
-
-  const double kJ = std::pow(1e3, fit.B);
-  res["version"] = kVersion;
-  res["command"] = command;
-  res["A"] = fit.A;
-  res["A_per_kJ_per_m3"] = fit.A * kJ;
-  res["B"] = fit.B;
-  res["eps_inf"] = cfg.fatigue.eps_inf;
-  res["grid"] = {{"nx", cfg.geometry.nx}, {"ny", cfg.geometry.ny}, {"dx_m", cfg.dx()},
-                 {"horizon_factor", cfg.peridynamics.horizon_factor}, {"horizon_m", cfg.delta()}};
-  res["rate_window_mm"] = {1e3 * cfg.fatigue.fit_from, 1e3 * cal.fit_extension};
-  res["loads"] = jl;
-  res["A_trial"] = ctl.a_trial;
-  res["history"] = jh;
-  res["evaluations"] = static_cast<int>(fit.history.size());
-  res["fatigue_runs"] = runs;
-  res["scene"] = scene_json(cfg);
-  res["wall_s"] = std::chrono::duration<double>(Clock::now() - t0).count();
-
-  Config fitted = cfg;
-  fitted.fatigue.A = fit.A;
-  fitted.fatigue.B = fit.B;
-  fitted.fatigue.enabled = true;
-  std::string fit_text;
-  for (const auto& l : jl)
-    fit_text += fmt::format("#   lambda_bulk {:g} ({}): experiment {:.4e}, model {:.4e} mm/cycle\n",
-                            l["lambda_bulk"].get<double>(), l["role"].get<std::string>(),
-                            l["dadN_experiment"].get<double>(), l["dadN_simulated"].get<double>());
-  const std::string header = fmt::format(
-      "# Written by pdfatigue {} {} from {}: the scene with the fatigue law fitted to the measured\n"
-      "# rates at calibration.fit_loads (A = {:.6g} (J/m^3)^-B per cycle, B = {:.6g}, eps_inf = {:.6g} J/m^3;\n"
-      "# rates over {:g} <= da <= {:g} mm on the {} x {} grid). `pdfatigue run` takes it as it is.\n{}",
-      kVersion, command, cfg.source, fit.A, fit.B, cfg.fatigue.eps_inf, 1e3 * cfg.fatigue.fit_from,
-      1e3 * cal.fit_extension, cfg.geometry.nx, cfg.geometry.ny, fit_text);
-  const std::string toml = scene_toml(fitted, header);
-  const Config back = load_scene_from_string(toml, (out / "calibrated.toml").string());
-  if (back.fatigue.A != fit.A || back.fatigue.B != fit.B || back.fatigue.eps_inf != cfg.fatigue.eps_inf)
-    throw std::logic_error("calibrated.toml does not read back to the fitted law");
-  write_file_atomic(out / "calibrated.toml", toml);
-  write_file_atomic(out / "fit_history.csv", hist);
-  write_file_atomic(out / "fatigue_fit.json", res.dump(2) + "\n");
-  if (!quiet)
-    fmt::print("{}: fatigue law fitted at lambda_bulk [{}] on the {} x {} grid (eps_inf {:.4g} J/m^3):\n"
-               "  A = {:.6g} (J/m^3)^-B per cycle ({:.6g} per (kJ/m^3)^B), B = {:.5f}; {} evaluations, "
-               "{} fatigue runs, wall {:.1f} s\n  lambda_bulk  role       da/dN exp.   da/dN model   error\n{}"
-               "  -> {}\n",
-               cfg.source, fmt::join(cal.fit_loads, ", "), cfg.geometry.nx, cfg.geometry.ny, cfg.fatigue.eps_inf, fit.A,
-               fit.A * kJ, fit.B, fit.history.size(), runs, res["wall_s"].get<double>(), table,
-               (out / "calibrated.toml").string());
-  return res;
-}
-}  // namespace
-
-nlohmann::json calibrate_fatigue(const CalibrateOptions& opt) {
-  const auto t0 = Clock::now();
-  const Config cfg = load_scene(opt.scene, opt.overrides);
-  check_memory(cfg);
-  check_fit_input(cfg);
-  prepare_output_dir(opt.out);
-  return fit_and_predict(cfg, opt.out, opt.quiet, "calibrate-fatigue", t0, nlohmann::json::object());
+  return out;
 }
 
-nlohmann::json calibrate_all(const CalibrateOptions& opt) {
-  const auto t0 = Clock::now();
-  Config cfg = load_scene(opt.scene, opt.overrides);
-  check_memory(cfg);
-  check_fit_input(cfg);
-  prepare_output_dir(opt.out);
-  // eps_inf: the crack-tip energy of the static study at the threshold load (Sec. 5.1-5.2).
-  const double lam_th = threshold_load(cfg);
-  StudyResult study;
+ThresholdEnergy threshold_energy(const Config& cfg, const std::function<void(const TipRecord&)>& progress) {
+  ThresholdEnergy t;
+  t.lambda_bulk = threshold_load(cfg);
   try {
-    study = tip_stretch_at(cfg, lam_th, opt.quiet);
+    t.study = tip_stretch_at(cfg, t.lambda_bulk, progress);
   } catch (const std::exception& e) {
-    throw SolverError(fmt::format("crack-tip study at the threshold load lambda_bulk {:.4f}: {}", lam_th, e.what()));
+    throw SolverError(fmt::format("crack-tip study at the threshold load lambda_bulk {:.4f}: {}", t.lambda_bulk, e.what()));
   }
-  PeriodicMean pm;
-  cfg.fatigue.eps_inf = tip_energy(cfg, study, &pm);
-  const fs::path out = opt.out;
-  fs::create_directories(out / "threshold");
-  write_tip_csv((out / "threshold" / "tip_stretch.csv").string(), study);
-  nlohmann::json res;
-  res["threshold"] = {{"lambda_bulk", lam_th},     {"lambda_tip", pm.mean},          {"lambda_tip_spread", pm.spread},
-                      {"iterations", study.records.size()}, {"eps_inf", cfg.fatigue.eps_inf},
-                      {"wall_s", study.wall_s}};
-  if (!opt.quiet)
-    fmt::print(stderr, "  threshold: lambda_bulk {:.4f}, tip stretch {:.4f}, eps_inf {:.4g} J/m^3 ({:.1f} s)\n", lam_th,
-               pm.mean, cfg.fatigue.eps_inf, study.wall_s);
-  return fit_and_predict(cfg, out, opt.quiet, "calibrate-all", t0, res);
+  t.eps_inf = tip_energy(cfg, t.study, &t.pm);
+  return t;
 }
 
 }  // namespace pdf

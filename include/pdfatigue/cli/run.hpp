@@ -11,6 +11,7 @@
 
 #include "pdfatigue/model/config.hpp"
 #include "pdfatigue/model/model.hpp"
+#include "pdfatigue/fatigue/fatigue.hpp"
 #include "pdfatigue/solve/solver.hpp"
 
 namespace pdf {
@@ -21,7 +22,7 @@ struct RunOptions {
   std::vector<std::string> overrides;
   bool quiet = false;
   bool resume = false;  // fatigue scenes: continue from DIR/checkpoint.bin
-  std::function<void(int step)> after_step;  // fatigue scenes: FatigueOutput::after_step
+  std::function<void(const FatigueRecord&)> after_step;  // fatigue scenes: also FatigueOutput::after_step
 };
 
 // `pdfatigue run`: equilibrium of the scene at loading.lambda_bulk; writes DIR/sheet.pvd,

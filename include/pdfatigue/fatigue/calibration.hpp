@@ -15,8 +15,6 @@
 #include <string>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-
 #include "pdfatigue/model/model.hpp"
 
 namespace pdf {
@@ -66,8 +64,9 @@ double threshold_stretch(double mu, double height, double g_threshold);
 // The threshold row's load: calibration.threshold_load, or where H W = fatigue_threshold.
 double threshold_load(const Config& c);
 
-// The study on a fresh model of the scene at `lambda_bulk` (progress on stderr unless quiet).
-StudyResult tip_stretch_at(const Config& c, double lambda_bulk, bool quiet);
+// The study on a fresh model of the scene at `lambda_bulk`.
+StudyResult tip_stretch_at(const Config& c, double lambda_bulk,
+                           const std::function<void(const TipRecord&)>& progress = {});
 
 // The crack-tip energy eps(lambda_tip) (Sec. 5.2) of a study: the periodic mean of its tip
 // stretches (returned in *pm if given) put into mu/2 (l^2 + 2/l - 3) [J/m^3].
@@ -76,13 +75,23 @@ double tip_energy(const Config& c, const StudyResult& s, PeriodicMean* pm = null
 // Writes tip_stretch.csv for one study.
 void write_tip_csv(const std::string& file, const StudyResult& s);
 
-// `pdfatigue calibrate`: the threshold load and calibration.loads, Table 1, eps_inf and B.
-struct CalibrateOptions {
-  std::string scene;
-  std::string out;
-  std::vector<std::string> overrides;
-  bool quiet = false;
+// Table 1 (Sec. 5.1-5.2): the study at the threshold load and at calibration.loads, side by side
+// (side_by_side.hpp); eps_inf = the threshold row's tip energy; B and R^2 of the log-log fit
+// da/dN = c (eps_tip - eps_inf)^B of the other rows with the experimental rates of Eq. 4.
+// `progress(load, record)` (if set) sees every breaking iteration. The command `calibrate`
+// (cli/commands.hpp) writes its files.
+struct Table1Row {
+  double lambda_bulk = 0.0, lambda_tip = 0.0;
+  double eps_bulk = 0.0, eps_tip = 0.0;  // Eq. 2 and Sec. 5.2 [J/m^3]
+  double dadN = 0.0;                     // Eq. 4 (corrected) [mm/cycle]
+  PeriodicMean pm;
 };
-nlohmann::json calibrate(const CalibrateOptions& opt);
+struct Table1Result {
+  std::vector<Table1Row> rows;       // the threshold row first
+  std::vector<StudyResult> studies;  // one per row
+  double eps_inf = 0.0, B = 0.0, B_R2 = 0.0;  // B, R^2 NaN with fewer than two rows above it
+  int parallel = 1, threads_per_load = 1;
+};
+Table1Result table1_study(const Config& c, const std::function<void(double, const TipRecord&)>& progress = {});
 
 }  // namespace pdf

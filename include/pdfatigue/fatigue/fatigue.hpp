@@ -124,11 +124,11 @@ double cycles_at(const std::vector<FatigueRecord>& r, double x);
 
 struct FatigueOutput {
   std::filesystem::path dir;  // empty: no files
-  bool progress = false;      // progress line on stderr
   bool resume = false;        // continue from DIR/checkpoint.bin
-  // Called with the step number once a step is recorded (and its checkpoint, if due, written).
-  // The CLI's hidden --test-kill-at-step uses it to kill the process there (tests of resume).
-  std::function<void(int step)> after_step;
+  // Called with each step's record once it is recorded (and its checkpoint, if due, written):
+  // the `run` command's progress line, and its hidden --test-kill-at-step, which kills the
+  // process there (tests of resume).
+  std::function<void(const FatigueRecord&)> after_step;
   // Test hook: the re-solve of this step is treated as failed, so the continuation fallback
   // solves it (tests of the continuation). -1: off.
   int fail_resolve_at_step = -1;
@@ -147,14 +147,13 @@ FatigueRun run_fatigue(Model& m, const FatigueOutput& out);
 // summary.json "results" of a fatigue run.
 nlohmann::json fatigue_results(const Model& m, const FatigueRun& run);
 
-// `pdfatigue calibrate-A`: Eq. 15 on the scene's own A as the trial.
-struct CalibrateAOptions {
-  std::string scene;
-  std::filesystem::path out;
-  std::vector<std::string> overrides;
-  bool quiet = false;
+// Eq. 15 after one trial run of the scene at its own A: A = A_trial * target / trial, with the
+// trial's da/dN (over da >= fatigue.fit_from) and the experiment's (Eq. 4) at loading.lambda_bulk.
+// Throws SolverError if the run gave no rate, InputError if the experiment predicts none.
+struct RateCalibration {
+  double A_trial = 0.0, trial = 0.0, target = 0.0, A = 0.0;  // rates in mm/cycle
 };
-nlohmann::json calibrate_A(const CalibrateAOptions& opt);
+RateCalibration calibrate_A(const Config& c, const FatigueRun& trial_run);
 
 // The experimental rate of the corrected Eq. 4 at lambda_bulk [mm/cycle].
 double experimental_rate(const Config& c, double lambda_bulk);

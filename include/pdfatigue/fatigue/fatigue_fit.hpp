@@ -87,12 +87,35 @@ PowerLawFit fit_power_law(const std::function<std::vector<double>(double B)>& si
 std::vector<double> simulated_rates(const Config& c, const std::vector<double>& loads, double A, double B,
                                     const std::vector<std::filesystem::path>& dirs = {});
 
-// `pdfatigue calibrate-fatigue` (eps_inf from the scene) and `pdfatigue calibrate-all` (eps_inf
-// from the crack-tip study at the threshold load first): fit A and B at calibration.fit_loads,
-// predict the other loads with data, write DIR/fatigue_fit.json, DIR/fit_history.csv,
-// DIR/lambda_<load>/crack_growth.csv (the final runs) and DIR/calibrated.toml (the scene with
-// the fitted law, fatigue.enabled = true, which `run` takes as it is). Returns fatigue_fit.json.
-nlohmann::json calibrate_fatigue(const CalibrateOptions& opt);
-nlohmann::json calibrate_all(const CalibrateOptions& opt);
+// The whole fit on a scene (check_fit_input first): A and B fitted at calibration.fit_loads
+// (eps_inf as the scene has it), then one final run per load with data at the fitted law, the
+// fit loads as a check and the others as predictions; with `runs_dir`, each final run writes
+// runs_dir/lambda_<load>/crack_growth.csv. `progress` (if set) is told each evaluation: B, the
+// rates at A = a_trial and its wall seconds. The commands calibrate-fatigue and calibrate-all
+// (cli/commands.hpp) write its files.
+struct FitLoad {
+  double lambda_bulk = 0.0;
+  bool fit = false;        // a fit load (else predicted)
+  double measured = 0.0;   // da/dN of the experiment [mm/cycle]
+  double simulated = 0.0;  // da/dN of the fitted law's run [mm/cycle]
+};
+struct FatigueFitResult {
+  PowerLawFit fit;
+  std::vector<FitLoad> loads;  // every load with data, by load
+  double a_trial = 0.0;
+  int runs = 0;                // fatigue runs in all
+};
+using FitProgress = std::function<void(double B, const std::vector<double>& rates, double seconds)>;
+FatigueFitResult fit_fatigue_law(const Config& c, const std::filesystem::path& runs_dir, const FitProgress& progress = {});
+
+// eps_inf of the scene's grid: the crack-tip energy (tip_energy) of the crack-tip study at the
+// threshold load (threshold_load). Throws SolverError naming the load if the study fails.
+struct ThresholdEnergy {
+  double lambda_bulk = 0.0;
+  StudyResult study;
+  PeriodicMean pm;
+  double eps_inf = 0.0;
+};
+ThresholdEnergy threshold_energy(const Config& c, const std::function<void(const TipRecord&)>& progress = {});
 
 }  // namespace pdf

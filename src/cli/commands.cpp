@@ -1,0 +1,283 @@
+#include "pdfatigue/cli/commands.hpp"
+
+#include <chrono>
+#include <cmath>
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include "pdfatigue/fatigue/calibration.hpp"
+#include "pdfatigue/fatigue/fatigue.hpp"
+#include "pdfatigue/fatigue/fatigue_fit.hpp"
+#include "pdfatigue/io/output.hpp"
+#include "pdfatigue/model/errors.hpp"
+#include "pdfatigue/model/paper.hpp"
+#include "pdfatigue/solve/solver.hpp"
+#include "pdfatigue/version.hpp"
+
+namespace pdf {
+
+namespace fs = std::filesystem;
+
+namespace {
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+nlohmann::json number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+
+// The scene of a command, loaded and checked against this machine's memory.
+Config load_command_scene(const SceneCommand& opt) {
+  Config cfg = load_scene(opt.scene, opt.overrides);
+  check_memory(cfg);
+  return cfg;
+}
+
+void print_tip_progress(double load, const TipRecord& r) {
+  if (r.iteration % 20 == 0)
+    fmt::print(stderr, "  lambda_bulk {:.4f}: iteration {:4d}, tip stretch {:.3f}, tip at {:.2f} mm\n", load,
+               r.iteration, r.tip_stretch, 1e3 * r.tip_x);
+}
+
+const paper::Table1Row* paper_row(double lam) {
+  for (const auto& r : paper::kTable1)
+    if (std::abs(r.lambda_bulk - lam) < 5e-3) return &r;
+  return nullptr;
+}
+
+// table1.csv, the printed table and the summary rows of a Table 1 study.
+struct Table1Text {
+  std::string csv, table;
+  nlohmann::json rows = nlohmann::json::array();
+};
+Table1Text table1_text(const Table1Result& t) {
+  Table1Text o;
+  o.csv = "lambda_bulk,lambda_tip,eps_bulk,eps_tip,eps_tip_minus_eps_inf,dadN_mm_per_cycle,"
+          "lambda_tip_spread,period,transient_end,periods,iterations,"
+          "paper_lambda_tip,paper_eps_bulk,paper_eps_tip,paper_eps_tip_minus_eps_inf,paper_dadN_mm_per_cycle\n";
+  o.table = fmt::format("{:>8} {:>9} {:>9} {:>8} {:>8} {:>9} {:>9} {:>10} {:>10}\n", "lambda", "lam_tip", "paper",
+                        "eps_tip", "paper", "d_eps", "paper", "da/dN", "paper");
+  for (std::size_t k = 0; k < t.rows.size(); ++k) {
+    const Table1Row& r = t.rows[k];
+    const StudyResult& s = t.studies[k];
+    const double de = r.eps_tip - t.eps_inf;
+    const paper::Table1Row* p = paper_row(r.lambda_bulk);
+    auto pv = [&](double v) { return p ? fmt::format("{:g}", v) : std::string(); };
+    o.csv += fmt::format("{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.4g},{},{},{},{},{},{},{},{},{}\n", r.lambda_bulk,
+                         r.lambda_tip, r.eps_bulk / 1e3, r.eps_tip / 1e3, de / 1e3, r.dadN, r.pm.spread, r.pm.period,
+                         r.pm.transient_end + 1, r.pm.periods, s.records.size(), pv(p ? p->lambda_tip : 0),
+                         pv(p ? p->eps_bulk : 0), pv(p ? p->eps_tip : 0), pv(p ? p->eps_tip - paper::kEpsInf / 1e3 : 0),
+                         pv(p ? p->dadN * 1e-4 : 0));
+    o.table += fmt::format("{:8.4f} {:9.3f} {:>9} {:8.2f} {:>8} {:9.2f} {:>9} {:10.3e} {:>10}\n", r.lambda_bulk,
+                           r.lambda_tip, pv(p ? p->lambda_tip : 0), r.eps_tip / 1e3, pv(p ? p->eps_tip : 0), de / 1e3,
+                           pv(p ? p->eps_tip - paper::kEpsInf / 1e3 : 0), r.dadN,
+                           p ? fmt::format("{:.3e}", p->dadN * 1e-4) : "");
+    nlohmann::json row = {{"lambda_bulk", r.lambda_bulk},  {"lambda_tip", r.lambda_tip},
+                          {"lambda_tip_spread", r.pm.spread}, {"period", r.pm.period},
+                          {"transient_end", r.pm.transient_end + 1}, {"periods", r.pm.periods},
+                          {"eps_bulk_J_per_m3", r.eps_bulk}, {"eps_tip_J_per_m3", r.eps_tip},
+                          {"dadN_mm_per_cycle", r.dadN}, {"iterations", s.records.size()},
+                          {"study_wall_s", s.wall_s}};
+    if (p) row["paper_lambda_tip"] = p->lambda_tip;
+    o.rows.push_back(row);
+  }
+  return o;
+}
+}  // namespace
+
+nlohmann::json calibrate(const SceneCommand& opt) {
+  const auto t0 = Clock::now();
+  const Config cfg = load_command_scene(opt);
+  if (cfg.geometry.notch_length <= 0.0)
+    throw InputError(fmt::format("{}: the crack-tip study needs a notch; geometry.notch_length = 0", cfg.source));
+  prepare_output_dir(opt.out);
+  std::function<void(double, const TipRecord&)> progress;
+  if (!opt.quiet) progress = print_tip_progress;
+  const Table1Result t = table1_study(cfg, progress);
+  for (std::size_t k = 0; k < t.rows.size(); ++k) {
+    const fs::path dir = opt.out / fmt::format("lambda_{:.4f}", t.rows[k].lambda_bulk);
+    fs::create_directories(dir);
+    write_tip_csv((dir / "tip_stretch.csv").string(), t.studies[k]);
+  }
+  const Table1Text text = table1_text(t);
+  write_file_atomic(opt.out / "table1.csv", text.csv);
+  write_file_atomic(opt.out / "calibration.toml",
+                    fmt::format("# Written by pdfatigue calibrate from {} (threshold load {:.4f}).\n"
+                                "[fatigue]\neps_inf = {:.10g}  # J/m^3\nB = {:.10g}\n",
+                                cfg.source, t.rows[0].lambda_bulk, t.eps_inf, t.B));
+  nlohmann::json res;
+  res["threshold_load"] = t.rows[0].lambda_bulk;
+  res["eps_inf"] = t.eps_inf;
+  res["eps_inf_paper"] = paper::kEpsInf;
+  res["B"] = number(t.B);
+  res["B_R2"] = number(t.B_R2);
+  res["table1"] = text.rows;
+  res["parallel_loads"] = t.parallel;
+  res["threads_per_load"] = t.threads_per_load;
+  res["wall_s"] = since(t0);
+  write_summary(opt.out, cfg, res);
+  if (!opt.quiet) {
+    fmt::print("Table 1 (eps in kJ/m^3, da/dN in mm/cycle), ours beside the paper's:\n{}", text.table);
+    fmt::print("eps_inf = {:.3f} kJ/m^3 (paper {:g}), B = {:.3f} (paper 1), R^2 = {:.4f}; wall {:.1f} s -> {}\n",
+               t.eps_inf / 1e3, paper::kEpsInf / 1e3, t.B, t.B_R2, res["wall_s"].get<double>(), opt.out.string());
+  }
+  return res;
+}
+
+nlohmann::json calibrate_A(const SceneCommand& opt) {
+  const Config cfg = load_command_scene(opt);
+  if (!cfg.fatigue.enabled)
+    throw InputError(fmt::format("{}: calibrate-A needs a fatigue scene (fatigue.enabled = true)", cfg.source));
+  if (cfg.geometry.notch_length <= 0.0)
+    throw InputError(fmt::format("{}: calibrate-A needs a notch; geometry.notch_length = 0", cfg.source));
+  prepare_output_dir(opt.out);
+  Model m = build_model(cfg);
+  const FatigueRun run = run_fatigue(m, {opt.out});
+  const RateCalibration c = calibrate_A(cfg, run);
+  nlohmann::json res = fatigue_results(m, run);
+  res["A_trial"] = c.A_trial;
+  res["dadN_trial_mm_per_cycle"] = c.trial;
+  res["dadN_target_mm_per_cycle"] = c.target;
+  res["A"] = c.A;
+  res["A_per_kJ_per_m3_calibrated"] = c.A * std::pow(1e3, cfg.fatigue.B);
+  write_file_atomic(opt.out / "calibrated_A.toml",
+                    fmt::format("# Written by pdfatigue calibrate-A from {} (Eq. 15: A_trial {:.6g} x target "
+                                "{:.6g} / trial {:.6g} mm/cycle at lambda_bulk {:g}).\n[fatigue]\nA = {:.10g}\n",
+                                cfg.source, c.A_trial, c.target, c.trial, cfg.loading.lambda_bulk, c.A));
+  write_summary(opt.out, cfg, res);
+  if (!opt.quiet)
+    fmt::print("{}: trial A {:.6g} gave da/dN {:.5g} mm/cycle; experiment (Eq. 4) {:.5g} mm/cycle at "
+               "lambda_bulk {:g}\ncalibrated A = {:.6g} (J/m^3)^-B per cycle = {:.6g} per (kJ/m^3)^B "
+               "(paper {:g}, B = 1); wall {:.1f} s -> {}\n",
+               cfg.source, c.A_trial, c.trial, c.target, cfg.loading.lambda_bulk, c.A,
+               c.A * std::pow(1e3, cfg.fatigue.B), paper::kA_per_kJ_per_m3, run.wall_s, opt.out.string());
+  return res;
+}
+
+namespace {
+// fatigue_fit.json of a fit.
+nlohmann::json fit_json(const Config& cfg, const FatigueFitResult& r, const std::string& command) {
+  nlohmann::json loads = nlohmann::json::array(), history = nlohmann::json::array();
+  for (const FitLoad& l : r.loads)
+    loads.push_back({{"lambda_bulk", l.lambda_bulk}, {"role", l.fit ? "fit" : "predicted"},
+                     {"dadN_experiment", l.measured}, {"dadN_simulated", l.simulated},
+                     {"error", l.simulated / l.measured - 1.0}});
+  for (const auto& e : r.fit.history) history.push_back({{"B", e.B}, {"misfit", e.misfit}, {"dadN_at_A_trial", e.rates}});
+  nlohmann::json j;
+  j["version"] = kVersion;
+  j["command"] = command;
+  j["A"] = r.fit.A;
+  j["A_per_kJ_per_m3"] = r.fit.A * std::pow(1e3, r.fit.B);
+  j["B"] = r.fit.B;
+  j["eps_inf"] = cfg.fatigue.eps_inf;
+  j["grid"] = {{"nx", cfg.geometry.nx}, {"ny", cfg.geometry.ny}, {"dx_m", cfg.dx()},
+               {"horizon_factor", cfg.peridynamics.horizon_factor}, {"horizon_m", cfg.delta()}};
+  j["rate_window_mm"] = {1e3 * cfg.fatigue.fit_from, 1e3 * cfg.calibration.fit_extension};
+  j["loads"] = loads;
+  j["A_trial"] = r.a_trial;
+  j["history"] = history;
+  j["evaluations"] = static_cast<int>(r.fit.history.size());
+  j["fatigue_runs"] = r.runs;
+  j["scene"] = scene_json(cfg);
+  return j;
+}
+
+// calibrated.toml: the scene with the fitted law; checked to read back to the same law.
+std::string calibrated_toml(const Config& cfg, const FatigueFitResult& r, const std::string& command,
+                            const fs::path& file) {
+  Config fitted = cfg;
+  fitted.fatigue.A = r.fit.A;
+  fitted.fatigue.B = r.fit.B;
+  fitted.fatigue.enabled = true;
+  std::string loads;
+  for (const FitLoad& l : r.loads)
+    loads += fmt::format("#   lambda_bulk {:g} ({}): experiment {:.4e}, model {:.4e} mm/cycle\n", l.lambda_bulk,
+                         l.fit ? "fit" : "predicted", l.measured, l.simulated);
+  const std::string header = fmt::format(
+      "# Written by pdfatigue {} {} from {}: the scene with the fatigue law fitted to the measured\n"
+      "# rates at calibration.fit_loads (A = {:.6g} (J/m^3)^-B per cycle, B = {:.6g}, eps_inf = {:.6g} J/m^3;\n"
+      "# rates over {:g} <= da <= {:g} mm on the {} x {} grid). `pdfatigue run` takes it as it is.\n{}",
+      kVersion, command, cfg.source, r.fit.A, r.fit.B, cfg.fatigue.eps_inf, 1e3 * cfg.fatigue.fit_from,
+      1e3 * cfg.calibration.fit_extension, cfg.geometry.nx, cfg.geometry.ny, loads);
+  const std::string toml = scene_toml(fitted, header);
+  const Config back = load_scene_from_string(toml, file.string());
+  if (back.fatigue.A != r.fit.A || back.fatigue.B != r.fit.B || back.fatigue.eps_inf != cfg.fatigue.eps_inf)
+    throw std::logic_error("calibrated.toml does not read back to the fitted law");
+  return toml;
+}
+
+std::string history_csv(const Config& cfg, const FatigueFitResult& r) {
+  std::string h = "evaluation,B,misfit";
+  for (const double l : cfg.calibration.fit_loads) h += fmt::format(",dadN_at_{:g}", l);
+  h += "\n";
+  for (std::size_t k = 0; k < r.fit.history.size(); ++k) {
+    const auto& e = r.fit.history[k];
+    h += fmt::format("{},{:.10g},{:.6e}", k, e.B, e.misfit);
+    for (const double x : e.rates) h += fmt::format(",{:.10g}", x);
+    h += "\n";
+  }
+  return h;
+}
+
+// The fit and its files, for both commands.
+nlohmann::json fit_command(const Config& cfg, const SceneCommand& opt, const std::string& command,
+                           Clock::time_point t0, nlohmann::json extra) {
+  FitProgress progress;
+  if (!opt.quiet)
+    progress = [&](double B, const std::vector<double>& rates, double seconds) {
+      std::string text;
+      for (std::size_t i = 0; i < rates.size(); ++i) text += fmt::format("  {:g}: {:.4e}", cfg.calibration.fit_loads[i], rates[i]);
+      fmt::print(stderr, "  fit: B = {:.5f}, da/dN at A = {:.4g}:{}  ({:.1f} s)\n", B, cfg.fatigue.A, text, seconds);
+    };
+  const FatigueFitResult r = fit_fatigue_law(cfg, opt.out, progress);
+  nlohmann::json j = fit_json(cfg, r, command);
+  j.update(extra);
+  j["wall_s"] = since(t0);
+  write_file_atomic(opt.out / "calibrated.toml", calibrated_toml(cfg, r, command, opt.out / "calibrated.toml"));
+  write_file_atomic(opt.out / "fit_history.csv", history_csv(cfg, r));
+  write_file_atomic(opt.out / "fatigue_fit.json", j.dump(2) + "\n");
+  if (!opt.quiet) {
+    std::string table;
+    for (const FitLoad& l : r.loads)
+      table += fmt::format("  {:11.4f}  {:9}  {:12.4e}  {:12.4e}  {:+7.2f} %\n", l.lambda_bulk, l.fit ? "fit" : "predicted",
+                           l.measured, l.simulated, 1e2 * (l.simulated / l.measured - 1.0));
+    fmt::print("{}: fatigue law fitted at lambda_bulk [{}] on the {} x {} grid (eps_inf {:.4g} J/m^3):\n"
+               "  A = {:.6g} (J/m^3)^-B per cycle ({:.6g} per (kJ/m^3)^B), B = {:.5f}; {} evaluations, "
+               "{} fatigue runs, wall {:.1f} s\n  lambda_bulk  role       da/dN exp.   da/dN model   error\n{}  -> {}\n",
+               cfg.source, fmt::join(cfg.calibration.fit_loads, ", "), cfg.geometry.nx, cfg.geometry.ny,
+               cfg.fatigue.eps_inf, r.fit.A, j["A_per_kJ_per_m3"].get<double>(), r.fit.B, r.fit.history.size(), r.runs,
+               j["wall_s"].get<double>(), table, (opt.out / "calibrated.toml").string());
+  }
+  return j;
+}
+}  // namespace
+
+nlohmann::json calibrate_fatigue(const SceneCommand& opt) {
+  const auto t0 = Clock::now();
+  const Config cfg = load_command_scene(opt);
+  check_fit_input(cfg);
+  prepare_output_dir(opt.out);
+  return fit_command(cfg, opt, "calibrate-fatigue", t0, nlohmann::json::object());
+}
+
+nlohmann::json calibrate_all(const SceneCommand& opt) {
+  const auto t0 = Clock::now();
+  Config cfg = load_command_scene(opt);
+  check_fit_input(cfg);
+  prepare_output_dir(opt.out);
+  const double lam_th = threshold_load(cfg);
+  std::function<void(const TipRecord&)> progress;
+  if (!opt.quiet) progress = [lam_th](const TipRecord& r) { print_tip_progress(lam_th, r); };
+  const ThresholdEnergy th = threshold_energy(cfg, progress);
+  cfg.fatigue.eps_inf = th.eps_inf;
+  fs::create_directories(opt.out / "threshold");
+  write_tip_csv((opt.out / "threshold" / "tip_stretch.csv").string(), th.study);
+  if (!opt.quiet)
+    fmt::print(stderr, "  threshold: lambda_bulk {:.4f}, tip stretch {:.4f}, eps_inf {:.4g} J/m^3 ({:.1f} s)\n",
+               th.lambda_bulk, th.pm.mean, th.eps_inf, th.study.wall_s);
+  nlohmann::json extra;
+  extra["threshold"] = {{"lambda_bulk", th.lambda_bulk}, {"lambda_tip", th.pm.mean},
+                        {"lambda_tip_spread", th.pm.spread}, {"iterations", th.study.records.size()},
+                        {"eps_inf", th.eps_inf}, {"wall_s", th.study.wall_s}};
+  return fit_command(cfg, opt, "calibrate-all", t0, extra);
+}
+
+}  // namespace pdf
