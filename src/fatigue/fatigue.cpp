@@ -335,127 +335,163 @@ std::string csv_row(const FatigueRecord& r) {
 }
 }  // namespace
 
-FatigueRun run_fatigue(Model& m, const FatigueOutput& out) {
-  const auto t0 = Clock::now();
-  const FatigueConfig& fc = m.cfg.fatigue;
-  const double lambda = m.cfg.loading.lambda_bulk;
-  FatigueRun run;
-  const bool files = !out.dir.empty();
-  const bool vtu = files && m.cfg.output.vtu;
-  const fs::path ckpt = out.dir / "checkpoint.bin";
-  PvdSeries pvd(out.dir / "damage.pvd");
-  FatigueState st(m);
-  SolverState solver;  // the re-solves' solver, kept from step to step (chord's factor)
-  RunHeader h;
-  std::string csv = csv_header();
+namespace {
+// One fatigue run (run_fatigue): its state and the named steps of the loop. Not reusable.
+class FatigueLoop {
+ public:
+  FatigueLoop(Model& m, const FatigueOutput& out)
+      : m_(m), out_(out), fc_(m.cfg.fatigue), lambda_(m.cfg.loading.lambda_bulk), files_(!out.dir.empty()),
+        vtu_(files_ && m.cfg.output.vtu), ckpt_(out.dir / "checkpoint.bin"), pvd_(out.dir / "damage.pvd"), st_(m) {}
 
-  auto snapshot = [&](const FatigueRecord& r) {
-    if (!vtu) return;
-    SnapshotInfo info;
-    info.time = r.cycles;
-    info.field = {{"cycles", r.cycles}, {"crack_extension_mm", 1e3 * r.da}, {"lambda_bulk", lambda}, {"step", r.step}};
-    info.point_scalars["remaining_life"] = st.point_remaining_life(m);
-    info.point_scalars["bond_energy_max"] = FatigueState::point_bond_energy_max(m);
-    const std::string name = fmt::format("damage_{:05d}.vtu", r.step);
-    write_vtu(out.dir / name, m, info);
-    pvd.add(r.cycles, name);
-  };
-  auto checkpoint = [&] {
-    // The checkpoint carries chord's factor (its origin), so the resumed run goes on with the
-    // same one; writing a checkpoint leaves the solver's state alone.
-    if (!files) return;
-    h.kernel_s = run.kernel_s;
-    h.bond_steps = run.bond_steps;
-    h.initial_solver_iterations = run.initial_solver_iterations;
-    write_checkpoint(ckpt, run_sections(m, st, run, h, pvd, solver));
-    run.checkpoint_solver = solver.carried();
-  };
-  auto record = [&](FatigueRecord r) {
-    r.wall_s = h.wall_offset + since(t0);
-    run.records.push_back(r);
-    csv += csv_row(r);
-    if (files) write_file_atomic(out.dir / "crack_growth.csv", csv);
-  };
+  FatigueRun run() {
+    run_.solver_method = method_name(resolve_method(m_, solver_, m_.cfg.solver));
+    if (out_.resume) resume();
+    else start();
+    u_eq_ = m_.u;
+    int last_snapshot = run_.records.back().step;
+    run_.stop_reason = finished(run_.records.back());
+    for (int step = run_.records.back().step + 1; run_.stop_reason.empty(); ++step) {
+      if (!advance(step)) break;
+      const FatigueRecord& r = run_.records.back();
+      run_.stop_reason = finished(r);
+      if (step % m_.cfg.output.every == 0 || !run_.stop_reason.empty()) {
+        snapshot(r);
+        last_snapshot = step;
+      }
+      const int ce = m_.cfg.output.checkpoint_every;
+      if (ce > 0 && step % ce == 0 && run_.stop_reason.empty()) checkpoint();
+      if (out_.after_step) out_.after_step(r);
+    }
+    if (last_snapshot != run_.records.back().step) snapshot(run_.records.back());
+    checkpoint();
+    run_.wall_s = h_.wall_offset + since(t0_);
+    return std::move(run_);
+  }
 
-  run.solver_method = method_name(resolve_method(m, solver, m.cfg.solver));
-  if (out.resume) {
-    read_checkpoint(ckpt, run_sections(m, st, run, h, pvd, solver));
-    run.kernel_s = h.kernel_s;
-    run.bond_steps = h.bond_steps;
-    run.initial_solver_iterations = h.initial_solver_iterations;
-    h.wall_offset = run.records.back().wall_s;
-    for (const auto& r : run.records) csv += csv_row(r);
-    if (files) write_file_atomic(out.dir / "crack_growth.csv", csv);
-    if (vtu) pvd.write();  // drops snapshots written after the checkpoint; they are redone
-  } else {
+ private:
+  // The first solve, recorded as step 0.
+  void start() {
     FatigueRecord r0;
-    const SolveResult s = solve_initial(m, solver, &r0.restarts);
-    r0.solver_iterations = run.initial_solver_iterations = s.iterations;
+    const SolveResult s = solve_initial(m_, solver_, &r0.restarts);
+    r0.solver_iterations = run_.initial_solver_iterations = s.iterations;
     r0.residual = s.residual;
-    run.kernel_s += s.kernel_s;
-    run.bond_steps += s.bond_steps;
-    h.tip0 = crack_tip_x(m);
+    run_.kernel_s += s.kernel_s;
+    run_.bond_steps += s.bond_steps;
+    h_.tip0 = crack_tip_x(m_);
     record(r0);
     snapshot(r0);
   }
-  std::vector<Vec2> u_eq = m.u;
-  int last_snapshot = run.records.back().step;
 
-  auto finished = [&](const FatigueRecord& r) {
-    if (r.da >= fc.target_crack_extension) return "target_crack_extension";
-    if (r.cycles > fc.max_cycles) return "max_cycles";
-    return "";
-  };
-  run.stop_reason = finished(run.records.back());
-  for (int step = run.records.back().step + 1; run.stop_reason.empty(); ++step) {
-    if (step > fc.max_steps) {
+  // The state of the checkpoint, and its records rewritten.
+  void resume() {
+    read_checkpoint(ckpt_, run_sections(m_, st_, run_, h_, pvd_, solver_));
+    run_.kernel_s = h_.kernel_s;
+    run_.bond_steps = h_.bond_steps;
+    run_.initial_solver_iterations = h_.initial_solver_iterations;
+    h_.wall_offset = run_.records.back().wall_s;
+    for (const auto& r : run_.records) csv_ += csv_row(r);
+    if (files_) write_file_atomic(out_.dir / "crack_growth.csv", csv_);
+    if (vtu_) pvd_.write();  // drops snapshots written after the checkpoint; they are redone
+  }
+
+  // Steps 1-3 of fatigue.hpp: break, re-solve, record. False when the crack is arrested.
+  bool advance(int step) {
+    if (step > fc_.max_steps) {
       checkpoint();  // so `--resume --set fatigue.max_steps=...` loses nothing
       throw SolverError(fmt::format("fatigue: the crack grew only {:.3g} mm in fatigue.max_steps = {} steps "
-                                    "(target {:.3g} mm)", 1e3 * run.records.back().da, fc.max_steps,
-                                    1e3 * fc.target_crack_extension));
+                                    "(target {:.3g} mm)", 1e3 * run_.records.back().da, fc_.max_steps,
+                                    1e3 * fc_.target_crack_extension));
     }
     FatigueRecord r;
-    if (!st.advance(m, r)) {
-      run.stop_reason = "arrested";
-      break;
+    if (!st_.advance(m_, r)) {
+      run_.stop_reason = "arrested";
+      return false;
     }
-    SolveResult s;
+    const SolveResult s = resolve(step, r);
+    u_eq_ = m_.u;
+    r.solver_iterations = s.iterations;
+    r.residual = s.residual;
+    r.da = crack_tip_x(m_) - h_.tip0;
+    run_.kernel_s += s.kernel_s;
+    run_.bond_steps += s.bond_steps;
+    record(r);
+    return true;
+  }
+
+  // The re-solve from the last equilibrium, by continuation if it fails (solver.hpp).
+  SolveResult resolve(int step, FatigueRecord& r) {
     try {
-      if (step == out.fail_resolve_at_step) throw SolverError("re-solve skipped (test hook fail_resolve_at_step)");
-      s = solve_with_recovery(m, solver, u_eq, lambda, 0, r.restarts);
+      if (step == out_.fail_resolve_at_step) throw SolverError("re-solve skipped (test hook fail_resolve_at_step)");
+      return solve_with_recovery(m_, solver_, u_eq_, lambda_, 0, r.restarts);
     } catch (const SolverError& e) {
-      if (m.cfg.solver.continuation_steps <= 0) throw;
-      // Fade this step's bonds out from the last equilibrium instead (solver.hpp).
+      if (m_.cfg.solver.continuation_steps <= 0) throw;
       int more = 0;
+      SolveResult s;
       try {
-        s = solve_by_continuation(m, solver, u_eq, lambda, st.last_broken(), more);
+        s = solve_by_continuation(m_, solver_, u_eq_, lambda_, st_.last_broken(), more);
       } catch (const SolverError& c) {
         throw SolverError(fmt::format("fatigue step {}: {}; then: {}", step, e.what(), c.what()));
       }
       r.restarts += more;
       r.continuation_cuts = s.cuts;
+      return s;
     }
-    u_eq = m.u;
-    r.solver_iterations = s.iterations;
-    r.residual = s.residual;
-    r.da = crack_tip_x(m) - h.tip0;
-    run.kernel_s += s.kernel_s;
-    run.bond_steps += s.bond_steps;
-    record(r);
-    run.stop_reason = finished(r);
-    if (step % m.cfg.output.every == 0 || !run.stop_reason.empty()) {
-      snapshot(run.records.back());
-      last_snapshot = step;
-    }
-    const int ce = m.cfg.output.checkpoint_every;
-    if (ce > 0 && step % ce == 0 && run.stop_reason.empty()) checkpoint();
-    if (out.after_step) out.after_step(run.records.back());
   }
-  if (last_snapshot != run.records.back().step) snapshot(run.records.back());
-  checkpoint();
-  run.wall_s = h.wall_offset + since(t0);
-  return run;
-}
+
+  const char* finished(const FatigueRecord& r) const {
+    if (r.da >= fc_.target_crack_extension) return "target_crack_extension";
+    if (r.cycles > fc_.max_cycles) return "max_cycles";
+    return "";
+  }
+
+  void record(FatigueRecord r) {
+    r.wall_s = h_.wall_offset + since(t0_);
+    run_.records.push_back(r);
+    csv_ += csv_row(r);
+    if (files_) write_file_atomic(out_.dir / "crack_growth.csv", csv_);
+  }
+
+  void snapshot(const FatigueRecord& r) {
+    if (!vtu_) return;
+    SnapshotInfo info;
+    info.time = r.cycles;
+    info.field = {{"cycles", r.cycles}, {"crack_extension_mm", 1e3 * r.da}, {"lambda_bulk", lambda_}, {"step", r.step}};
+    info.point_scalars["remaining_life"] = st_.point_remaining_life(m_);
+    info.point_scalars["bond_energy_max"] = FatigueState::point_bond_energy_max(m_);
+    const std::string name = fmt::format("damage_{:05d}.vtu", r.step);
+    write_vtu(out_.dir / name, m_, info);
+    pvd_.add(r.cycles, name);
+  }
+
+  // The checkpoint carries chord's factor (its origin), so the resumed run goes on with the
+  // same one; writing a checkpoint leaves the solver's state alone.
+  void checkpoint() {
+    if (!files_) return;
+    h_.kernel_s = run_.kernel_s;
+    h_.bond_steps = run_.bond_steps;
+    h_.initial_solver_iterations = run_.initial_solver_iterations;
+    write_checkpoint(ckpt_, run_sections(m_, st_, run_, h_, pvd_, solver_));
+    run_.checkpoint_solver = solver_.carried();
+  }
+
+  Model& m_;
+  const FatigueOutput& out_;
+  const FatigueConfig& fc_;
+  const double lambda_;
+  const bool files_, vtu_;
+  const fs::path ckpt_;
+  const Clock::time_point t0_ = Clock::now();
+  PvdSeries pvd_;
+  FatigueState st_;
+  SolverState solver_;  // the re-solves' solver, kept from step to step (chord's factor)
+  RunHeader h_;
+  FatigueRun run_;
+  std::string csv_ = csv_header();
+  std::vector<Vec2> u_eq_;  // the last equilibrium
+};
+}  // namespace
+
+FatigueRun run_fatigue(Model& m, const FatigueOutput& out) { return FatigueLoop(m, out).run(); }
 
 nlohmann::json fatigue_results(const Model& m, const FatigueRun& run) {
   const FatigueConfig& fc = m.cfg.fatigue;

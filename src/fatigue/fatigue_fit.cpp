@@ -139,123 +139,157 @@ double stationarity(const FitEvaluation& e, const std::vector<double>& y, const 
 }
 }  // namespace
 
-PowerLawFit fit_power_law(const std::function<std::vector<double>(double)>& simulate, const std::vector<double>& measured,
-                          const FitControl& ctl) {
-  const std::size_t n = measured.size();
-  std::vector<double> y(n);
-  for (std::size_t i = 0; i < n; ++i) y[i] = std::log(measured[i]);
-  PowerLawFit fit;
-  std::vector<FitEvaluation>& h = fit.history;
-  auto history_text = [&] {
+namespace {
+// The fit of fit_power_law as named steps: evaluations kept in `fit.history`.
+class PowerLawFitter {
+ public:
+  PowerLawFitter(const std::function<std::vector<double>(double)>& simulate, const std::vector<double>& measured,
+                 const FitControl& ctl)
+      : simulate_(simulate), ctl_(ctl), n_(measured.size()) {
+    for (const double r : measured) y_.push_back(std::log(r));
+  }
+
+  PowerLawFit fit() {
+    evaluate(std::clamp(ctl_.B0, ctl_.B_min, ctl_.B_max));
+    if (matched(h().back())) return finish(0);
+    evaluate(clamp_step(h()[0].B, 0.8 * h()[0].B));
+    if (matched(h().back())) return finish(1);
+    std::size_t lo = 0, hi = 0;
+    if (bracket(lo, hi)) return finish(h().size() - 1);
+    return narrow(lo, hi);
+  }
+
+ private:
+  std::vector<FitEvaluation>& h() { return fit_.history; }
+
+  std::string history_text() const {
     std::string t;
-    for (const auto& e : h) t += fmt::format(" B {:.5g}: misfit {:.3e};", e.B, e.misfit);
+    for (const auto& e : fit_.history) t += fmt::format(" B {:.5g}: misfit {:.3e};", e.B, e.misfit);
     return t;
-  };
-  auto evaluate = [&](double B) -> const FitEvaluation& {
-    if (static_cast<int>(h.size()) >= ctl.max_evaluations)
+  }
+
+  const FitEvaluation& evaluate(double B) {
+    if (static_cast<int>(h().size()) >= ctl_.max_evaluations)
       throw SolverError(fmt::format("fatigue-law fit: B has not settled within {} evaluations ({} next B {:.5g}); "
                                     "raise calibration.fit_tolerance or lengthen calibration.fit_extension",
-                                    ctl.max_evaluations, history_text(), B));
+                                    ctl_.max_evaluations, history_text(), B));
     FitEvaluation e;
     e.B = B;
-    e.rates = simulate(B);
-    if (e.rates.size() != n) throw std::logic_error("fit_power_law: simulate returned the wrong number of rates");
+    e.rates = simulate_(B);
+    if (e.rates.size() != n_) throw std::logic_error("fit_power_law: simulate returned the wrong number of rates");
     for (const double r : e.rates)
       if (!(r > 0.0) || !std::isfinite(r))
         throw SolverError(fmt::format("fatigue-law fit: a simulated rate at B = {:g} is {:g}, not a positive number", B, r));
     std::vector<double> res;
-    log_misfit(y, e.rates, res);
+    log_misfit(y_, e.rates, res);
     for (const double r : res) e.misfit += r * r;
-    h.push_back(e);
-    return h.back();
-  };
-  auto slopes = [&] {
-    std::vector<double> c = relative_slopes(h, n);
+    h().push_back(e);
+    return h().back();
+  }
+
+  std::vector<double> slopes() {
+    std::vector<double> c = relative_slopes(h(), n_);
     double cc = 0.0;
     for (const double x : c) cc += x * x;
     if (!(cc > 1e-12))
       throw SolverError(fmt::format("fatigue-law fit: the simulated rate ratios do not change with B ({}), so B "
                                     "cannot be fitted: are the fit loads distinct enough?", history_text()));
     return c;
-  };
-  auto clamp_step = [&](double from, double to) {
-    return std::clamp(to, std::max(ctl.B_min, 0.5 * from), std::min(ctl.B_max, 2.0 * from));
-  };
+  }
 
-  // Matched: every fit load's rate (A at its best) within the tolerance of the measured one.
-  auto matched = [&](const FitEvaluation& e) {
+  double clamp_step(double from, double to) const {
+    return std::clamp(to, std::max(ctl_.B_min, 0.5 * from), std::min(ctl_.B_max, 2.0 * from));
+  }
+
+  // Every fit load's rate (A at its best) within the tolerance of the measured one.
+  bool matched(const FitEvaluation& e) const {
     std::vector<double> res;
-    log_misfit(y, e.rates, res);
+    log_misfit(y_, e.rates, res);
     for (const double r : res)
-      if (std::abs(r) > std::log1p(ctl.tolerance)) return false;
+      if (std::abs(r) > std::log1p(ctl_.tolerance)) return false;
     return true;
-  };
-  auto finish = [&](std::size_t k) {
-    fit.best = static_cast<int>(k);
-    std::vector<double> res;
-    fit.B = h[k].B;
-    fit.A = ctl.a_trial * std::exp(log_misfit(y, h[k].rates, res));
-    return fit;
-  };
+  }
 
-  // 1. Bracket the root of phi by secant steps through the two evaluations closest to it.
-  evaluate(std::clamp(ctl.B0, ctl.B_min, ctl.B_max));
-  if (matched(h[0])) return finish(0);
-  evaluate(clamp_step(h[0].B, 0.8 * h[0].B));
-  if (matched(h[1])) return finish(1);
-  std::vector<double> c;
-  std::size_t lo = 0, hi = 0;  // bracket ends (indices into h), phi(lo) and phi(hi) of opposite signs
-  for (;;) {
-    c = slopes();
-    std::vector<std::size_t> order(h.size());
-    std::iota(order.begin(), order.end(), 0);
-    std::vector<double> phi(h.size());
-    for (std::size_t k = 0; k < h.size(); ++k) phi[k] = stationarity(h[k], y, c);
-    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return h[a].B < h[b].B; });
-    double best_gap = INFINITY;
-    for (std::size_t k = 0; k + 1 < order.size(); ++k) {
-      const std::size_t a = order[k], b = order[k + 1];
-      if ((phi[a] <= 0.0) == (phi[b] <= 0.0)) continue;
-      const double gap = std::min(std::abs(phi[a]), std::abs(phi[b]));
-      if (gap < best_gap) best_gap = gap, lo = a, hi = b;
-    }
-    if (std::isfinite(best_gap)) break;
-    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return std::abs(phi[a]) < std::abs(phi[b]); });
-    const FitEvaluation &e1 = h[order[0]], &e2 = h[order[1]];
-    const double p1 = phi[order[0]], p2 = phi[order[1]];
-    const double Bnew = p1 == 0.0 ? e1.B : clamp_step(e1.B, e1.B - p1 * (e1.B - e2.B) / (p1 - p2));
-    bool seen = false;
-    for (const auto& e : h) seen = seen || std::abs(e.B - Bnew) <= ctl.tolerance * e.B;
-    if (seen && (Bnew == ctl.B_min || Bnew == ctl.B_max))
-      throw SolverError(fmt::format("fatigue-law fit: no B in [{:g}, {:g}] matches the measured rate ratios ({})",
-                                    ctl.B_min, ctl.B_max, history_text()));
-    if (seen) {  // the secant step lands on an evaluation: that one is the root
-      lo = hi = order[0];
-      break;
-    }
-    if (matched(evaluate(Bnew))) return finish(h.size() - 1);
+  PowerLawFit finish(std::size_t k) {
+    fit_.best = static_cast<int>(k);
+    std::vector<double> res;
+    fit_.B = h()[k].B;
+    fit_.A = ctl_.a_trial * std::exp(log_misfit(y_, h()[k].rates, res));
+    return fit_;
   }
-  // 2. Illinois regula falsi inside the bracket, with the slopes c frozen.
-  double pa = stationarity(h[lo], y, c), pb = stationarity(h[hi], y, c);
-  int side = 0;
-  while (std::abs(h[hi].B - h[lo].B) > ctl.tolerance * std::min(h[lo].B, h[hi].B) && pa != 0.0 && pb != 0.0) {
-    const double Bnew = (h[lo].B * pb - h[hi].B * pa) / (pb - pa);
-    // A step this short would not move B by more than the tolerance: converged.
-    if (std::min(std::abs(Bnew - h[lo].B), std::abs(Bnew - h[hi].B)) <= 0.5 * ctl.tolerance * Bnew) break;
-    if (matched(evaluate(Bnew))) return finish(h.size() - 1);
-    const std::size_t k = h.size() - 1;
-    const double p = stationarity(h[k], y, c);
-    if ((p <= 0.0) == (pb <= 0.0)) {
-      hi = k, pb = p;
-      if (side == -1) pa *= 0.5;
-      side = -1;
-    } else {
-      lo = k, pa = p;
-      if (side == +1) pb *= 0.5;
-      side = +1;
+
+  // 1. Secant steps through the two evaluations closest to the root of phi until two of them
+  // bracket it (lo, hi: indices into the history), or one is on it (lo = hi). True when an
+  // evaluation matched the rates on the way (then the last one is the fit).
+  bool bracket(std::size_t& lo, std::size_t& hi) {
+    for (;;) {
+      c_ = slopes();
+      std::vector<double> phi(h().size());
+      for (std::size_t k = 0; k < h().size(); ++k) phi[k] = stationarity(h()[k], y_, c_);
+      std::vector<std::size_t> order(h().size());
+      std::iota(order.begin(), order.end(), 0);
+      std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return h()[a].B < h()[b].B; });
+      double best_gap = INFINITY;
+      for (std::size_t k = 0; k + 1 < order.size(); ++k) {
+        const std::size_t a = order[k], b = order[k + 1];
+        if ((phi[a] <= 0.0) == (phi[b] <= 0.0)) continue;
+        const double gap = std::min(std::abs(phi[a]), std::abs(phi[b]));
+        if (gap < best_gap) best_gap = gap, lo = a, hi = b;
+      }
+      if (std::isfinite(best_gap)) return false;
+      std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return std::abs(phi[a]) < std::abs(phi[b]); });
+      const FitEvaluation &e1 = h()[order[0]], &e2 = h()[order[1]];
+      const double p1 = phi[order[0]], p2 = phi[order[1]];
+      const double Bnew = p1 == 0.0 ? e1.B : clamp_step(e1.B, e1.B - p1 * (e1.B - e2.B) / (p1 - p2));
+      bool seen = false;
+      for (const auto& e : h()) seen = seen || std::abs(e.B - Bnew) <= ctl_.tolerance * e.B;
+      if (seen && (Bnew == ctl_.B_min || Bnew == ctl_.B_max))
+        throw SolverError(fmt::format("fatigue-law fit: no B in [{:g}, {:g}] matches the measured rate ratios ({})",
+                                      ctl_.B_min, ctl_.B_max, history_text()));
+      if (seen) {  // the secant step lands on an evaluation: that one is the root
+        lo = hi = order[0];
+        return false;
+      }
+      if (matched(evaluate(Bnew))) return true;
     }
   }
-  return finish(std::abs(stationarity(h[lo], y, c)) <= std::abs(stationarity(h[hi], y, c)) ? lo : hi);
+
+  // 2. Illinois regula falsi inside the bracket, with the slopes frozen, until the bracket or
+  // the next step is within the tolerance of B, or an evaluation matches the rates.
+  PowerLawFit narrow(std::size_t lo, std::size_t hi) {
+    double pa = stationarity(h()[lo], y_, c_), pb = stationarity(h()[hi], y_, c_);
+    int side = 0;
+    while (std::abs(h()[hi].B - h()[lo].B) > ctl_.tolerance * std::min(h()[lo].B, h()[hi].B) && pa != 0.0 && pb != 0.0) {
+      const double Bnew = (h()[lo].B * pb - h()[hi].B * pa) / (pb - pa);
+      if (std::min(std::abs(Bnew - h()[lo].B), std::abs(Bnew - h()[hi].B)) <= 0.5 * ctl_.tolerance * Bnew) break;
+      if (matched(evaluate(Bnew))) return finish(h().size() - 1);
+      const std::size_t k = h().size() - 1;
+      const double p = stationarity(h()[k], y_, c_);
+      if ((p <= 0.0) == (pb <= 0.0)) {
+        hi = k, pb = p;
+        if (side == -1) pa *= 0.5;
+        side = -1;
+      } else {
+        lo = k, pa = p;
+        if (side == +1) pb *= 0.5;
+        side = +1;
+      }
+    }
+    return finish(std::abs(stationarity(h()[lo], y_, c_)) <= std::abs(stationarity(h()[hi], y_, c_)) ? lo : hi);
+  }
+
+  const std::function<std::vector<double>(double)>& simulate_;
+  const FitControl& ctl_;
+  const std::size_t n_;
+  std::vector<double> y_;  // log of the measured rates
+  std::vector<double> c_;  // the slopes phi is taken with
+  PowerLawFit fit_;
+};
+}  // namespace
+
+PowerLawFit fit_power_law(const std::function<std::vector<double>(double)>& simulate, const std::vector<double>& measured,
+                          const FitControl& ctl) {
+  return PowerLawFitter(simulate, measured, ctl).fit();
 }
 
 std::vector<double> simulated_rates(const Config& c, const std::vector<double>& loads, double A, double B,
