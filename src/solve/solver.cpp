@@ -225,77 +225,26 @@ SolverMethod resolve_method(const Model& m, SolverState& st, const SolverConfig&
   return static_cast<double>(st.chord_bytes) <= opt.chord_max_mb * 1e6 ? SolverMethod::chord : SolverMethod::adr;
 }
 
-SolveResult solve_equilibrium(Model& m, SolverState& st, const SolverConfig& opt, double lambda, int ramp) {
-  const SolverMethod kind = resolve_method(m, st, opt, ramp);
-  if (uses_tangent(kind)) {
-    SolveResult r = kind == SolverMethod::newton ? solve_newton(m, opt, lambda) : solve_chord(m, st, opt, lambda);
-    r.method = kind;
-    return r;
-  }
-  const auto t0 = Clock::now();
-  // Grip stretch at the start, read back from a top grip point.
-  double lambda0 = lambda;
+namespace {
+// The grip stretch the model starts at, read back from a top grip point.
+double grip_stretch(const Model& m, double fallback) {
   for (std::size_t i = 0; i < m.points(); ++i)
-    if (m.cloud.kind[i] == PointKind::grip_top) {
-      lambda0 = 1.0 + m.u[i].y() / (m.cloud.X[i].y() - 0.5 * m.cfg.geometry.height);
-      break;
-    }
-  if (ramp <= 0) apply_grips(m, lambda, false);
-  refresh_shapes(m);
-  const std::size_t n = m.points();
-  const std::vector<double> rho = fictitious_density(m, opt.density_safety);
-  const bool adr = kind == SolverMethod::adr;
-  const double c_fixed = opt.damping_factor * m.mat.mu / (m.cloud.dx * m.cloud.dx);
-  std::vector<Vec2> f_prev(n, Vec2::Zero());
-  const std::vector<Vec2> u_start = m.u;  // ADR's Rayleigh quotient uses the change in this solve
-  BlockSum<4> sum(n);
-  BlockSum<2> rq(n);
-  std::size_t active = 0;
-  for (auto a : m.bs.active) active += a;
+    if (m.cloud.kind[i] == PointKind::grip_top) return 1.0 + m.u[i].y() / (m.cloud.X[i].y() - 0.5 * m.cfg.geometry.height);
+  return fallback;
+}
 
-  SolveResult r;
-  r.method = kind;
-  double kernel_s = 0.0;
-  auto forces = [&](int it) {
-    const auto tk = Clock::now();
-    const ForceStatus fs = compute_forces(m);
-    kernel_s += seconds_since(tk);
-    r.bond_steps += active;
-    if (!fs.ok)
-      throw SolverError(no_state_message(m, fs.bad_bond, it, method_name(kind)) +
-                        " (try a larger solver.density_safety)");
-  };
-
-  forces(0);
-  const char* trace_env = std::getenv("PDF_TRACE");
-  const int trace = trace_env ? std::max(1, std::atoi(trace_env)) : 0;
+// The failure rules of a relaxation (solver.hpp): divergence against the best residual, a stall
+// of the best residual, the iteration cap. `check` throws SolverError when one is hit.
+struct RelaxationGuard {
+  const SolverConfig& opt;
+  int ramp;
   double best = HUGE_VAL;
   double stall_ref = HUGE_VAL;  // residual at the last 1 % gain on it, and that iteration
-  int stall_it = ramp;
-  double c_adr = 0.0;
-  for (int it = 1;; ++it) {
-    const Totals t = totals(m, sum);
-    const double reaction = std::sqrt(t.reaction2);
-    const double res = std::sqrt(t.residual2) / force_scale(m, reaction);
-    r.iterations = it - 1;
-    r.residual = res;
-    r.reaction_force = t.reaction_y;
-    if (!std::isfinite(res))
-      throw SolverError(fmt::format("solver diverged at iteration {}: NaN or Inf in the state", it - 1));
-    if (trace && (it - 1) % trace == 0) {
-      std::size_t worst = 0;
-      double fw = -1.0;
-      for (std::size_t i = 0; i < n; ++i)
-        if (m.is_free(i) && m.f[i].squaredNorm() > fw) fw = m.f[worst = i].squaredNorm();
-      fmt::print(stderr, "  iteration {:7d}  residual {:.3e}  reaction {:.5g} N/m  c {:.3e}  worst point {} at ({:.3f}, {:.3f}) mm |f| {:.3e} rho {:.3e}\n",
-                 it - 1, res, t.reaction_y, c_adr, worst, 1e3 * m.cloud.X[worst].x(), 1e3 * m.cloud.X[worst].y(),
-                 m.f[worst].norm() * m.cloud.volume[worst] / force_scale(m, reaction), rho[worst]);
-    }
-    const bool ramping = it <= ramp;
-    if (ramping) {
-      apply_grips(m, lambda0 + (lambda - lambda0) * it / ramp, false);
-    } else {
-      if (res <= opt.tolerance) break;
+  int stall_it;
+  RelaxationGuard(const SolverConfig& o, int r) : opt(o), ramp(r), stall_it(r) {}
+
+  void check(int it, double res, bool ramping) {
+    if (!ramping) {
       best = std::min(best, res);
       if (res < 0.99 * stall_ref) {
         stall_ref = res;
@@ -318,42 +267,121 @@ SolveResult solve_equilibrium(Model& m, SolverState& st, const SolverConfig& opt
       throw SolverError(fmt::format(
           "solver did not converge in solver.max_iterations = {} iterations: residual {:.3g} > "
           "solver.tolerance {:g}", opt.max_iterations, res, opt.tolerance));
+  }
+};
 
-    if (adr && it > 1) {
-      // Kilic & Madenci (2010): Rayleigh quotient of the diagonal local stiffness.
-      const auto q = rq([&](std::size_t i, std::array<double, 2>& acc) {
-        if (!m.is_free(i)) return;
-        for (int d = 0; d < 2; ++d) {
-          const double vi = m.v[i][d];
-          if (vi == 0.0) continue;
-          const double k = -(m.f[i][d] - f_prev[i][d]) / (rho[i] * vi);
-          const double du = m.u[i][d] - u_start[i][d];
-          acc[0] += du * k * du;
-          acc[1] += du * du;
-        }
-      });
-      c_adr = (q[0] > 0.0 && q[1] > 0.0) ? std::min(2.0 * std::sqrt(q[0] / q[1]), 1.99) : 0.0;
+// PDF_TRACE's line for iteration `it`: residual, reaction, damping and the worst free point.
+void trace_relaxation(const Model& m, int it, double res, const Totals& t, double c, const std::vector<double>& rho) {
+  std::size_t worst = 0;
+  double fw = -1.0;
+  for (std::size_t i = 0; i < m.points(); ++i)
+    if (m.is_free(i) && m.f[i].squaredNorm() > fw) fw = m.f[worst = i].squaredNorm();
+  const double scale = force_scale(m, std::sqrt(t.reaction2));
+  fmt::print(stderr, "  iteration {:7d}  residual {:.3e}  reaction {:.5g} N/m  c {:.3e}  worst point {} at ({:.3f}, {:.3f}) mm |f| {:.3e} rho {:.3e}\n",
+             it, res, t.reaction_y, c, worst, 1e3 * m.cloud.X[worst].x(), 1e3 * m.cloud.X[worst].y(),
+             m.f[worst].norm() * m.cloud.volume[worst] / scale, rho[worst]);
+}
+
+// ADR's damping (Kilic and Madenci 2010): 2 sqrt of the Rayleigh quotient of the diagonal local
+// stiffness -(f - f_prev) / (rho v) over this solve's displacement change, capped at 1.99.
+double adr_damping(const Model& m, const std::vector<Vec2>& f_prev, const std::vector<Vec2>& u_start,
+                   const std::vector<double>& rho, BlockSum<2>& rq) {
+  const auto q = rq([&](std::size_t i, std::array<double, 2>& acc) {
+    if (!m.is_free(i)) return;
+    for (int d = 0; d < 2; ++d) {
+      const double vi = m.v[i][d];
+      if (vi == 0.0) continue;
+      const double k = -(m.f[i][d] - f_prev[i][d]) / (rho[i] * vi);
+      const double du = m.u[i][d] - u_start[i][d];
+      acc[0] += du * k * du;
+      acc[1] += du * du;
     }
-    const bool first = it == 1;
+  });
+  return (q[0] > 0.0 && q[1] > 0.0) ? std::min(2.0 * std::sqrt(q[0] / q[1]), 1.99) : 0.0;
+}
+
+// The central-difference update of solver.hpp on free points (from rest when `first`).
+void relaxation_step(Model& m, const std::vector<double>& rho, bool adr, double c_adr, double c_fixed, bool first,
+                     std::vector<Vec2>& f_prev) {
+  const std::size_t n = m.points();
 #pragma omp parallel for schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
-      if (!m.is_free(i)) continue;
-      const Vec2 a = m.f[i] / rho[i];
-      if (first) {
-        m.v[i] = 0.5 * a;  // v^{1/2} from rest
-      } else {
-        const double c = adr ? c_adr : c_fixed / rho[i];
-        m.v[i] = ((2.0 - c) * m.v[i] + 2.0 * a) / (2.0 + c);
-      }
-      m.u[i] += m.v[i];
-      f_prev[i] = m.f[i];
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!m.is_free(i)) continue;
+    const Vec2 a = m.f[i] / rho[i];
+    if (first) {
+      m.v[i] = 0.5 * a;  // v^{1/2} from rest
+    } else {
+      const double c = adr ? c_adr : c_fixed / rho[i];
+      m.v[i] = ((2.0 - c) * m.v[i] + 2.0 * a) / (2.0 + c);
     }
+    m.u[i] += m.v[i];
+    f_prev[i] = m.f[i];
+  }
+}
+
+// adr and damped_explicit (solver.hpp).
+SolveResult relax(Model& m, const SolverConfig& opt, SolverMethod kind, double lambda, int ramp) {
+  const auto t0 = Clock::now();
+  const double lambda0 = grip_stretch(m, lambda);
+  if (ramp <= 0) apply_grips(m, lambda, false);
+  refresh_shapes(m);
+  const std::size_t n = m.points();
+  const std::vector<double> rho = fictitious_density(m, opt.density_safety);
+  const bool adr = kind == SolverMethod::adr;
+  const double c_fixed = opt.damping_factor * m.mat.mu / (m.cloud.dx * m.cloud.dx);
+  std::vector<Vec2> f_prev(n, Vec2::Zero());
+  const std::vector<Vec2> u_start = m.u;  // ADR's Rayleigh quotient uses the change in this solve
+  BlockSum<4> sum(n);
+  BlockSum<2> rq(n);
+  std::size_t active = 0;
+  for (auto a : m.bs.active) active += a;
+
+  SolveResult r;
+  r.method = kind;
+  auto forces = [&](int it) {
+    const auto tk = Clock::now();
+    const ForceStatus fs = compute_forces(m);
+    r.kernel_s += seconds_since(tk);
+    r.bond_steps += active;
+    if (!fs.ok)
+      throw SolverError(no_state_message(m, fs.bad_bond, it, method_name(kind)) +
+                        " (try a larger solver.density_safety)");
+  };
+
+  forces(0);
+  const char* trace_env = std::getenv("PDF_TRACE");
+  const int trace = trace_env ? std::max(1, std::atoi(trace_env)) : 0;
+  RelaxationGuard guard(opt, ramp);
+  double c_adr = 0.0;
+  for (int it = 1;; ++it) {
+    const Totals t = totals(m, sum);
+    const double res = std::sqrt(t.residual2) / force_scale(m, std::sqrt(t.reaction2));
+    r.iterations = it - 1;
+    r.residual = res;
+    r.reaction_force = t.reaction_y;
+    if (!std::isfinite(res))
+      throw SolverError(fmt::format("solver diverged at iteration {}: NaN or Inf in the state", it - 1));
+    if (trace && (it - 1) % trace == 0) trace_relaxation(m, it - 1, res, t, c_adr, rho);
+    const bool ramping = it <= ramp;
+    if (ramping) apply_grips(m, lambda0 + (lambda - lambda0) * it / ramp, false);
+    else if (res <= opt.tolerance) break;
+    guard.check(it, res, ramping);
+    if (adr && it > 1) c_adr = adr_damping(m, f_prev, u_start, rho, rq);
+    relaxation_step(m, rho, adr, c_adr, c_fixed, it == 1, f_prev);
     forces(it);
   }
   // Leave the model at rest at equilibrium.
   for (auto& x : m.v) x.setZero();
-  r.kernel_s = kernel_s;
   r.wall_s = seconds_since(t0);
+  return r;
+}
+}  // namespace
+
+SolveResult solve_equilibrium(Model& m, SolverState& st, const SolverConfig& opt, double lambda, int ramp) {
+  const SolverMethod kind = resolve_method(m, st, opt, ramp);
+  if (!uses_tangent(kind)) return relax(m, opt, kind, lambda, ramp);
+  SolveResult r = kind == SolverMethod::newton ? solve_newton(m, opt, lambda) : solve_chord(m, st, opt, lambda);
+  r.method = kind;
   return r;
 }
 
