@@ -251,9 +251,9 @@ void factorize_chord(ChordFactor& C, const Model& m, int it, bool trace) {
 }
 
 // What a factorisation costs in chord iterations (a force evaluation and a triangular solve),
-// from the operation counts with per-operation costs measured on this machine's 2 vCPUs (the
-// paper's grid: 0.094 s with the assembly against 2.1 + 1.1 ms, 29 iterations). Computed from sizes only,
-// so the refactorisation rule, and with it the results, do not depend on timings or threads.
+// from the operation counts with per-operation costs measured on a 2-vCPU machine (the
+// constants below; docs/decisions.md gives the measurement). Computed from sizes only, so the
+// refactorisation rule, and with it the results, do not depend on timings or threads.
 double factor_cost_in_iterations(const BandLU& lu, std::size_t active_bonds) {
   const double n = lu.size(), p = lu.lower(), q = lu.upper();
   const double factor_s = 0.080e-9 * n * p * q;                               // multiply-adds
@@ -287,157 +287,208 @@ namespace solver_detail {
 // such failure, or kMaxChordIterations (or solver.max_iterations), ends the solve with a
 // SolverError. Fixed rules: divergence_factor and stall_iterations do not apply. An iteration
 // is one force evaluation and one triangular solve, plus one evaluation per halving.
-SolveResult solve_chord(Model& m, SolverState& st, const SolverConfig& opt, double lambda) {
-  const auto t0 = Clock::now();
-  SolveResult r;
-  TangentEvaluation evaluate(m, r, lambda);
-  const std::size_t n = m.points();
-  const char* trace_env = std::getenv("PDF_TRACE");
-  std::uint32_t& bad = evaluate.bad;
-  if (!st.chord) st.chord = std::make_shared<ChordFactor>(m);
-  ChordFactor& C = *st.chord;
-  const int nd = C.S.size();
-  double t_fact = 0.0, t_solve = 0.0;
-  auto factorize = [&](int it) {
-    const auto tf = Clock::now();
-    factorize_chord(C, m, it, trace_env != nullptr);
-    ++r.factorizations;
-    t_fact += seconds_since(tf);
-  };
-  auto gather = [&](const std::vector<Vec2>& a, Eigen::VectorXd& x) {
-    for (std::size_t i = 0; i < n; ++i)
-      if (C.S.dof(i) >= 0) x.segment<2>(C.S.dof(i)) = a[i];
-  };
-  auto scatter = [&](const Eigen::VectorXd& x) {
-    for (std::size_t i = 0; i < n; ++i)
-      if (C.S.dof(i) >= 0) m.u[i] = x.segment<2>(C.S.dof(i));
-  };
+namespace {
+// One chord solve (solve_chord) as named steps over its iterates.
+class ChordSolve {
+ public:
+  ChordSolve(Model& m, SolverState& st, const SolverConfig& opt, double lambda)
+      : m_(m), opt_(opt), evaluate_(m, r_, lambda), trace_(std::getenv("PDF_TRACE") != nullptr),
+        C_(factor_of(st, m)), nd_(C_.S.size()) {}
 
-  double res = evaluate();
-  if (!std::isfinite(res)) throw SolverError(no_state_message(m, bad, 0, "chord"));
-  if (C.stale && res > opt.tolerance) factorize(0);
+  SolveResult solve() {
+    const auto t0 = Clock::now();
+    res_ = evaluate_();
+    if (!std::isfinite(res_)) throw SolverError(no_state_message(m_, evaluate_.bad, 0, "chord"));
+    if (C_.stale && res_ > opt_.tolerance) factorize(0);
+    start_history();
+    try {
+      iterate();
+    } catch (...) {
+      C_.stale = true;  // a factor that failed this solve is not trusted with the next
+      throw;
+    }
+    keep_history_and_rule();
+    if (trace_)
+      fmt::print(stderr, "  chord: {} iterations, {} factorisations ({:.3f} s), triangular solves {:.3f} s, kernel {:.3f} s\n",
+                 r_.iterations, r_.factorizations, t_fact_, t_solve_, r_.kernel_s);
+    for (auto& x : m_.v) x.setZero();
+    r_.factor_bytes = C_.lu.bytes();
+    r_.wall_s = seconds_since(t0);
+    return r_;
+  }
+
+ private:
+  static ChordFactor& factor_of(SolverState& st, const Model& m) {
+    if (!st.chord) st.chord = std::make_shared<ChordFactor>(m);
+    return *st.chord;
+  }
+
+  void factorize(int it) {
+    const auto tf = Clock::now();
+    factorize_chord(C_, m_, it, trace_);
+    ++r_.factorizations;
+    t_fact_ += seconds_since(tf);
+  }
+  void gather(const std::vector<Vec2>& a, Eigen::VectorXd& x) const {
+    for (std::size_t i = 0; i < m_.points(); ++i)
+      if (C_.S.dof(i) >= 0) x.segment<2>(C_.S.dof(i)) = a[i];
+  }
+  void scatter(const Eigen::VectorXd& x) {
+    for (std::size_t i = 0; i < m_.points(); ++i)
+      if (C_.S.dof(i) >= 0) m_.u[i] = x.segment<2>(C_.S.dof(i));
+  }
+
   // The last kAndersonDepth differences of u and g; on a kept factor, the history of the solves
-  // before this one: the crack-opening directions they found recur, and the mixing reuses them
-  // (the main job: 1,455 iterations against 1,677 with each solve starting afresh, at the
-  // refactorisation costs of then).
-  std::vector<Eigen::VectorXd> dU, dG;
-  for (std::size_t j = 0; j < C.origin.du.size(); ++j) {
-    dU.push_back(Eigen::Map<const Eigen::VectorXd>(C.origin.du[j].data(), nd));
-    dG.push_back(Eigen::Map<const Eigen::VectorXd>(C.origin.dg[j].data(), nd));
+  // before this one: the crack-opening directions they found recur, and the mixing reuses them.
+  void start_history() {
+    for (std::size_t j = 0; j < C_.origin.du.size(); ++j) {
+      dU_.push_back(Eigen::Map<const Eigen::VectorXd>(C_.origin.du[j].data(), nd_));
+      dG_.push_back(Eigen::Map<const Eigen::VectorXd>(C_.origin.dg[j].data(), nd_));
+    }
+    u_.resize(nd_);
+    gather(m_.u, u_);
+    u_best_ = u_;
+    best_ = gain_ref_ = res_;
   }
-  Eigen::VectorXd u(nd), f(nd), g(nd), u_prev, g_prev, u_best;
-  gather(m.u, u);
-  u_best = u;
-  double best = res;
-  double gain_ref = res;  // the residual at the last halving of it (or the last factorisation)
-  int since = 0, since_gain = 0, fresh = 0;
-  const int cap = std::min(opt.max_iterations, kMaxChordIterations);
-  try {
-  for (int it = 0;; ++it) {
-    r.iterations = it;
-    r.residual = res;
-    if (trace_env) fmt::print(stderr, "  chord {:3d}  residual {:.3e}\n", it, res);
-    if (res <= opt.tolerance) break;
-    if (it >= cap)
-      throw SolverError(fmt::format("solver (chord) did not converge in {} iterations: residual {:.3g} > "
-                                    "solver.tolerance {:g}", it, res, opt.tolerance));
-    gather(m.f, f);
-    const auto ts = Clock::now();
-    g = C.lu.solve(f);
-    t_solve += seconds_since(ts);
-    Eigen::VectorXd u_new = u + g;
-    if (u_prev.size() > 0) {
-      dU.push_back(u - u_prev);
-      dG.push_back(g - g_prev);
-      if (static_cast<int>(dU.size()) > kAndersonDepth) {
-        dU.erase(dU.begin());
-        dG.erase(dG.begin());
-      }
-      const int k = static_cast<int>(dG.size());
-      Eigen::MatrixXd Gm(nd, k), Um(nd, k);
-      for (int j = 0; j < k; ++j) {
-        Gm.col(j) = dG[j];
-        Um.col(j) = dU[j];
-      }
-      const Eigen::VectorXd gamma = Gm.colPivHouseholderQr().solve(g);
-      u_new -= (Um + Gm) * gamma;
+
+  void iterate() {
+    const int cap = std::min(opt_.max_iterations, kMaxChordIterations);
+    Eigen::VectorXd f(nd_);
+    for (int it = 0;; ++it) {
+      r_.iterations = it;
+      r_.residual = res_;
+      if (trace_) fmt::print(stderr, "  chord {:3d}  residual {:.3e}\n", it, res_);
+      if (res_ <= opt_.tolerance) return;
+      if (it >= cap)
+        throw SolverError(fmt::format("solver (chord) did not converge in {} iterations: residual {:.3g} > "
+                                      "solver.tolerance {:g}", it, res_, opt_.tolerance));
+      gather(m_.f, f);
+      const auto ts = Clock::now();
+      g_ = C_.lu.solve(f);
+      t_solve_ += seconds_since(ts);
+      step_with_backtracking(anderson_step());
+      ++since_;
+      track_progress();
+      if (!std::isfinite(res_) || res_ > 10.0 * best_ || (since_gain_ >= kPatience && res_ > opt_.tolerance))
+        restart_with_fresh_factor(it);
     }
-    // Backtracking: a step that turns a bond inside out or more than doubles the residual is
-    // halved (up to 10 times) towards the current iterate. The history keeps the iterates
-    // actually taken, which is all Anderson mixing needs.
-    u_prev = u;
-    g_prev = g;
-    const double res_now = res;
-    u = u_new;
-    scatter(u);
-    res = evaluate();
-    for (int half = 0; half < 10 && !(std::isfinite(res) && res <= 2.0 * res_now); ++half) {
-      u = u_prev + 0.5 * (u - u_prev);
-      scatter(u);
-      res = evaluate();
+  }
+
+  // u + g, mixed with the history (Anderson type II): minus (dU + dG) gamma, gamma = argmin |g - dG gamma|.
+  Eigen::VectorXd anderson_step() {
+    Eigen::VectorXd u_new = u_ + g_;
+    if (u_prev_.size() == 0) return u_new;
+    dU_.push_back(u_ - u_prev_);
+    dG_.push_back(g_ - g_prev_);
+    if (static_cast<int>(dU_.size()) > kAndersonDepth) {
+      dU_.erase(dU_.begin());
+      dG_.erase(dG_.begin());
     }
-    ++since;
-    if (std::isfinite(res) && res < best) {
-      best = res;
-      u_best = u;
+    const int k = static_cast<int>(dG_.size());
+    Eigen::MatrixXd Gm(nd_, k), Um(nd_, k);
+    for (int j = 0; j < k; ++j) {
+      Gm.col(j) = dG_[j];
+      Um.col(j) = dU_[j];
     }
-    if (std::isfinite(res) && res < 0.5 * gain_ref) {
-      gain_ref = res;
-      since_gain = 0;
+    const Eigen::VectorXd gamma = Gm.colPivHouseholderQr().solve(g_);
+    u_new -= (Um + Gm) * gamma;
+    return u_new;
+  }
+
+  // A step that turns a bond inside out or more than doubles the residual is halved (up to 10
+  // times) towards the current iterate. The history keeps the iterates actually taken, which
+  // is all Anderson mixing needs.
+  void step_with_backtracking(const Eigen::VectorXd& u_new) {
+    u_prev_ = u_;
+    g_prev_ = g_;
+    const double res_now = res_;
+    u_ = u_new;
+    scatter(u_);
+    res_ = evaluate_();
+    for (int half = 0; half < 10 && !(std::isfinite(res_) && res_ <= 2.0 * res_now); ++half) {
+      u_ = u_prev_ + 0.5 * (u_ - u_prev_);
+      scatter(u_);
+      res_ = evaluate_();
+    }
+  }
+
+  void track_progress() {
+    if (std::isfinite(res_) && res_ < best_) {
+      best_ = res_;
+      u_best_ = u_;
+    }
+    if (std::isfinite(res_) && res_ < 0.5 * gain_ref_) {
+      gain_ref_ = res_;
+      since_gain_ = 0;
     } else {
-      ++since_gain;
-    }
-    if (!std::isfinite(res) || res > 10.0 * best || (since_gain >= kPatience && res > opt.tolerance)) {
-      if (fresh == kMaxFreshFactors)
-        throw SolverError(fmt::format(
-            "solver (chord) did not converge at iteration {}: residual {:.3g} (best {:.3g}) after {} fresh "
-            "factorisations of the stiffness{}", it + 1, res, best, fresh,
-            std::isfinite(res) ? "" : " (the last trial had a bond without a plane-stress state)"));
-      u = u_best;
-      scatter(u);
-      res = evaluate();
-      factorize(it + 1);
-      ++fresh;
-      since = since_gain = 0;
-      gain_ref = res;
-      dU.clear();
-      dG.clear();
-      u_prev.resize(0);
+      ++since_gain_;
     }
   }
-  } catch (...) {
-    C.stale = true;  // a factor that failed this solve is not trusted with the next
-    throw;
+
+  // Back to the best iterate with a fresh factor there and a new history; the
+  // kMaxFreshFactors-th time ends the solve.
+  void restart_with_fresh_factor(int it) {
+    if (fresh_ == kMaxFreshFactors)
+      throw SolverError(fmt::format(
+          "solver (chord) did not converge at iteration {}: residual {:.3g} (best {:.3g}) after {} fresh "
+          "factorisations of the stiffness{}", it + 1, res_, best_, fresh_,
+          std::isfinite(res_) ? "" : " (the last trial had a bond without a plane-stress state)"));
+    u_ = u_best_;
+    scatter(u_);
+    res_ = evaluate_();
+    factorize(it + 1);
+    ++fresh_;
+    since_ = since_gain_ = 0;
+    gain_ref_ = res_;
+    dU_.clear();
+    dG_.clear();
+    u_prev_.resize(0);
   }
-  // A factor lags the crack more with every bond broken since it was made. The next solve
-  // starts with a new one when this one needed more than kRefactorAfter iterations, or when the
-  // iterations its solves took beyond the fewest any of them took add up to what a
-  // factorisation costs (factor_cost_in_iterations): past that, refactorising is cheaper.
-  ChordOrigin& o = C.origin;
-  o.du.assign(dU.size(), {});
-  o.dg.assign(dG.size(), {});
-  for (std::size_t j = 0; j < dU.size(); ++j) {
-    o.du[j].assign(dU[j].data(), dU[j].data() + nd);
-    o.dg[j].assign(dG[j].data(), dG[j].data() + nd);
+
+  // The history goes with the factor to the next solve. A factor lags the crack more with every
+  // bond broken since it was made: the next solve starts with a new one when this one needed
+  // more than kRefactorAfter iterations, or when the iterations its solves took beyond the
+  // fewest any of them took add up to what a factorisation costs (factor_cost_in_iterations):
+  // past that, refactorising is cheaper. A factor of a state with fading bonds (a continuation
+  // cut) is not kept beyond its solve: it is of a transitional sheet, and a checkpoint could
+  // not carry it.
+  void keep_history_and_rule() {
+    ChordOrigin& o = C_.origin;
+    o.du.assign(dU_.size(), {});
+    o.dg.assign(dG_.size(), {});
+    for (std::size_t j = 0; j < dU_.size(); ++j) {
+      o.du[j].assign(dU_[j].data(), dU_[j].data() + nd_);
+      o.dg[j].assign(dG_[j].data(), dG_[j].data() + nd_);
+    }
+    if (r_.factorizations == 0) {
+      o.best = o.solves == 0 ? since_ : std::min<std::int64_t>(o.best, since_);
+      ++o.solves;
+      o.iterations += since_;
+      const double excess = static_cast<double>(o.iterations - o.solves * o.best);
+      if (excess >= factor_cost_in_iterations(C_.lu, evaluate_.active)) C_.stale = true;
+    }
+    if (since_ > kRefactorAfter) C_.stale = true;
+    if (!C_.carryable) C_.stale = true;
   }
-  if (r.factorizations == 0) {
-    o.best = o.solves == 0 ? since : std::min<std::int64_t>(o.best, since);
-    ++o.solves;
-    o.iterations += since;
-    const double excess = static_cast<double>(o.iterations - o.solves * o.best);
-    if (excess >= factor_cost_in_iterations(C.lu, evaluate.active)) C.stale = true;
-  }
-  if (since > kRefactorAfter) C.stale = true;
-  // A factor of a state with fading bonds (a continuation cut) is not kept beyond its solve:
-  // it is of a transitional sheet, and a checkpoint could not carry it.
-  if (!C.carryable) C.stale = true;
-  if (trace_env)
-    fmt::print(stderr, "  chord: {} iterations, {} factorisations ({:.3f} s), triangular solves {:.3f} s, kernel {:.3f} s\n",
-               r.iterations, r.factorizations, t_fact, t_solve, r.kernel_s);
-  for (auto& x : m.v) x.setZero();
-  r.factor_bytes = C.lu.bytes();
-  r.wall_s = seconds_since(t0);
-  return r;
+
+  Model& m_;
+  const SolverConfig& opt_;
+  SolveResult r_;
+  TangentEvaluation evaluate_;
+  const bool trace_;
+  ChordFactor& C_;
+  const int nd_;
+  double t_fact_ = 0.0, t_solve_ = 0.0;
+  std::vector<Eigen::VectorXd> dU_, dG_;
+  Eigen::VectorXd u_, g_, u_prev_, g_prev_, u_best_;
+  double res_ = 0.0, best_ = 0.0;
+  double gain_ref_ = 0.0;  // the residual at the last halving of it (or the last factorisation)
+  int since_ = 0, since_gain_ = 0, fresh_ = 0;
+};
+}  // namespace
+
+SolveResult solve_chord(Model& m, SolverState& st, const SolverConfig& opt, double lambda) {
+  return ChordSolve(m, st, opt, lambda).solve();
 }
 }  // namespace solver_detail
 

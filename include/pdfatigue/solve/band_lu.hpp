@@ -12,8 +12,8 @@
 // non-finite or below 1e-12 of the largest diagonal entry. The elimination runs in double
 // precision on a window of the rows it is working on (p + 1 of them, more where the rows left
 // to the Schur complement below need it); the factors are kept in single precision, L and U
-// each by columns, which solve() uses: half the memory of double factors (35 MB in all on the
-// paper's grid, with the windows and the separator's Schur blocks) and half the traffic of the
+// each by columns, which solve() uses: half the memory of double factors (bytes() gives the
+// total with the windows and the separator's Schur blocks) and half the traffic of the
 // triangular solves, at a relative accuracy of ~1e-6, which is what a preconditioner needs.
 //
 // A long band is split in two at a separator S of max(p, q) unknowns in the middle: the unknowns
