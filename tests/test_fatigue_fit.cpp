@@ -107,6 +107,21 @@ TEST_CASE("fit: rates that do not depend on B, or ratios no B in range gives, ar
   }
 }
 
+TEST_CASE("fit: rate ratios that jump with B and never reach the measured one are reported, not returned") {
+  // The ratio r_1/r_2 wanders below the measured 0.5 for every B: 0.5 (0.97 - 0.01 sin(40 B)).
+  auto wandering = [](double B) {
+    return std::vector<double>{0.5 * (0.97 - 0.01 * std::sin(40.0 * B)) * std::exp(-0.3 * B), std::exp(-0.3 * B)};
+  };
+  pdf::FitControl ctl;
+  ctl.max_evaluations = 40;
+  try {
+    pdf::fit_power_law(wandering, {0.5, 1.0}, ctl);
+    FAIL("a fit that matched nothing was returned");
+  } catch (const pdf::SolverError& e) {
+    CHECK(has(e.what(), "fatigue-law fit"));
+  }
+}
+
 TEST_CASE("fit input: the default data are Eq. 4 at calibration.loads; bad input is refused naming the key") {
   const auto c = pdf::load_scene_from_string("", "scene.toml");
   const auto data = pdf::experiment_data(c);

@@ -210,6 +210,15 @@ class PowerLawFitter {
     return true;
   }
 
+  // The largest relative error of an evaluation's rates at the fit loads (A at its best).
+  double worst_error(const FitEvaluation& e) const {
+    std::vector<double> res;
+    log_misfit(y_, e.rates, res);
+    double w = 0.0;
+    for (const double r : res) w = std::max(w, std::abs(std::expm1(-r)));
+    return w;
+  }
+
   PowerLawFit finish(std::size_t k) {
     fit_.best = static_cast<int>(k);
     std::vector<double> res;
@@ -246,10 +255,16 @@ class PowerLawFitter {
       if (seen && (Bnew == ctl_.B_min || Bnew == ctl_.B_max))
         throw SolverError(fmt::format("fatigue-law fit: no B in [{:g}, {:g}] matches the measured rate ratios ({})",
                                       ctl_.B_min, ctl_.B_max, history_text()));
-      if (seen) {  // the secant step lands on an evaluation: that one is the root
+      if (seen && std::abs(p1) <= 1e-12) {  // the secant step lands on an evaluation at the root
         lo = hi = order[0];
         return false;
       }
+      if (seen)  // no bracket and no step left: the rates jump more with B than the tolerance allows
+        throw SolverError(fmt::format(
+            "fatigue-law fit: no B matches the measured rates within calibration.fit_tolerance = {:g} ({} the "
+            "simulated rate ratios do not change monotonically with B at this resolution); the best, B = {:.5g}, "
+            "matches within {:.2g} %: raise calibration.fit_tolerance above that to accept it, or lengthen "
+            "calibration.fit_extension", ctl_.tolerance, history_text(), e1.B, 100.0 * worst_error(e1)));
       if (matched(evaluate(Bnew))) return true;
     }
   }
