@@ -261,8 +261,10 @@ TEST_CASE("continuation: fading bonds out ends where breaking them at once does;
   SUBCASE("the continuation and the single re-solve reach the same equilibrium") { compare(m); }
 
   SUBCASE("under solver.method = auto, which picks chord here, the cuts are solved by adr") {
-    pdf::Model k = m;
-    k.cfg.solver.method = pdf::SolverMethod::automatic;
+    pdf::Config ca = c;
+    ca.solver.method = pdf::SolverMethod::automatic;
+    pdf::Model k = pdf::build_model(ca);
+    pdf::solve_initial(k);
     pdf::SolverState st;
     CHECK(pdf::resolve_method(k, st, k.cfg.solver) == pdf::SolverMethod::chord);
     const std::vector<pdf::Vec2> u0 = k.u;

@@ -174,8 +174,7 @@ TEST_CASE("chord: a solve that cannot converge throws, names the solver, and lea
   // The factor of the failed solve is not reused: the next solve factorises again, and with
   // room to iterate it converges.
   c.solver.max_iterations = 200;
-  m.cfg.solver.max_iterations = 200;
-  const pdf::SolveResult s = pdf::solve_with_recovery(m, st, m.u, c.loading.lambda_bulk, 0, r);
+  const pdf::SolveResult s = pdf::solve_equilibrium(m, st, c.solver, c.loading.lambda_bulk);
   CHECK(s.factorizations >= 1);
   CHECK(s.residual <= c.solver.tolerance);
 }

@@ -11,8 +11,7 @@
 namespace pdf {
 
 Model build_model(const Config& cfg) {
-  Model m;
-  m.cfg = cfg;
+  Model m(cfg);
   m.cloud = build_sheet(cfg);
   m.bonds = build_bonds(m.cloud.X, m.cloud.volume, cfg.delta());
   m.mat = NeoHookean{cfg.material.shear_modulus, cfg.material.bulk_modulus};

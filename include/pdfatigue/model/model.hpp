@@ -54,7 +54,8 @@ struct BondState {
 };
 
 struct Model {
-  Config cfg;
+  explicit Model(Config c) : cfg(std::move(c)) {}
+  const Config cfg;  // the scene, immutable once built (a different scene is a different Model)
   Cloud cloud;
   Bonds bonds;
   BondState bs;
