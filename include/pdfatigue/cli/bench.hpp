@@ -9,14 +9,12 @@
 
 #include <nlohmann/json.hpp>
 
+#include "pdfatigue/cli/scene_command.hpp"
+
 namespace pdf {
 
-struct BenchOptions {
-  std::string scene;
-  std::filesystem::path out;
-  std::vector<std::string> overrides;
+struct BenchOptions : SceneCommand {
   int steps = 200;
-  bool quiet = false;
 };
 
 nlohmann::json bench(const BenchOptions& opt);

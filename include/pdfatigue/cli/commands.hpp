@@ -10,14 +10,9 @@
 
 #include <nlohmann/json.hpp>
 
-namespace pdf {
+#include "pdfatigue/cli/scene_command.hpp"
 
-struct SceneCommand {
-  std::string scene;                   // scene file
-  std::filesystem::path out;           // output directory
-  std::vector<std::string> overrides;  // --set section.key=value
-  bool quiet = false;
-};
+namespace pdf {
 
 // `calibrate`: Table 1 (table1_study). Writes DIR/lambda_<load>/tip_stretch.csv, DIR/table1.csv,
 // DIR/calibration.toml (eps_inf, B) and DIR/summary.json.

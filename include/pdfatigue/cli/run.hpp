@@ -9,6 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "pdfatigue/cli/scene_command.hpp"
 #include "pdfatigue/model/config.hpp"
 #include "pdfatigue/model/model.hpp"
 #include "pdfatigue/fatigue/fatigue.hpp"
@@ -16,11 +17,7 @@
 
 namespace pdf {
 
-struct RunOptions {
-  std::string scene;
-  std::filesystem::path out;
-  std::vector<std::string> overrides;
-  bool quiet = false;
+struct RunOptions : SceneCommand {
   bool resume = false;  // fatigue scenes: continue from DIR/checkpoint.bin
   std::function<void(const FatigueRecord&)> after_step;  // fatigue scenes: also FatigueOutput::after_step
 };
