@@ -23,17 +23,13 @@ using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<do
                                                  CloudAdaptor, 2, std::size_t>;
 }  // namespace
 
-Bonds build_bonds(const std::vector<Eigen::Vector2d>& X, const std::vector<double>& volume,
-                  double delta) {
+namespace {
+// Step 1: every point's family (radius search, sorted), in CSR with the bond vectors.
+void find_families(Bonds& b, const std::vector<Eigen::Vector2d>& X, double r) {
   const std::size_t n = X.size();
-  Bonds b;
-  b.delta = delta;
-  const double r = delta * (1.0 + 1e-10);
   CloudAdaptor cloud{X};
   Tree tree(2, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(16));
   tree.buildIndex();
-
-  // Families.
   std::vector<std::vector<std::uint32_t>> fam(n);
 #pragma omp parallel
   {
@@ -65,9 +61,11 @@ Bonds build_bonds(const std::vector<Eigen::Vector2d>& X, const std::vector<doubl
       b.nbr[b.offset[i] + k] = fam[i][k];
       b.xi[b.offset[i] + k] = X[fam[i][k]] - X[i];
     }
+}
 
-  // Reverse bonds: families are sorted, so (j -> i) is found by binary search in j's range.
-  b.rev.resize(nb);
+// Step 2: reverse bonds. Families are sorted, so (j -> i) is found by binary search in j's range.
+void find_reverse_bonds(Bonds& b, std::size_t n) {
+  b.rev.resize(b.offset[n]);
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i)
     for (std::uint32_t e = b.offset[i]; e < b.offset[i + 1]; ++e) {
@@ -76,31 +74,41 @@ Bonds build_bonds(const std::vector<Eigen::Vector2d>& X, const std::vector<doubl
       const auto it = std::lower_bound(first, last, static_cast<std::uint32_t>(i));
       b.rev[e] = static_cast<std::uint32_t>(it - b.nbr.begin());
     }
+}
 
-  // Bond-associated families as runs: first count, then fill (both deterministic per bond).
-  std::vector<std::uint32_t> count(nb, 0);
+// The runs of bond e = (i -> j)'s bond-associated family: the members m of i's family with
+// |x_m - x_j| <= r, as [begin, end) offsets into i's range, passed to on_run in order.
+template <class OnRun>
+void for_each_run(const Bonds& b, const std::vector<Eigen::Vector2d>& X, double r2, std::size_t i, std::uint32_t e,
+                  OnRun&& on_run) {
+  const Eigen::Vector2d& Xj = X[b.nbr[e]];
+  std::uint32_t begin = 0;
+  bool open = false;
+  for (std::uint32_t m = b.offset[i]; m <= b.offset[i + 1]; ++m) {
+    const bool in = m < b.offset[i + 1] && (X[b.nbr[m]] - Xj).squaredNorm() <= r2;
+    if (in && !open) begin = m - b.offset[i];
+    if (!in && open) on_run(begin, m - b.offset[i]);
+    open = in;
+  }
+}
+
+// Step 3: every bond's bond-associated family as runs (run_offset, runs: first counted, then
+// filled, both deterministic per bond) and phi_xi / phi (Eq. 10).
+void find_bond_families(Bonds& b, const std::vector<Eigen::Vector2d>& X, const std::vector<double>& volume, double r,
+                        std::vector<std::uint32_t>& run_offset, std::vector<Bonds::Run>& runs) {
+  const std::size_t n = X.size(), nb = b.offset[n];
   const double r2 = r * r;
-  auto members = [&](std::size_t i, std::uint32_t e, auto&& on_run) {
-    const Eigen::Vector2d& Xj = X[b.nbr[e]];
-    std::uint32_t begin = 0;
-    bool open = false;
-    for (std::uint32_t m = b.offset[i]; m <= b.offset[i + 1]; ++m) {
-      const bool in = m < b.offset[i + 1] && (X[b.nbr[m]] - Xj).squaredNorm() <= r2;
-      if (in && !open) begin = m - b.offset[i];
-      if (!in && open) on_run(begin, m - b.offset[i]);
-      open = in;
-    }
-  };
+  std::vector<std::uint32_t> count(nb, 0);
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i)
     for (std::uint32_t e = b.offset[i]; e < b.offset[i + 1]; ++e) {
       std::uint32_t c = 0;
-      members(i, e, [&](std::uint32_t, std::uint32_t) { ++c; });
+      for_each_run(b, X, r2, i, e, [&](std::uint32_t, std::uint32_t) { ++c; });
       count[e] = c;
     }
-  std::vector<std::uint32_t> run_offset(nb + 1, 0);
+  run_offset.assign(nb + 1, 0);
   for (std::size_t e = 0; e < nb; ++e) run_offset[e + 1] = run_offset[e] + count[e];
-  std::vector<Bonds::Run> runs(run_offset[nb]);
+  runs.resize(run_offset[nb]);
   std::vector<double> hvol(n, 0.0);
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
@@ -113,10 +121,9 @@ Bonds build_bonds(const std::vector<Eigen::Vector2d>& X, const std::vector<doubl
   for (std::size_t i = 0; i < n; ++i)
     for (std::uint32_t e = b.offset[i]; e < b.offset[i + 1]; ++e) {
       const std::uint32_t j = b.nbr[e];
-      const Eigen::Vector2d& Xj = X[j];
       std::uint32_t w = run_offset[e];
       double vol = 0.0;
-      members(i, e, [&](std::uint32_t begin, std::uint32_t end) {
+      for_each_run(b, X, r2, i, e, [&](std::uint32_t begin, std::uint32_t end) {
         runs[w++] = {static_cast<std::uint16_t>(begin), static_cast<std::uint16_t>(end)};
         for (std::uint32_t k = begin; k < end; ++k) vol += volume[b.nbr[b.offset[i] + k]];
       });
@@ -124,14 +131,17 @@ Bonds build_bonds(const std::vector<Eigen::Vector2d>& X, const std::vector<doubl
       const double phi = hvol[j] / (hvol[j] + hvol[i]);  // Eq. 10, second line
       b.phi_ratio[e] = phi_xi / phi;
     }
+}
 
-  // Distinct run lists, numbered in bond order (deterministic).
+// Step 4: distinct run lists, numbered in bond order (deterministic).
+void number_patterns(Bonds& b, const std::vector<std::uint32_t>& run_offset, const std::vector<Bonds::Run>& runs) {
+  const std::size_t nb = b.nbr.size();
   std::unordered_map<std::string, std::uint32_t> ids;
   b.baf_pattern.resize(nb);
   b.pattern_offset.assign(1, 0);
   for (std::size_t e = 0; e < nb; ++e) {
     const char* p = reinterpret_cast<const char*>(runs.data() + run_offset[e]);
-    std::string key(p, p + sizeof(Bonds::Run) * count[e]);
+    std::string key(p, p + sizeof(Bonds::Run) * (run_offset[e + 1] - run_offset[e]));
     const auto [it, fresh] = ids.try_emplace(std::move(key), static_cast<std::uint32_t>(ids.size()));
     if (fresh) {
       b.pattern_run.insert(b.pattern_run.end(), runs.begin() + run_offset[e], runs.begin() + run_offset[e + 1]);
@@ -139,6 +149,20 @@ Bonds build_bonds(const std::vector<Eigen::Vector2d>& X, const std::vector<doubl
     }
     b.baf_pattern[e] = it->second;
   }
+}
+}  // namespace
+
+Bonds build_bonds(const std::vector<Eigen::Vector2d>& X, const std::vector<double>& volume,
+                  double delta) {
+  Bonds b;
+  b.delta = delta;
+  const double r = delta * (1.0 + 1e-10);
+  find_families(b, X, r);
+  find_reverse_bonds(b, X.size());
+  std::vector<std::uint32_t> run_offset;
+  std::vector<Bonds::Run> runs;
+  find_bond_families(b, X, volume, r, run_offset, runs);
+  number_patterns(b, run_offset, runs);
   return b;
 }
 
