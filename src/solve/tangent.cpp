@@ -68,12 +68,22 @@ Stiffness::Stiffness(const Model& m) {
 }
 
 bool Stiffness::assemble(const Model& m, std::uint32_t* bad_bond, bool column_major) {
+  const std::uint32_t bad = bond_tangents(m);
+  if (bad != std::numeric_limits<std::uint32_t>::max()) {
+    if (bad_bond) *bad_bond = bad;
+    return false;
+  }
+  assemble_rows(m);
+  if (column_major) K_ = rows();
+  return true;
+}
+
+// Per bond: w_k = (dP/dF_k) a_b at the bond's F.
+std::uint32_t Stiffness::bond_tangents(const Model& m) {
   const Bonds& B = m.bonds;
   const BondState& bs = m.bs;
   const std::size_t n = m.points();
   std::uint32_t bad = std::numeric_limits<std::uint32_t>::max();
-
-  // Per bond: w_k = (dP/dF_k) a_b at the bond's F.
 #pragma omp parallel
   {
     std::array<Mat2, kMaxFamily> F;
@@ -101,11 +111,14 @@ bool Stiffness::assemble(const Model& m, std::uint32_t* bad_bond, bool column_ma
       }
     }
   }
-  if (bad != std::numeric_limits<std::uint32_t>::max()) {
-    if (bad_bond) *bad_bond = bad;
-    return false;
-  }
+  return bad;
+}
 
+// The rows of K from w_: each free point's row, by owner (no atomics).
+void Stiffness::assemble_rows(const Model& m) {
+  const Bonds& B = m.bonds;
+  const BondState& bs = m.bs;
+  const std::size_t n = m.points();
   const double diag_scale = m.mat.mu / (m.cloud.dx * m.cloud.dx);
 #pragma omp parallel
   {
@@ -159,8 +172,6 @@ bool Stiffness::assemble(const Model& m, std::uint32_t* bad_bond, bool column_ma
       for (std::uint32_t k = bptr_[i]; k < bptr_[i + 1]; ++k) pos[bcol_[k]] = -1;
     }
   }
-  if (column_major) K_ = rows();
-  return true;
 }
 
 }  // namespace pdf

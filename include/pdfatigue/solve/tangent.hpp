@@ -43,6 +43,10 @@ class Stiffness {
   std::size_t nonzeros() const { return inner_.size(); }
 
  private:
+  // assemble's two passes: w_ per bond at its F (returns the smallest bond without a
+  // plane-stress state, or UINT32_MAX), then the rows of K from w_.
+  std::uint32_t bond_tangents(const Model& m);
+  void assemble_rows(const Model& m);
   std::vector<int> dof_;
   std::vector<std::uint32_t> bptr_, bcol_;  // per point: the column points of its rows (sorted)
   std::vector<int> outer_, inner_;  // row-major scalar pattern (rows x, y of a point are adjacent)
