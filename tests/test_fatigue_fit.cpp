@@ -4,6 +4,7 @@
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -15,6 +16,17 @@
 
 namespace {
 bool has(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
+
+// The SolverError message of a fit that must fail ("" if it returned).
+std::string fit_error(const std::function<std::vector<double>(double)>& sim, const std::vector<double>& measured,
+                      const pdf::FitControl& ctl) {
+  try {
+    pdf::fit_power_law(sim, measured, ctl);
+  } catch (const pdf::SolverError& e) {
+    return e.what();
+  }
+  return "";
+}
 
 std::string fit_input_error(const std::vector<std::string>& ov) {
   try {
@@ -99,12 +111,7 @@ TEST_CASE("fit: rates that do not depend on B, or ratios no B in range gives, ar
   // Rates ~ d^B with d_1 < d_2: the ratio r_1/r_2 = (d_1/d_2)^B < 1 for every B > 0, never 2.
   auto power = [](double B) { return std::vector<double>{std::pow(2.0, B), std::pow(4.0, B)}; };
   ctl.max_evaluations = 40;
-  try {
-    pdf::fit_power_law(power, {2.0, 1.0}, ctl);
-    FAIL("no B fits, yet the fit returned");
-  } catch (const pdf::SolverError& e) {
-    CHECK(has(e.what(), "fatigue-law fit"));
-  }
+  CHECK(fit_error(power, {2.0, 1.0}, ctl).find("no B in [0.02, 10]") != std::string::npos);
 }
 
 TEST_CASE("fit: rate ratios that jump with B and never reach the measured one are reported, not returned") {
@@ -114,12 +121,7 @@ TEST_CASE("fit: rate ratios that jump with B and never reach the measured one ar
   };
   pdf::FitControl ctl;
   ctl.max_evaluations = 40;
-  try {
-    pdf::fit_power_law(wandering, {0.5, 1.0}, ctl);
-    FAIL("a fit that matched nothing was returned");
-  } catch (const pdf::SolverError& e) {
-    CHECK(has(e.what(), "fatigue-law fit"));
-  }
+  CHECK(fit_error(wandering, {0.5, 1.0}, ctl).find("fatigue-law fit") == 0);
 }
 
 TEST_CASE("fit input: the default data are Eq. 4 at calibration.loads; bad input is refused naming the key") {
