@@ -114,7 +114,7 @@ TEST_CASE("auto: chord when its band factor fits solver.chord_max_mb, adr when n
   CHECK(pdf::chord_factor_bytes(m) == pdf::BandLU::bytes(n, band, band));
   CHECK(pdf::chord_factor_bytes(m) >= n * (2 * band + 1) * 4);
   CHECK(pdf::chord_factor_bytes(m) <= n * (2 * band + 1) * 4 + 8 * band * (2 * band + 1) * 8);
-  pdf::SolverState ms;
+  pdf::SolverState ms(c.solver);
   CHECK(pdf::resolve_method(m, ms, c.solver) == pdf::SolverMethod::chord);
   CHECK(pdf::resolve_method(m, ms, c.solver, 100) == pdf::SolverMethod::adr);
   const pdf::SolveResult s = pdf::solve_initial(m);
@@ -125,7 +125,7 @@ TEST_CASE("auto: chord when its band factor fits solver.chord_max_mb, adr when n
 
   c.solver.chord_max_mb = 1e-6 * static_cast<double>(pdf::chord_factor_bytes(m)) * 0.999;
   pdf::Model a = pdf::build_model(c);
-  pdf::SolverState as;
+  pdf::SolverState as(c.solver);
   CHECK(pdf::resolve_method(a, as, c.solver) == pdf::SolverMethod::adr);
   const pdf::SolveResult r = pdf::solve_initial(a);
   CHECK(r.method == pdf::SolverMethod::adr);

@@ -116,7 +116,7 @@ TEST_CASE("chord: reaches ADR's equilibria as the crack grows, reusing the facto
   pdf::solve_initial(a);
   c.solver.method = pdf::SolverMethod::chord;
   pdf::Model h = pdf::build_model(c);
-  pdf::SolverState hs;
+  pdf::SolverState hs(c.solver);
   const pdf::SolveResult s0 = pdf::solve_initial(h, hs);
   CHECK(s0.residual <= 1e-8);
   CHECK(s0.factorizations >= 1);
@@ -129,7 +129,7 @@ TEST_CASE("chord: reaches ADR's equilibria as the crack grows, reusing the facto
   CHECK(moved.chord);
   hs = std::move(moved);
   CHECK(hs.chord);
-  CHECK(!pdf::SolverState().chord);
+  CHECK(!pdf::SolverState(c.solver).chord);
   // Three crack advances of one grid spacing each (3 bond pairs), re-solved from the last
   // equilibrium.
   int factorizations = s0.factorizations;
@@ -158,7 +158,7 @@ TEST_CASE("chord: a solve that cannot converge throws, names the solver, and lea
   c.solver.method = pdf::SolverMethod::chord;
   c.solver.max_iterations = 2;  // the first solve from the affine field needs more
   pdf::Model m = pdf::build_model(c);
-  pdf::SolverState st;
+  pdf::SolverState st(c.solver);
   const std::vector<pdf::Vec2> u0 = m.u;
   int r = 0;
   bool threw = false;
@@ -187,7 +187,7 @@ TEST_CASE("chord: refactorises once its solves' iterations beyond the fewest add
   c.loading.lambda_bulk = 1.5;
   c.solver.method = pdf::SolverMethod::chord;
   pdf::Model h = pdf::build_model(c);
-  pdf::SolverState hs;
+  pdf::SolverState hs(c.solver);
   pdf::SolveResult s = pdf::solve_initial(h, hs);
   REQUIRE(std::isfinite(pdf::chord_refactor_iterations(h, hs)));
   CHECK(pdf::chord_refactor_iterations(h, hs) > 1.0);

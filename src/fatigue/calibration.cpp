@@ -29,7 +29,7 @@ StudyResult tip_stretch_study(Model& m, const CalibrationConfig& opt,
   const auto t0 = Clock::now();
   StudyResult out;
   const double lambda = m.cfg.loading.lambda_bulk;
-  SolverState solver;  // kept from one re-solve to the next (chord's factor)
+  SolverState solver(m.cfg.solver);  // kept from one re-solve to the next (chord's factor)
   SolveResult s0 = solve_initial(m, solver);
   out.initial_solver_iterations = s0.iterations;
   out.bond_steps += s0.bond_steps;

@@ -341,10 +341,11 @@ class FatigueLoop {
  public:
   FatigueLoop(Model& m, const FatigueOutput& out)
       : m_(m), out_(out), fc_(m.cfg.fatigue), lambda_(m.cfg.loading.lambda_bulk), files_(!out.dir.empty()),
-        vtu_(files_ && m.cfg.output.vtu), ckpt_(out.dir / "checkpoint.bin"), pvd_(out.dir / "damage.pvd"), st_(m) {}
+        vtu_(files_ && m.cfg.output.vtu), ckpt_(out.dir / "checkpoint.bin"), pvd_(out.dir / "damage.pvd"), st_(m),
+        solver_(m.cfg.solver) {}
 
   FatigueRun run() {
-    run_.solver_method = method_name(resolve_method(m_, solver_, m_.cfg.solver));
+    run_.solver_method = method_name(resolve_method(m_, solver_, solver_.options()));
     if (out_.resume) resume();
     else start();
     u_eq_ = m_.u;
@@ -424,7 +425,7 @@ class FatigueLoop {
       if (step == out_.fail_resolve_at_step) throw SolverError("re-solve skipped (test hook fail_resolve_at_step)");
       return solve_with_recovery(m_, solver_, u_eq_, lambda_, 0, r.restarts);
     } catch (const SolverError& e) {
-      if (m_.cfg.solver.continuation_steps <= 0) throw;
+      if (solver_.options().continuation_steps <= 0) throw;
       int more = 0;
       SolveResult s;
       try {

@@ -101,7 +101,7 @@ SolveResult evaluate_residual(Model& m) {
 
 SolveResult solve_with_recovery(Model& m, SolverState& st, const std::vector<Vec2> u_eq, double lambda, int ramp,
                                 int& restarts, int max_restarts, bool auto_adr) {
-  SolverConfig opt = m.cfg.solver;
+  SolverConfig opt = st.options();
   if (auto_adr && opt.method == SolverMethod::automatic) opt.method = SolverMethod::adr;
   int fallback = 0;         // 1 once auto's chord failed and adr took over
   std::string chord_error;  // what chord said then
@@ -122,7 +122,7 @@ SolveResult solve_with_recovery(Model& m, SolverState& st, const std::vector<Vec
       if (restarts - fallback == max_restarts)
         throw SolverError(fmt::format("{} (after {} restarts from the last equilibrium with up to "
                                       "{:g}x the fictitious density{})",
-                                      e.what(), max_restarts, opt.density_safety / m.cfg.solver.density_safety,
+                                      e.what(), max_restarts, opt.density_safety / st.options().density_safety,
                                       fallback ? "; solver.method = auto had tried chord first: " + chord_error : ""));
       opt.density_safety *= 2.0;
     }
@@ -131,7 +131,7 @@ SolveResult solve_with_recovery(Model& m, SolverState& st, const std::vector<Vec
 
 SolveResult solve_by_continuation(Model& m, SolverState& st, std::vector<Vec2> u_eq, double lambda,
                                   const std::vector<std::uint32_t>& bonds, int& restarts) {
-  const int cuts = m.cfg.solver.continuation_steps;
+  const int cuts = st.options().continuation_steps;
   if (cuts <= 0) throw SolverError("solve_by_continuation: solver.continuation_steps = 0 (off)");
   if (bonds.empty()) throw SolverError("solve_by_continuation: no bonds to fade");
   SolveResult total;
@@ -205,16 +205,16 @@ SolveResult solve_initial(Model& m, SolverState& st, int* restarts) {
 }
 
 SolveResult solve_equilibrium(Model& m, const SolverConfig& opt, double lambda, int ramp) {
-  SolverState st;
+  SolverState st(m.cfg.solver);
   return solve_equilibrium(m, st, opt, lambda, ramp);
 }
 SolveResult solve_initial(Model& m, int* restarts) {
-  SolverState st;
+  SolverState st(m.cfg.solver);
   return solve_initial(m, st, restarts);
 }
 SolveResult solve_with_recovery(Model& m, std::vector<Vec2> u_eq, double lambda, int ramp, int& restarts,
                                 int max_restarts, bool auto_adr) {
-  SolverState st;
+  SolverState st(m.cfg.solver);
   return solve_with_recovery(m, st, std::move(u_eq), lambda, ramp, restarts, max_restarts, auto_adr);
 }
 

@@ -500,7 +500,7 @@ double chord_refactor_iterations(const Model& m, const SolverState& st) {
   return factor_cost_in_iterations(C->lu, active);
 }
 
-SolverState::SolverState() = default;
+SolverState::SolverState(const SolverConfig& options) : opt_(options) {}
 SolverState::~SolverState() = default;
 SolverState::SolverState(SolverState&&) noexcept = default;
 SolverState& SolverState::operator=(SolverState&&) noexcept = default;

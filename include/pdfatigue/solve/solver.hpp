@@ -70,7 +70,10 @@ struct SolveResult {
 struct ChordFactor;
 class SolverState {
  public:
-  SolverState();
+  // `options`: the solver section the solves with this state take (recovery and continuation
+  // read it here, not from the model).
+  explicit SolverState(const SolverConfig& options);
+  const SolverConfig& options() const { return opt_; }
   ~SolverState();
   SolverState(SolverState&&) noexcept;
   SolverState& operator=(SolverState&&) noexcept;
@@ -97,6 +100,9 @@ class SolverState {
   std::shared_ptr<ChordFactor> chord;             // chord's K0 (solver_tangent.cpp), or none
   static constexpr std::size_t kUnknown = ~std::size_t{0};
   std::size_t chord_bytes = kUnknown;             // chord's band factor on this model, once known
+
+ private:
+  SolverConfig opt_;
 };
 
 // The method a solve with `opt` uses: opt.method, or for auto chord when chord's band factor
@@ -135,7 +141,7 @@ SolveResult solve_initial(Model& m, SolverState& st, int* restarts = nullptr);
 SolveResult solve_with_recovery(Model& m, SolverState& st, std::vector<Vec2> u_eq, double lambda, int ramp,
                                 int& restarts, int max_restarts = 3, bool auto_adr = false);
 
-// One-off solves with a fresh SolverState (nothing kept from or for other solves).
+// One-off solves with a fresh SolverState of m.cfg.solver (nothing kept from or for other solves).
 SolveResult solve_equilibrium(Model& m, const SolverConfig& opt, double lambda, int ramp_iterations = 0);
 SolveResult solve_initial(Model& m, int* restarts = nullptr);
 SolveResult solve_with_recovery(Model& m, std::vector<Vec2> u_eq, double lambda, int ramp, int& restarts,
