@@ -13,7 +13,9 @@ rank() {
   case $1 in model) echo 0 ;; solve) echo 1 ;; io) echo 2 ;; fatigue) echo 3 ;; cli) echo 4 ;; *) echo -1 ;; esac
 }
 bad=0
-for f in $(find src include/pdfatigue -name '*.cpp' -o -name '*.hpp'); do
+files=$(find src include/pdfatigue -name '*.cpp' -o -name '*.hpp')
+[ "$(echo "$files" | wc -w)" -ge 40 ] || { echo "layers: found only $(echo "$files" | wc -w) source files under $src"; exit 1; }
+for f in $files; do
   case $f in src/*) layer=$(echo "$f" | cut -d/ -f2) ;; *) layer=$(echo "$f" | cut -d/ -f3) ;; esac
   r=$(rank "$layer")
   if [ "$r" -lt 0 ]; then

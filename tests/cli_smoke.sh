@@ -61,13 +61,20 @@ fch="$fres --set solver.method=chord --set output.vtu=false"
 "$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/cres" $fch --quiet --resume || fail "chord resume"
 cut -d, -f1-9,11 "$tmp/cfull/crack_growth.csv" > "$tmp/a.csv"; cut -d, -f1-9,11 "$tmp/cres/crack_growth.csv" > "$tmp/b.csv"
 cmp -s "$tmp/a.csv" "$tmp/b.csv" || fail "resumed chord run differs from the uninterrupted one"
-# A checkpoint whose chord Anderson history (its last bytes; at step 3 the factor of step 1 has
-# had two solves) holds a NaN is refused (exit 2).
+# A checkpoint whose chord Anderson history (the last value before the solver section's
+# checksum; at step 3 the factor of step 1 has had two solves) is overwritten with a NaN, and one
+# with a single flipped bit in the run section, are refused (exit 2), and nothing is resumed.
 "$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/cbad" $fch --quiet --test-kill-at-step 4 2>/dev/null
+cp "$tmp/cbad/checkpoint.bin" "$tmp/good.bin"
 size=$(wc -c < "$tmp/cbad/checkpoint.bin")
-printf '\000\000\000\000\000\000\370\177' | dd of="$tmp/cbad/checkpoint.bin" bs=1 seek=$((size - 8)) conv=notrunc 2>/dev/null
+printf '\000\000\000\000\000\000\370\177' | dd of="$tmp/cbad/checkpoint.bin" bs=1 seek=$((size - 16)) conv=notrunc 2>/dev/null
 "$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/cbad" $fch --quiet --resume 2>"$tmp/err"
-[ $? -eq 2 ] && grep -q "non-finite Anderson history" "$tmp/err" || fail "checkpoint with a NaN chord history accepted"
+[ $? -eq 2 ] && grep -q 'section "solver" does not match its checksum' "$tmp/err" || fail "checkpoint with a NaN chord history accepted"
+cp "$tmp/good.bin" "$tmp/cbad/checkpoint.bin"
+byte=$(od -An -tu1 -j $((size / 2)) -N1 "$tmp/cbad/checkpoint.bin" | tr -d ' ')
+if [ "$byte" = 1 ]; then printf '\002'; else printf '\001'; fi | dd of="$tmp/cbad/checkpoint.bin" bs=1 seek=$((size / 2)) conv=notrunc 2>/dev/null
+"$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/cbad" $fch --quiet --resume 2>"$tmp/err"
+[ $? -eq 2 ] && grep -q "does not match its checksum" "$tmp/err" || fail "checkpoint with a changed byte accepted"
 "$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/none" $fres --quiet --resume 2>"$tmp/err"
 [ $? -eq 2 ] && grep -q "checkpoint" "$tmp/err" && [ ! -e "$tmp/none" ] || fail "resume without a checkpoint"
 echo "cli smoke: ok"

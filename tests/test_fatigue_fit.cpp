@@ -149,6 +149,11 @@ TEST_CASE("fit input: the default data are Eq. 4 at calibration.loads; bad input
   CHECK(has(e, "1.38"));
   e = fit_input_error({"calibration.experiment=[[1.55,1.1e-3],[1.55,1.2e-3]]"});
   CHECK(has(e, "twice"));
+  e = fit_input_error({"calibration.experiment=[[1.55,1.1e-3],[1.60001,1.5e-3],[1.60004,1.5e-3]]",
+                        "calibration.fit_loads=[1.55,1.60001]"});
+  CHECK(has(e, "distinct to 4 decimals"));
+  e = fit_input_error({"fatigue.target_crack_extension=0.001"});  // calibrated.toml could not run
+  CHECK(has(e, "fatigue.target_crack_extension"));
   e = fit_input_error({"calibration.fit_extension=0.001"});
   CHECK(has(e, "calibration.fit_extension"));
   e = fit_input_error({"geometry.notch_length=0"});
@@ -183,19 +188,24 @@ TEST_CASE("array keys on the command line, and the written scene reads back to t
   CHECK(back.fatigue.A == c.fatigue.A);
 }
 
-TEST_CASE("simulated rates: the same bits on 1 and 2 threads, and a load that arrests is named") {
+TEST_CASE("simulated rates: the same bits on 1 and 2 threads and side by side, and a load that arrests is named") {
   pdf::Config c = pdf::load_scene_from_string("", "scene.toml",
                                               {"geometry.nx=60", "geometry.ny=12", "fatigue.eps_inf=2500",
                                                "calibration.fit_extension=0.004"});
+  // One load: its run gets every thread (two loads side by side would run one thread each).
   omp_set_num_threads(1);
-  const auto r1 = pdf::simulated_rates(c, {1.55, 1.65}, 1e-4, 0.5);
+  const auto r1 = pdf::simulated_rates(c, {1.65}, 1e-4, 0.5);
   omp_set_num_threads(2);
-  const auto r2 = pdf::simulated_rates(c, {1.55, 1.65}, 1e-4, 0.5);
-  REQUIRE(r1.size() == 2);
+  const auto r2 = pdf::simulated_rates(c, {1.65}, 1e-4, 0.5);
+  const auto both = pdf::simulated_rates(c, {1.55, 1.65}, 1e-4, 0.5);  // side by side
+  REQUIRE(r1.size() == 1);
   CHECK(r1[0] > 0.0);
-  CHECK(r1[1] > r1[0]);
   CHECK(r1 == r2);
+  REQUIRE(both.size() == 2);
+  CHECK(both[1] == r1[0]);
+  CHECK(both[0] < both[1]);
   c.fatigue.eps_inf = 1e6;  // no bond is ever above it
+  CHECK(pdf::simulated_rates(c, {1.65}, 1e-4, 0.5, {}, true) == std::vector<double>{0.0});  // a prediction: rate 0
   try {
     pdf::simulated_rates(c, {1.55, 1.65}, 1e-4, 0.5);
     FAIL("an arrested run gave a rate");

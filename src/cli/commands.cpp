@@ -156,10 +156,12 @@ namespace {
 // fatigue_fit.json of a fit.
 nlohmann::json fit_json(const Config& cfg, const FatigueFitResult& r, const std::string& command) {
   nlohmann::json loads = nlohmann::json::array(), history = nlohmann::json::array();
-  for (const FitLoad& l : r.loads)
+  for (const FitLoad& l : r.loads) {
     loads.push_back({{"lambda_bulk", l.lambda_bulk}, {"role", l.fit ? "fit" : "predicted"},
                      {"dadN_experiment", l.measured}, {"dadN_simulated", l.simulated},
                      {"error", l.simulated / l.measured - 1.0}});
+    if (l.simulated == 0.0) loads.back()["arrested"] = true;  // the model predicts no growth there
+  }
   for (const auto& e : r.fit.history) history.push_back({{"B", e.B}, {"misfit", e.misfit}, {"dadN_at_A_trial", e.rates}});
   nlohmann::json j;
   j["version"] = kVersion;

@@ -21,6 +21,8 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 bool same_load(double a, double b) { return std::abs(a - b) <= 1e-9 * std::max(1.0, std::abs(a)); }
+// Loads equal to the 4 decimals of their run directories (lambda_1.6000).
+bool same_to_4_decimals(double a, double b) { return fmt::format("{:.4f}", a) == fmt::format("{:.4f}", b); }
 
 // The measured rate at `lambda` in `data`, or a negative number if there is none.
 double measured_at(const std::vector<RatePoint>& data, double lambda) {
@@ -59,9 +61,9 @@ void check_fit_input(const Config& c) {
   const double lam_th = threshold_load(c);
   for (std::size_t k = 0; k < data.size(); ++k) {
     const RatePoint& d = data[k];
-    if (k > 0 && same_load(d.lambda_bulk, data[k - 1].lambda_bulk))
-      throw InputError(fmt::format("{}: key {} holds the load {:g} twice; accepted: each load once", src, data_key,
-                                   d.lambda_bulk));
+    if (k > 0 && same_to_4_decimals(d.lambda_bulk, data[k - 1].lambda_bulk))
+      throw InputError(fmt::format("{}: key {} holds the load {:g} twice (to 4 decimals: {:g}); accepted: each load "
+                                   "once, distinct to 4 decimals", src, data_key, d.lambda_bulk, data[k - 1].lambda_bulk));
     if (d.lambda_bulk <= lam_th)
       throw InputError(fmt::format(
           "{}: key {} holds the load {:g}, at or below the threshold load {:.4g} (calibration.threshold_load, or where "
@@ -91,6 +93,11 @@ void check_fit_input(const Config& c) {
     throw InputError(fmt::format("{}: key calibration.fit_extension = {:g} m is longer than the ligament; "
                                  "accepted: (fatigue.fit_from = {:g}, {:g}]", src, cal.fit_extension, c.fatigue.fit_from,
                                  ligament));
+  // calibrated.toml is this scene as a fatigue scene: its own stopping keys must allow that.
+  if (c.fatigue.target_crack_extension > ligament || c.fatigue.fit_from >= c.fatigue.target_crack_extension)
+    throw InputError(fmt::format("{}: key fatigue.target_crack_extension = {:g} m with fatigue.fit_from = {:g} m makes no "
+                                 "fatigue scene for calibrated.toml; accepted: fit_from < target_crack_extension <= {:g} "
+                                 "(the ligament)", src, c.fatigue.target_crack_extension, c.fatigue.fit_from, ligament));
   if (cal.fit_extension <= c.fatigue.fit_from)
     throw InputError(fmt::format("{}: key calibration.fit_extension = {:g} m leaves no window for the rate; "
                                  "accepted: above fatigue.fit_from = {:g} m, up to {:g}", src, cal.fit_extension,
@@ -152,7 +159,9 @@ class PowerLawFitter {
   PowerLawFit fit() {
     evaluate(std::clamp(ctl_.B0, ctl_.B_min, ctl_.B_max));
     if (matched(h().back())) return finish(0);
-    evaluate(clamp_step(h()[0].B, 0.8 * h()[0].B));
+    // The second evaluation 20 % below the first (above it when the first is at B_min).
+    const double B1 = clamp_step(h()[0].B, 0.8 * h()[0].B);
+    evaluate(B1 < h()[0].B ? B1 : clamp_step(h()[0].B, 1.25 * h()[0].B));
     if (matched(h().back())) return finish(1);
     std::size_t lo = 0, hi = 0;
     if (bracket(lo, hi)) return finish(h().size() - 1);
@@ -275,8 +284,12 @@ class PowerLawFitter {
     double pa = stationarity(h()[lo], y_, c_), pb = stationarity(h()[hi], y_, c_);
     int side = 0;
     while (std::abs(h()[hi].B - h()[lo].B) > ctl_.tolerance * std::min(h()[lo].B, h()[hi].B) && pa != 0.0 && pb != 0.0) {
-      const double Bnew = (h()[lo].B * pb - h()[hi].B * pa) / (pb - pa);
-      if (std::min(std::abs(Bnew - h()[lo].B), std::abs(Bnew - h()[hi].B)) <= 0.5 * ctl_.tolerance * Bnew) break;
+      double Bnew = (h()[lo].B * pb - h()[hi].B * pa) / (pb - pa);
+      // A step closer than half the tolerance to an end moves that far into the bracket, so the
+      // bracket shrinks by at least that much per evaluation.
+      const double a = std::min(h()[lo].B, h()[hi].B), b = std::max(h()[lo].B, h()[hi].B);
+      const double step = 0.5 * ctl_.tolerance * a;
+      Bnew = std::clamp(Bnew, a + step, b - step);
       if (matched(evaluate(Bnew))) return finish(h().size() - 1);
       const std::size_t k = h().size() - 1;
       const double p = stationarity(h()[k], y_, c_);
@@ -308,7 +321,7 @@ PowerLawFit fit_power_law(const std::function<std::vector<double>(double)>& simu
 }
 
 std::vector<double> simulated_rates(const Config& c, const std::vector<double>& loads, double A, double B,
-                                    const std::vector<fs::path>& dirs) {
+                                    const std::vector<fs::path>& dirs, bool arrest_is_zero) {
   const int n = static_cast<int>(loads.size());
   std::vector<double> rates(n, 0.0);
   run_side_by_side(n, [&](int k) {
@@ -331,6 +344,10 @@ std::vector<double> simulated_rates(const Config& c, const std::vector<double>& 
       Model m = build_model(r);
       const FatigueRun run = run_fatigue(m, out);
       const double da = run.records.back().da;
+      if (run.stop_reason == "arrested" && arrest_is_zero) {
+        rates[k] = 0.0;
+        return;
+      }
       if (run.stop_reason == "arrested")
         throw SolverError(fmt::format("the crack arrested at da = {:.3g} mm (no phase-II bond above fatigue.eps_inf "
                                       "= {:g} J/m^3): the load is below the model's threshold",
@@ -374,7 +391,8 @@ FatigueFitResult fit_fatigue_law(const Config& cfg, const fs::path& runs_dir, co
     loads.push_back(d.lambda_bulk);
     if (!runs_dir.empty()) dirs.push_back(runs_dir / fmt::format("lambda_{:.4f}", d.lambda_bulk));
   }
-  const std::vector<double> sim = simulated_rates(cfg, loads, out.fit.A, out.fit.B, dirs);
+  // The fit loads cannot arrest here (A does not change which bonds break); a prediction can.
+  const std::vector<double> sim = simulated_rates(cfg, loads, out.fit.A, out.fit.B, dirs, true);
   out.runs += static_cast<int>(sim.size());
   for (std::size_t k = 0; k < data.size(); ++k) {
     bool is_fit = false;

@@ -16,8 +16,16 @@ namespace pdf {
 namespace fs = std::filesystem;
 
 namespace {
-// Format 6: named sections, each owner writing its own (format 5: one block of raw structs).
-constexpr char kMagic[8] = {'P', 'D', 'F', 'C', 'K', 'P', 'T', '6'};
+// Format 7: named sections, each owner writing its own, each with a checksum (format 6 had
+// none; format 5: one block of raw structs).
+constexpr char kMagic[8] = {'P', 'D', 'F', 'C', 'K', 'P', 'T', '7'};
+
+// FNV-1a, 64 bits: a changed byte of a section is refused rather than resumed from.
+std::uint64_t checksum(const std::string& s) {
+  std::uint64_t h = 1469598103934665603ull;
+  for (const unsigned char c : s) h = (h ^ c) * 1099511628211ull;
+  return h;
+}
 }  // namespace
 
 void write_checkpoint(const fs::path& file, const std::vector<CheckpointSection>& sections) {
@@ -28,6 +36,7 @@ void write_checkpoint(const fs::path& file, const std::vector<CheckpointSection>
     s.save(body);
     w.str(s.name);
     w.str(body);
+    w.pod(checksum(body));
   }
   write_file_atomic(file, b);
 }
@@ -54,6 +63,8 @@ void read_checkpoint(const fs::path& file, const std::vector<CheckpointSection>&
       const std::string got = r.str();
       if (got != s.name) throw std::runtime_error(fmt::format("section \"{}\" where \"{}\" belongs", got, s.name));
       const std::string body = r.str();
+      if (r.pod<std::uint64_t>() != checksum(body))
+        throw std::runtime_error(fmt::format("section \"{}\" does not match its checksum (the file is corrupt)", s.name));
       const char* q = body.data();
       const char* qend = q + body.size();
       s.load(q, qend);

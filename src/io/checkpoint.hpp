@@ -1,8 +1,8 @@
 // Checkpoint files: a magic with the one format version, then named sections, each written and
 // read by the component that owns its state (the fatigue loop lists them: src/fatigue/fatigue.cpp).
-// Each section is its name, its length and its bytes (bytes.hpp). A reader refuses another
-// format, a section it does not expect, one that its reader does not consume exactly, and
-// trailing bytes. Same machine and build only (raw little-endian values).
+// Each section is its name, its length, its bytes (bytes.hpp) and a checksum of them. A reader
+// refuses another format, a section it does not expect, one whose checksum does not match or
+// that its reader does not consume exactly, and trailing bytes. Same machine and build only (raw little-endian values).
 #pragma once
 
 #include <filesystem>

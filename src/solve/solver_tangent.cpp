@@ -534,7 +534,7 @@ ChordOrigin read_origin(bytes::Reader& r, const Model& m) {
   // The counts of a real run: at most ~1e9 iterations, the fewest per solve times the solves at
   // most all of them (keeps the rule's arithmetic far from overflow).
   if (o.solves < 0 || o.best < 0 || o.iterations < 0 || o.iterations > 1000000000 || o.solves > o.iterations + 1 ||
-      o.best * o.solves > o.iterations)
+      o.best > o.iterations || o.best * o.solves > o.iterations)
     throw std::runtime_error("its chord factor state has counts no run can have");
   const auto pairs = r.pod<std::uint64_t>();
   if (pairs > static_cast<std::uint64_t>(kAndersonDepth))

@@ -82,14 +82,15 @@ PowerLawFit fit_power_law(const std::function<std::vector<double>(double B)>& si
 
 // The scene's simulated da/dN [mm/cycle] at each load for the fatigue law (A, B): one fatigue
 // run of calibration.fit_extension per load, side by side, with no files unless `dirs` names a
-// directory per load (crack_growth.csv and checkpoint.bin). A run that fails, arrests or gives
-// no rate throws SolverError naming its load.
+// directory per load (crack_growth.csv and checkpoint.bin). A run that fails or gives no rate
+// throws SolverError naming its load; so does one that arrests, unless `arrest_is_zero`, when
+// its rate is 0.
 std::vector<double> simulated_rates(const Config& c, const std::vector<double>& loads, double A, double B,
-                                    const std::vector<std::filesystem::path>& dirs = {});
+                                    const std::vector<std::filesystem::path>& dirs = {}, bool arrest_is_zero = false);
 
 // The whole fit on a scene (check_fit_input first): A and B fitted at calibration.fit_loads
 // (eps_inf as the scene has it), then one final run per load with data at the fitted law, the
-// fit loads as a check and the others as predictions; with `runs_dir`, each final run writes
+// fit loads as a check and the others as predictions (a prediction that arrests is a rate of 0); with `runs_dir`, each final run writes
 // runs_dir/lambda_<load>/crack_growth.csv. `progress` (if set) is told each evaluation: B, the
 // rates at A = a_trial and its wall seconds. The commands calibrate-fatigue and calibrate-all
 // (cli/commands.hpp) write its files.
@@ -97,7 +98,7 @@ struct FitLoad {
   double lambda_bulk = 0.0;
   bool fit = false;        // a fit load (else predicted)
   double measured = 0.0;   // da/dN of the experiment [mm/cycle]
-  double simulated = 0.0;  // da/dN of the fitted law's run [mm/cycle]
+  double simulated = 0.0;  // da/dN of the fitted law's run [mm/cycle]; 0 if it arrested
 };
 struct FatigueFitResult {
   PowerLawFit fit;
