@@ -25,14 +25,15 @@ run: build
 test: build
 	ctest --test-dir $(BUILD) --output-on-failure
 
-# After `make run` and a calibration in out/calibration: the paper's figures into viz/gallery.
+# After `make run` and a calibration in out/calibration (and, for rate_prediction.png,
+# perf/fatigue_fit.sh): the figures into viz/gallery.
 figures:
 	@missing=$$(for p in $(VIZ_PKGS); do dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q 'install ok installed' || echo $$p; done); \
 	if [ -n "$$missing" ]; then \
 	  echo "installing: $$missing"; \
 	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $$missing; \
 	fi
-	viz/figures --fatigue out/main --calibration out/calibration --out viz/gallery $(if $(wildcard perf/results/run_time_vs_error.csv),--perf perf/results/run_time_vs_error.csv)
+	viz/figures --fatigue out/main --calibration out/calibration --out viz/gallery $(if $(wildcard perf/results/run_time_vs_error.csv),--perf perf/results/run_time_vs_error.csv) $(if $(wildcard out/fatigue_fit/default/fatigue_fit.json),--fit out/fatigue_fit/default --predictions perf/results/predictions.csv)
 
 clean:
 	rm -rf $(BUILD) out
