@@ -11,6 +11,7 @@
 #include <vtkDataArray.h>
 #include <vtkNew.h>
 #include <vtkPointData.h>
+#include <vtkCellType.h>
 #include <vtkUnstructuredGrid.h>
 #include <vtkXMLUnstructuredGridReader.h>
 
@@ -101,6 +102,20 @@ TEST_CASE("a run writes a VTU that VTK reads back with its arrays, and summary.j
   vtkUnstructuredGrid* g = r->GetOutput();
   REQUIRE(g != nullptr);
   CHECK(g->GetNumberOfPoints() == 60 * (12 + 6));
+  // Cells: a quad over every grid square whose corner pairs are not broken bonds (the sheet as a
+  // surface, the crack open), a vertex for each point no quad covers. 59 x 17 squares, minus
+  // those across the notch: the notch line cuts the squares of the middle row up to its tip.
+  int quads = 0, vertices = 0, other = 0;
+  for (vtkIdType k = 0; k < g->GetNumberOfCells(); ++k) {
+    const int t = g->GetCellType(k);
+    quads += t == VTK_QUAD;
+    vertices += t == VTK_VERTEX;
+    other += t != VTK_QUAD && t != VTK_VERTEX;
+  }
+  CHECK(other == 0);
+  CHECK(quads > 59 * 17 - 30);
+  CHECK(quads < 59 * 17);
+  CHECK(vertices == 0);  // every point is a corner of some quad
   auto* pd = g->GetPointData();
   for (const char* name : {"displacement", "damage", "first_pk_stress", "strain_energy_density"})
     CHECK_MESSAGE(pd->GetArray(name) != nullptr, name);

@@ -67,15 +67,6 @@ def parse_args():
     return args
 
 
-def grid_spacing(source):
-    """Reference grid spacing (m) from the bounds and the number of points of the first step."""
-    info = source.GetDataInformation()
-    b = info.GetBounds()
-    n = max(1, info.GetNumberOfPoints())
-    area = max((b[1] - b[0]) * (b[3] - b[2]), 1e-30)
-    return (area / n) ** 0.5
-
-
 def print_info(pvd, reader, warp, times):
     print(f"open_damage.py: {pvd}: {len(times)} timesteps, N = {times[0]:g} .. {times[-1]:g} cycles")
     for t in (times[0], times[-1]):
@@ -123,15 +114,9 @@ def main():
 
     view = GetActiveViewOrCreate("RenderView")
     disp = Show(warp, view)
-    h = grid_spacing(reader)
-    try:  # discs of about the grid spacing (pure-shear stretch opens the rows apart)
-        disp.SetRepresentationType("Point Gaussian")
-        disp.ShaderPreset = "Plain circle"
-        disp.GaussianRadius = 0.8 * h
-        disp.ScaleByArray = 0
-    except AttributeError:
-        disp.SetRepresentationType("Points")
-        disp.PointSize = 4
+    # The VTUs carry quads over the point grid (none across a broken bond): the Surface view is
+    # the deformed sheet with the crack open.
+    disp.SetRepresentationType("Surface")
     ColorBy(disp, ("POINTS", "damage"))
     lut = GetColorTransferFunction("damage")
     try:

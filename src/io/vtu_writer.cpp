@@ -1,6 +1,9 @@
 #include "pdfatigue/io/output.hpp"
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <unordered_map>
 #include <fstream>
 
 #include <fmt/format.h>
@@ -56,6 +59,51 @@ void prepare_output_dir(const fs::path& dir) {
   fs::remove(probe, ec);
 }
 
+namespace {
+// Whether the pair (a, b) is a broken bond (false if it is intact or no bond at all).
+bool broken_pair(const Model& m, std::uint32_t a, std::uint32_t b) {
+  const auto first = m.bonds.nbr.begin() + m.bonds.offset[a], last = m.bonds.nbr.begin() + m.bonds.offset[a + 1];
+  const auto it = std::lower_bound(first, last, b);
+  return it != last && *it == b && !m.bs.intact[static_cast<std::size_t>(it - m.bonds.nbr.begin())];
+}
+
+// The cells of a snapshot: a quad over every square of the point grid (point (i, j) at
+// ((i + 1/2) dx, (j + 1/2) dx)) whose four corners exist and none of whose six corner pairs (4
+// edges, 2 diagonals) is a broken bond, so that ParaView's default Surface view of the warped
+// output is a continuous sheet with the crack open; a vertex for every point no quad covers.
+void add_cells(vtkUnstructuredGrid* grid, const Model& m) {
+  const double dx = m.cloud.dx;
+  const std::size_t n = m.points();
+  constexpr long kOff = 1 << 20;
+  auto key = [](long i, long j) { return (i + kOff) * (2 * kOff) + (j + kOff); };
+  std::unordered_map<long, std::uint32_t> at;
+  at.reserve(n);
+  for (std::uint32_t p = 0; p < n; ++p)
+    at[key(std::lround(m.cloud.X[p].x() / dx - 0.5), std::lround(m.cloud.X[p].y() / dx - 0.5))] = p;
+  std::vector<std::uint8_t> covered(n, 0);
+  for (std::uint32_t p = 0; p < n; ++p) {
+    const long i = std::lround(m.cloud.X[p].x() / dx - 0.5), j = std::lround(m.cloud.X[p].y() / dx - 0.5);
+    std::array<std::uint32_t, 4> c{p, 0, 0, 0};
+    bool ok = true;
+    const long di[3] = {1, 1, 0}, dj[3] = {0, 1, 1};
+    for (int k = 0; k < 3 && ok; ++k) {
+      const auto it = at.find(key(i + di[k], j + dj[k]));
+      ok = it != at.end();
+      if (ok) c[k + 1] = it->second;
+    }
+    if (!ok) continue;
+    for (int a = 0; a < 4 && ok; ++a)
+      for (int b = a + 1; b < 4 && ok; ++b) ok = !broken_pair(m, c[a], c[b]);
+    if (!ok) continue;
+    const vtkIdType ids[4] = {c[0], c[1], c[2], c[3]};
+    grid->InsertNextCell(VTK_QUAD, 4, ids);
+    for (const auto q : c) covered[q] = 1;
+  }
+  for (vtkIdType p = 0; p < static_cast<vtkIdType>(n); ++p)
+    if (!covered[p]) grid->InsertNextCell(VTK_VERTEX, 1, &p);
+}
+}  // namespace
+
 void write_vtu(const fs::path& file, const Model& m, const SnapshotInfo& info) {
   const vtkIdType n = static_cast<vtkIdType>(m.points());
   for (const auto& u : m.u)
@@ -68,7 +116,7 @@ void write_vtu(const fs::path& file, const Model& m, const SnapshotInfo& info) {
   vtkNew<vtkUnstructuredGrid> grid;
   grid->SetPoints(pts);
   grid->Allocate(n);
-  for (vtkIdType i = 0; i < n; ++i) grid->InsertNextCell(VTK_VERTEX, 1, &i);
+  add_cells(grid, m);
 
   auto disp = make_array("displacement", 3, n);
   for (vtkIdType i = 0; i < n; ++i) disp->SetTuple3(i, m.u[i].x(), m.u[i].y(), 0.0);
