@@ -85,6 +85,19 @@ def version():
     return (pm.GetVersionMajor(), pm.GetVersionMinor())
 
 
+def fit_camera(view, source, size):
+    """Parallel projection framing the deformed sheet: it fills the frame's width or height
+    (whichever binds), with a 20 % margin."""
+    b = source.GetDataInformation().GetBounds()
+    w, h = max(b[1] - b[0], 1e-12), max(b[3] - b[2], 1e-12)
+    cx, cy = 0.5 * (b[0] + b[1]), 0.5 * (b[2] + b[3])
+    view.CameraParallelProjection = 1
+    view.CameraFocalPoint = [cx, cy, 0.0]
+    view.CameraPosition = [cx, cy, 4.0 * max(w, h)]
+    view.CameraViewUp = [0.0, 1.0, 0.0]
+    view.CameraParallelScale = 0.6 * max(h, w * size[1] / size[0])
+
+
 def main():
     args = parse_args()
     pvd = args.pvd or default_pvd()
@@ -175,7 +188,7 @@ def main():
     bar.TitleColor = bar.LabelColor = [0.0, 0.0, 0.0]
     SetActiveSource(warp)
     ResetCamera(view)
-    view.CameraParallelProjection = 1
+    fit_camera(view, warp, args.size)
     Render(view)
     print(f"open_damage.py: {pvd}: {len(times)} timesteps, N = {times[0]:g} .. {times[-1]:g} "
           f"cycles; showing N = {t:g}")
@@ -183,7 +196,7 @@ def main():
     if args.screenshot:
         out = os.path.abspath(args.screenshot)
         view.ViewSize = list(args.size)
-        ResetCamera(view)
+        fit_camera(view, warp, args.size)
         Render(view)
         SaveScreenshot(out, view, ImageResolution=list(args.size), TransparentBackground=0)
         print(f"open_damage.py: wrote {out}")
