@@ -46,6 +46,7 @@ add_library(pdfcore
   src/model/kernel.cpp
   src/solve/solver.cpp
   src/solve/solver_tangent.cpp
+  src/solve/solver_state.cpp
   src/solve/band_lu.cpp
   src/solve/tangent.cpp
   src/io/vtu_writer.cpp

@@ -197,6 +197,18 @@ void save_model_state(const Model& m, std::string& out) {
   w.vec(m.bs.intact);
 }
 
+void check_stored_state(const Model& m, const std::vector<Vec2>& u, const std::vector<double>& z,
+                        const std::vector<std::uint8_t>& intact, const char* what) {
+  if (u.size() != m.points() || z.size() != m.bonds.size() || intact.size() != m.bonds.size())
+    throw std::runtime_error(std::string(what) + " does not match the model's size");
+  for (const Vec2& x : u)
+    if (!x.allFinite()) throw std::runtime_error(std::string(what) + " holds a non-finite displacement");
+  for (const double x : z)
+    if (!std::isfinite(x)) throw std::runtime_error(std::string(what) + " holds a non-finite z");
+  for (const std::uint8_t f : intact)
+    if (f > 1) throw std::runtime_error(std::string(what) + " holds a bond flag that is not 0/1");
+}
+
 void load_model_state(Model& m, const char*& p, const char* end) {
   bytes::Reader r{p, end};
   std::vector<Vec2> u;
@@ -205,16 +217,9 @@ void load_model_state(Model& m, const char*& p, const char* end) {
   r.vec(u);
   r.vec(z);
   r.vec(intact);
-  if (u.size() != m.points() || z.size() != m.bonds.size() || intact.size() != m.bonds.size())
-    throw std::runtime_error("it does not match the model's size");
-  for (const Vec2& x : u)
-    if (!x.allFinite()) throw std::runtime_error("it holds a non-finite displacement");
-  for (const double x : z)
-    if (!std::isfinite(x)) throw std::runtime_error("it holds a non-finite z");
-  for (std::uint32_t e = 0; e < m.bonds.size(); ++e) {
-    if (intact[e] > 1) throw std::runtime_error("it holds a bond flag that is not 0/1");
+  check_stored_state(m, u, z, intact, "it");
+  for (std::uint32_t e = 0; e < m.bonds.size(); ++e)
     if (!m.bs.intact[e] && intact[e]) throw std::runtime_error("it has a bond intact that the scene breaks");
-  }
   for (std::uint32_t e = 0; e < m.bonds.size(); ++e)
     if (m.bs.intact[e] && !intact[e]) break_bond(m, e);
   refresh_shapes(m);

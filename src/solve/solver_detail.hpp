@@ -71,4 +71,12 @@ struct ChordFactor {
   bool carryable = false;  // lu is a function of `origin` (no bond was fading)
 };
 
+namespace solver_detail {
+constexpr int kAndersonDepth = 5;  // iterates chord mixes (and a checkpoint may carry)
+
+// Assembles K at m's state and factorises it into C (iteration `it` for the messages); records
+// the origin. Throws SolverError (C is then stale).
+void factorize_chord(ChordFactor& C, const Model& m, int it, bool trace);
+}  // namespace solver_detail
+
 }  // namespace pdf

@@ -20,7 +20,6 @@
 #include "pdfatigue/model/kernel.hpp"
 #include "pdfatigue/solve/solver.hpp"
 #include "pdfatigue/solve/tangent.hpp"
-#include "model/bytes.hpp"
 #include "solve/solver_detail.hpp"
 
 namespace pdf {
@@ -220,10 +219,7 @@ std::size_t chord_factor_bytes(const Model& m) {
   return BandLU::bytes(n, band, band);
 }
 
-namespace {
-// Assembles K at m's state and factorises it into C (iteration `it` for the messages); records
-// the origin. Throws SolverError (C is then stale).
-void factorize_chord(ChordFactor& C, const Model& m, int it, bool trace) {
+void solver_detail::factorize_chord(ChordFactor& C, const Model& m, int it, bool trace) {
   C.stale = true;
   C.carryable = false;
   std::uint32_t bad = 0;
@@ -250,6 +246,7 @@ void factorize_chord(ChordFactor& C, const Model& m, int it, bool trace) {
   }
 }
 
+namespace {
 // What a factorisation costs in chord iterations (a force evaluation and a triangular solve),
 // from the operation counts with per-operation costs measured on a 2-vCPU machine (the
 // constants below; docs/decisions.md gives the measurement). Computed from sizes only, so the
@@ -261,7 +258,6 @@ double factor_cost_in_iterations(const BandLU& lu, std::size_t active_bonds) {
   return factor_s / iteration_s;
 }
 
-constexpr int kAndersonDepth = 5;     // iterates mixed
 constexpr int kRefactorAfter = 8;     // more iterations on one factor: refactorise for the next solve
 constexpr int kPatience = 12;         // iterations without halving the residual: a fresh factor
 constexpr int kMaxFreshFactors = 3;   // fresh factorisations within one solve before giving up
@@ -498,126 +494,6 @@ double chord_refactor_iterations(const Model& m, const SolverState& st) {
   std::size_t active = 0;
   for (auto a : m.bs.active) active += a;
   return factor_cost_in_iterations(C->lu, active);
-}
-
-SolverState::SolverState(const SolverConfig& options) : opt_(options) {}
-SolverState::~SolverState() = default;
-SolverState::SolverState(SolverState&&) noexcept = default;
-SolverState& SolverState::operator=(SolverState&&) noexcept = default;
-
-namespace {
-// A stored state (u, z, intact flags) that a run could have: finite, flags 0 or 1.
-void check_state(const std::vector<Vec2>& u, const std::vector<double>& z, const std::vector<std::uint8_t>& intact) {
-  for (const Vec2& x : u)
-    if (!x.allFinite()) throw std::runtime_error("its chord factor state holds a non-finite displacement");
-  for (const double x : z)
-    if (!std::isfinite(x)) throw std::runtime_error("its chord factor state holds a non-finite z");
-  for (const std::uint8_t f : intact)
-    if (f > 1) throw std::runtime_error("its chord factor state holds a bond flag that is not 0/1");
-}
-
-// Reads a ChordOrigin and checks that a run on m could have written it.
-ChordOrigin read_origin(bytes::Reader& r, const Model& m) {
-  ChordOrigin o;
-  r.vec(o.u);
-  r.vec(o.z);
-  r.vec(o.intact);
-  o.solves = r.pod<std::int64_t>();
-  o.iterations = r.pod<std::int64_t>();
-  o.best = r.pod<std::int64_t>();
-  if (o.u.size() != m.points() || o.z.size() != m.bonds.size() || o.intact.size() != m.bonds.size())
-    throw std::runtime_error("its chord factor state does not match the model's size");
-  check_state(o.u, o.z, o.intact);
-  for (std::uint32_t e = 0; e < m.bonds.size(); ++e)
-    if (m.bs.intact[e] && !o.intact[e])
-      throw std::runtime_error("its chord factor state has a bond broken that the checkpoint has intact");
-  // The counts of a real run: at most ~1e9 iterations, the fewest per solve times the solves at
-  // most all of them (keeps the rule's arithmetic far from overflow).
-  if (o.solves < 0 || o.best < 0 || o.iterations < 0 || o.iterations > 1000000000 || o.solves > o.iterations + 1 ||
-      o.best > o.iterations || o.best * o.solves > o.iterations)
-    throw std::runtime_error("its chord factor state has counts no run can have");
-  const auto pairs = r.pod<std::uint64_t>();
-  if (pairs > static_cast<std::uint64_t>(kAndersonDepth))
-    throw std::runtime_error("its chord factor state has an Anderson history no run can have");
-  std::size_t dofs = 0;
-  for (std::size_t i = 0; i < m.points(); ++i) dofs += 2 * m.is_free(i);
-  o.du.resize(pairs);
-  o.dg.resize(pairs);
-  for (std::size_t j = 0; j < pairs; ++j) {
-    r.vec(o.du[j]);
-    r.vec(o.dg[j]);
-    if (o.du[j].size() != dofs || o.dg[j].size() != dofs)
-      throw std::runtime_error("its chord factor state has an Anderson history that does not match the model's size");
-    for (const auto* v : {&o.du[j], &o.dg[j]})
-      for (const double x : *v)
-        if (!std::isfinite(x)) throw std::runtime_error("its chord factor state holds a non-finite Anderson history");
-  }
-  return o;
-}
-
-// Rebuilds chord's factor from `origin` on m (whose intact bonds include the origin's).
-std::shared_ptr<ChordFactor> rebuild_factor(const Model& m, ChordOrigin origin) {
-  // m at the factorisation: the bonds broken since then revived (a bond is never revived
-  // otherwise, so none can be intact now and broken then), its shapes refreshed, u and z as then.
-  Model at = m;
-  for (std::uint32_t e = 0; e < m.bonds.size(); ++e)
-    if (origin.intact[e] != at.bs.intact[e]) fade_bond(at, e, 1.0);
-  refresh_shapes(at);
-  at.u = std::move(origin.u);
-  at.bs.z = std::move(origin.z);
-  auto C = std::make_shared<ChordFactor>(at);
-  const std::size_t nd = static_cast<std::size_t>(C->S.size());
-  for (std::size_t j = 0; j < origin.du.size(); ++j)
-    if (origin.du[j].size() != nd || origin.dg[j].size() != nd)
-      throw SolverError("solver (chord): the kept factor's Anderson history does not match the free dofs");
-  factorize_chord(*C, at, 0, std::getenv("PDF_TRACE") != nullptr);
-  C->origin.solves = origin.solves;
-  C->origin.iterations = origin.iterations;
-  C->origin.best = origin.best;
-  C->origin.du = std::move(origin.du);
-  C->origin.dg = std::move(origin.dg);
-  return C;
-}
-}  // namespace
-
-namespace {
-const ChordOrigin* carried_origin(const ChordFactor* C) { return C && !C->stale && C->carryable ? &C->origin : nullptr; }
-}  // namespace
-
-SolverState::Carried SolverState::carried() const {
-  const ChordOrigin* o = carried_origin(chord.get());
-  return o ? Carried{true, o->solves, o->du.size()} : Carried{};
-}
-
-void SolverState::save(std::string& out) const {
-  bytes::Writer w{out};
-  const ChordOrigin* o = carried_origin(chord.get());
-  w.pod<std::uint8_t>(o != nullptr);
-  if (!o) return;
-  w.vec(o->u);
-  w.vec(o->z);
-  w.vec(o->intact);
-  w.pod(o->solves);
-  w.pod(o->iterations);
-  w.pod(o->best);
-  w.pod<std::uint64_t>(o->du.size());
-  for (std::size_t j = 0; j < o->du.size(); ++j) {
-    w.vec(o->du[j]);
-    w.vec(o->dg[j]);
-  }
-}
-
-void SolverState::load(const char*& p, const char* end, const Model& m) {
-  bytes::Reader r{p, end};
-  chord.reset();
-  chord_bytes = kUnknown;
-  if (!r.pod<std::uint8_t>()) return;
-  ChordOrigin o = read_origin(r, m);
-  try {
-    chord = rebuild_factor(m, std::move(o));
-  } catch (const SolverError& e) {  // a state that solved once cannot fail now: corrupt bytes
-    throw std::runtime_error(fmt::format("its chord factor cannot be rebuilt ({})", e.what()));
-  }
 }
 
 }  // namespace pdf

@@ -82,6 +82,10 @@ Model build_model(const Config& cfg);
 // them (sizes, finite values, 0/1 flags; std::runtime_error otherwise), breaks the bonds broken
 // since build_model, refreshes the shapes and sets u and z (velocities zero).
 void save_model_state(const Model& m, std::string& out);
+// Throws std::runtime_error ("<what> does not match the model's size", "<what> holds ...") unless
+// (u, z, intact) is a state a run on m could have: m's sizes, finite values, flags 0 or 1.
+void check_stored_state(const Model& m, const std::vector<Vec2>& u, const std::vector<double>& z,
+                        const std::vector<std::uint8_t>& intact, const char* what);
 void load_model_state(Model& m, const char*& p, const char* end);
 
 // Rough peak memory of build_model's Model for this scene [bytes], before anything is built.
