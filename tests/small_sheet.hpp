@@ -3,7 +3,10 @@
 // adr (the default, auto, would pick chord here): tests of the other methods and of auto say so.
 #pragma once
 
+#include <random>
+
 #include "pdfatigue/model/config.hpp"
+#include "pdfatigue/model/model.hpp"
 
 inline pdf::Config small_notched_sheet() {
   pdf::Config c;
@@ -14,4 +17,13 @@ inline pdf::Config small_notched_sheet() {
   c.geometry.notch_length = 0.008;
   c.solver.method = pdf::SolverMethod::adr;
   return c;
+}
+
+// Breaks each bond pair with probability `share` (fixed seed), then refreshes the shapes.
+inline void cut_random_bonds(pdf::Model& m, double share, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::bernoulli_distribution cut(share);
+  for (std::uint32_t e = 0; e < m.bonds.size(); ++e)
+    if (m.bonds.rev[e] > e && cut(rng)) pdf::break_bond(m, e);
+  pdf::refresh_shapes(m);
 }

@@ -50,11 +50,7 @@ TEST_CASE("momentum balance: the forces of all points sum to zero, sum_i f_i V_i
     c.geometry.notch_length = notch;
     pdf::Model m = pdf::build_model(c);
     // Some broken bonds away from the notch too: the balance must hold on any bond state.
-    std::mt19937 rng(3);
-    std::bernoulli_distribution cut(0.05);
-    for (std::uint32_t e = 0; e < m.bonds.size(); ++e)
-      if (m.bonds.rev[e] > e && cut(rng)) pdf::break_bond(m, e);
-    pdf::refresh_shapes(m);
+    cut_random_bonds(m, 0.05, 3);
     deform(m, 0.2);
     REQUIRE(pdf::compute_forces(m).ok);
     pdf::Vec2 total = pdf::Vec2::Zero();

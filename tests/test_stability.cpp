@@ -115,11 +115,7 @@ TEST_CASE("stability: clusters of broken bonds keep the shape guard and a finite
   c.loading.lambda_bulk = 1.4;
   SUBCASE("random 30 % of the bonds") {
     pdf::Model m = pdf::build_model(c);
-    std::mt19937 rng(7);
-    std::bernoulli_distribution cut(0.3);
-    for (std::uint32_t e = 0; e < m.bonds.size(); ++e)
-      if (m.bonds.rev[e] > e && cut(rng)) pdf::break_bond(m, e);
-    pdf::refresh_shapes(m);
+    cut_random_bonds(m, 0.3, 7);
     check_guard(m);
     // Outcome: a sheet with 30 % of its bonds cut at random still carries load and converges.
     const std::string msg = solve_or_report(m);

@@ -12,8 +12,7 @@
 namespace pdf {
 
 nlohmann::json bench(const BenchOptions& opt) {
-  const Config cfg = load_scene(opt.scene, opt.overrides);
-  check_memory(cfg);
+  const Config cfg = load_command_scene(opt);
   prepare_output_dir(opt.out);
   const double tb = omp_get_wtime();
   Model m = build_model(cfg);

@@ -19,17 +19,16 @@ namespace pdf {
 
 namespace fs = std::filesystem;
 
-namespace {
-using Clock = std::chrono::steady_clock;
-double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
-nlohmann::json number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
-
-// The scene of a command, loaded and checked against this machine's memory.
 Config load_command_scene(const SceneCommand& opt) {
   Config cfg = load_scene(opt.scene, opt.overrides);
   check_memory(cfg);
   return cfg;
 }
+
+namespace {
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+nlohmann::json number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
 void print_tip_progress(double load, const TipRecord& r) {
   if (r.iteration % 20 == 0)

@@ -91,8 +91,7 @@ nlohmann::json run_fatigue_scene(Model& m, const RunOptions& opt, std::chrono::s
 
 nlohmann::json run_scene(const RunOptions& opt) {
   const auto t0 = std::chrono::steady_clock::now();
-  const Config cfg = load_scene(opt.scene, opt.overrides);
-  check_memory(cfg);
+  const Config cfg = load_command_scene(opt);
   if (opt.resume && !std::filesystem::exists(opt.out / "checkpoint.bin"))
     throw InputError(fmt::format("--resume: no checkpoint {} (fatigue runs write one every "
                                  "output.checkpoint_every steps and at the end)", (opt.out / "checkpoint.bin").string()));

@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "pdfatigue/model/config.hpp"
+
 namespace pdf {
 
 struct SceneCommand {
@@ -14,5 +16,9 @@ struct SceneCommand {
   std::vector<std::string> overrides;  // --set section.key=value
   bool quiet = false;
 };
+
+// The command's scene: load_scene with the overrides, then check_memory (solver.hpp), so a grid
+// this machine cannot hold is refused before anything is allocated or written.
+Config load_command_scene(const SceneCommand& opt);
 
 }  // namespace pdf
