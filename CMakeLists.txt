@@ -57,6 +57,7 @@ add_library(pdfcore
   src/fatigue/side_by_side.cpp
   src/fatigue/fatigue_fit.cpp
   src/fatigue/fatigue.cpp
+  src/fatigue/crack_paths.cpp
   src/io/checkpoint.cpp
   src/cli/bench.cpp)
 target_include_directories(pdfcore PUBLIC include ${CMAKE_BINARY_DIR}/generated PRIVATE src)
@@ -89,7 +90,8 @@ add_executable(pdftests
   tests/test_properties.cpp
   tests/test_stability.cpp
   tests/test_tangent.cpp
-  tests/test_band_auto.cpp)
+  tests/test_band_auto.cpp
+  tests/test_scenes.cpp)
 target_link_libraries(pdftests PRIVATE pdfcore doctest::doctest VTK::IOXML VTK::CommonCore VTK::CommonDataModel)
 vtk_module_autoinit(TARGETS pdftests MODULES VTK::IOXML VTK::CommonCore VTK::CommonDataModel)
 target_compile_definitions(pdftests PRIVATE PDF_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

@@ -45,7 +45,7 @@ fres="$fsmall --set output.checkpoint_every=3 --set output.vtu=true"
 [ $? -ne 0 ] || fail "--test-kill-at-step did not kill the run"
 [ "$(($(wc -l < "$tmp/res/crack_growth.csv") - 1))" -eq 8 ] || fail "killed run should have recorded steps 0-7"
 "$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/res" $fres --quiet --resume || fail "resume"
-cut -d, -f1-9,11 "$tmp/full/crack_growth.csv" > "$tmp/a.csv"; cut -d, -f1-9,11 "$tmp/res/crack_growth.csv" > "$tmp/b.csv"
+cut -d, -f1-9,11- "$tmp/full/crack_growth.csv" > "$tmp/a.csv"; cut -d, -f1-9,11- "$tmp/res/crack_growth.csv" > "$tmp/b.csv"
 cmp -s "$tmp/a.csv" "$tmp/b.csv" || fail "resumed run differs from the uninterrupted one"
 [ "$(grep -c '<DataSet' "$tmp/res/damage.pvd")" -eq "$(grep -c '<DataSet' "$tmp/full/damage.pvd")" ] || fail "resumed .pvd"
 last=$(ls "$tmp/full"/damage_*.vtu | tail -1); last=${last##*/}
@@ -59,7 +59,7 @@ fch="$fres --set solver.method=chord --set output.vtu=false"
 "$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/cres" $fch --quiet --test-kill-at-step 7 2>/dev/null
 [ $? -ne 0 ] || fail "--test-kill-at-step did not kill the chord run"
 "$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/cres" $fch --quiet --resume || fail "chord resume"
-cut -d, -f1-9,11 "$tmp/cfull/crack_growth.csv" > "$tmp/a.csv"; cut -d, -f1-9,11 "$tmp/cres/crack_growth.csv" > "$tmp/b.csv"
+cut -d, -f1-9,11- "$tmp/cfull/crack_growth.csv" > "$tmp/a.csv"; cut -d, -f1-9,11- "$tmp/cres/crack_growth.csv" > "$tmp/b.csv"
 cmp -s "$tmp/a.csv" "$tmp/b.csv" || fail "resumed chord run differs from the uninterrupted one"
 # A checkpoint whose chord Anderson history (the last value before the solver section's
 # checksum; at step 3 the factor of step 1 has had two solves) is overwritten with a NaN, and one
@@ -77,4 +77,20 @@ if [ "$byte" = 1 ]; then printf '\002'; else printf '\001'; fi | dd of="$tmp/cba
 [ $? -eq 2 ] && grep -q "does not match its checksum" "$tmp/err" || fail "checkpoint with a changed byte accepted"
 "$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/none" $fres --quiet --resume 2>"$tmp/err"
 [ $? -eq 2 ] && grep -q "checkpoint" "$tmp/err" && [ ! -e "$tmp/none" ] || fail "resume without a checkpoint"
+# Block loading resumes at its place in the history: blocks of 100 cycles at 1.8 and 1.7, killed
+# after step 7 (checkpoints every 3 steps; the first block ends within them), resumed: the same
+# crack_growth.csv and crack_path.csv as the uninterrupted run.
+fbl="$fsmall --set output.checkpoint_every=3 --set output.vtu=false --set loading.blocks=[[1.8,100],[1.7,100]] --set loading.repeat=3"
+"$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/bfull" $fbl --quiet || fail "block run"
+grep -q ',1.7,' "$tmp/bfull/crack_growth.csv" || fail "block run never reached its second block"
+"$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/bres" $fbl --quiet --test-kill-at-step 7 2>/dev/null
+[ $? -ne 0 ] || fail "--test-kill-at-step did not kill the block run"
+"$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/bres" $fbl --quiet --resume || fail "block resume"
+cut -d, -f1-9,11- "$tmp/bfull/crack_growth.csv" > "$tmp/a.csv"; cut -d, -f1-9,11- "$tmp/bres/crack_growth.csv" > "$tmp/b.csv"
+cmp -s "$tmp/a.csv" "$tmp/b.csv" && cmp -s "$tmp/bfull/crack_path.csv" "$tmp/bres/crack_path.csv" || fail "resumed block run differs"
+# Bad geometry: exit 2, the key named, nothing written.
+"$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/badg" --set 'geometry.hole=[{center=[0.03,0.009],radius=0.002}]' 2>"$tmp/err"
+[ $? -eq 2 ] && grep -q "geometry.hole\[1\]" "$tmp/err" && [ ! -e "$tmp/badg" ] || fail "hole into the grip accepted"
+"$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/badg" --set 'geometry.notch=[{start=[0.01,0.005],end=[0.01,0.005]}]' 2>"$tmp/err"
+[ $? -eq 2 ] && grep -q "geometry.notch\[1\]" "$tmp/err" && [ ! -e "$tmp/badg" ] || fail "zero-length notch accepted"
 echo "cli smoke: ok"

@@ -10,6 +10,7 @@
 
 #include <fmt/format.h>
 
+#include "pdfatigue/fatigue/crack_paths.hpp"
 #include "pdfatigue/model/errors.hpp"
 #include "pdfatigue/model/material.hpp"
 #include "pdfatigue/io/output.hpp"
@@ -38,6 +39,9 @@ FatigueState::FatigueState(const Model& m)
       near_(m.points(), 0),
       over_(m.points(), 0) {
   A_ = m.cfg.fatigue.A;
+  lambda0_ = m.cfg.loading.lambda_bulk;
+  blocks_ = m.cfg.loading.blocks;
+  history_blocks_ = blocks_.size() * static_cast<std::uint64_t>(m.cfg.loading.repeat);
   const Bonds& B = m.bonds;
   for (std::size_t i = 0; i < m.points(); ++i)
     for (std::uint32_t e = B.offset[i]; e < B.offset[i + 1]; ++e) {
@@ -92,20 +96,39 @@ bool FatigueState::advance(Model& m, FatigueRecord& rec) {
     cand_.push_back({life_[e] / rate, rate, e});
   }
   phase2_.resize(keep);
-  if (cand_.empty()) return false;
+  // The rest of the block (times A); infinite at constant loading.
+  const double left = blocks_.empty() ? std::numeric_limits<double>::infinity()
+                                      : blocks_[block_ % blocks_.size()][1] * fc.A - in_block_;
+  if (cand_.empty()) {
+    if (blocks_.empty() || ++idle_blocks_ > blocks_.size()) return false;
+  } else {
+    idle_blocks_ = 0;
+  }
 
-  const std::size_t k = std::min<std::size_t>(fc.bonds_per_step, cand_.size());
-  auto less = [](const Candidate& a, const Candidate& b) {
-    return a.remaining < b.remaining || (a.remaining == b.remaining && a.bond < b.bond);
-  };
-  std::nth_element(cand_.begin(), cand_.begin() + (k - 1), cand_.end(), less);
-  const double dN = cand_[k - 1].remaining;  // in units of 1/A cycles
+  double dN = left;  // in units of 1/A cycles
+  if (!cand_.empty()) {
+    const std::size_t k = std::min<std::size_t>(fc.bonds_per_step, cand_.size());
+    auto less = [](const Candidate& a, const Candidate& b) {
+      return a.remaining < b.remaining || (a.remaining == b.remaining && a.bond < b.bond);
+    };
+    std::nth_element(cand_.begin(), cand_.begin() + (k - 1), cand_.end(), less);
+    dN = std::min(cand_[k - 1].remaining, left);
+  }
 
   rec = FatigueRecord{};
   rec.step = ++step_;
+  rec.lambda_bulk = load();
   rec.dN = dN / fc.A;
   cycles_ += dN;
   rec.cycles = cycles_ / fc.A;
+  if (!blocks_.empty()) {
+    in_block_ += dN;
+    if (dN >= left) {  // the block is over
+      rec.block_end = true;
+      ++block_;
+      in_block_ = 0.0;
+    }
+  }
   // Break in bond order so the damage bookkeeping (and thus phase II) is order independent.
   std::vector<std::uint32_t>& broken = broken_;
   broken.clear();
@@ -119,21 +142,41 @@ bool FatigueState::advance(Model& m, FatigueRecord& rec) {
   }
   std::sort(broken.begin(), broken.end());
   for (const std::uint32_t e : broken) rec.mean_stretch += bond_stretch(m, e);
-  for (const std::uint32_t e : broken) {
+  break_pairs(m, broken);
+  rec.bonds_broken = static_cast<int>(broken.size());
+  if (!broken.empty()) rec.mean_stretch /= static_cast<double>(broken.size());
+  return true;
+}
+
+void FatigueState::break_pairs(Model& m, const std::vector<std::uint32_t>& pairs) {
+  const Bonds& B = m.bonds;
+  for (const std::uint32_t e : pairs) {
     life_[e] = life_[B.rev[e]] = 0.0;
     break_bond(m, e);
     const std::uint32_t j = B.nbr[e], i = B.nbr[B.rev[e]];
     broken_volume_[i] += m.cloud.volume[j];
     broken_volume_[j] += m.cloud.volume[i];
   }
-  for (const std::uint32_t e : broken) {
+  for (const std::uint32_t e : pairs) {
     update_damage(m, B.nbr[e]);
     update_damage(m, B.nbr[B.rev[e]]);
   }
-  rec.bonds_broken = static_cast<int>(broken.size());
-  rec.mean_stretch /= static_cast<double>(broken.size());
+}
+
+bool FatigueState::break_inverted(Model& m, std::uint32_t b) {
+  const Bonds& B = m.bonds;
+  if (b >= B.size() || !m.bs.intact[b] || !m.is_free(B.nbr[b]) || !m.is_free(B.nbr[B.rev[b]])) return false;
+  const std::uint32_t e = pair_of(B, b);
+  break_pairs(m, {e});
+  broken_.push_back(e);
   return true;
 }
+
+double FatigueState::load() const {
+  return blocks_.empty() ? lambda0_ : blocks_[block_ % blocks_.size()][0];
+}
+
+bool FatigueState::history_done() const { return !blocks_.empty() && block_ >= history_blocks_; }
 
 void FatigueState::save(std::string& out) const {
   bytes::Writer w{out};
@@ -145,6 +188,9 @@ void FatigueState::save(std::string& out) const {
   w.vec(over_);
   w.pod(cycles_);
   w.pod(step_);
+  w.pod(block_);
+  w.pod(in_block_);
+  w.pod(idle_blocks_);
 }
 
 void FatigueState::load(const char*& p, const char* end) {
@@ -158,6 +204,11 @@ void FatigueState::load(const char*& p, const char* end) {
   r.vec(over_);
   cycles_ = r.pod<double>();
   step_ = r.pod<int>();
+  block_ = r.pod<std::uint64_t>();
+  in_block_ = r.pod<double>();
+  idle_blocks_ = r.pod<std::uint64_t>();
+  if (!blocks_.empty() && (block_ > history_blocks_ || !(in_block_ >= 0.0)))
+    throw std::runtime_error("its position in the block history is out of range");
   if (life_.size() != nb || phase2_flag_.size() != nb || near_.size() != n || over_.size() != n ||
       broken_volume_.size() != n)
     throw std::runtime_error("its fatigue state does not match the model's size");
@@ -223,7 +274,7 @@ double experimental_rate(const Config& c, double lam) {
 namespace {
 // What a checkpoint's "run" section carries besides the records and the PVD entries.
 struct RunHeader {
-  double tip0 = 0.0, wall_offset = 0.0, kernel_s = 0.0;
+  double wall_offset = 0.0, kernel_s = 0.0;
   std::uint64_t bond_steps = 0;
   std::int32_t initial_solver_iterations = 0;
 };
@@ -244,7 +295,9 @@ void save_record(bytes::Writer& w, const FatigueRecord& x) {
   w.pod(x.solver_iterations);
   w.pod(x.restarts);
   w.pod(x.continuation_cuts);
-  for (const double v : {x.cycles, x.dN, x.da, x.mean_stretch, x.residual, x.wall_s}) w.pod(v);
+  w.pod(x.bonds_broken_inverted);
+  w.pod<std::uint8_t>(x.block_end);
+  for (const double v : {x.cycles, x.dN, x.da, x.mean_stretch, x.residual, x.wall_s, x.lambda_bulk}) w.pod(v);
 }
 FatigueRecord load_record(bytes::Reader& r) {
   FatigueRecord x;
@@ -253,13 +306,15 @@ FatigueRecord load_record(bytes::Reader& r) {
   x.solver_iterations = r.pod<int>();
   x.restarts = r.pod<int>();
   x.continuation_cuts = r.pod<int>();
-  for (double* v : {&x.cycles, &x.dN, &x.da, &x.mean_stretch, &x.residual, &x.wall_s}) *v = r.pod<double>();
+  x.bonds_broken_inverted = r.pod<int>();
+  x.block_end = r.pod<std::uint8_t>() != 0;
+  for (double* v : {&x.cycles, &x.dN, &x.da, &x.mean_stretch, &x.residual, &x.wall_s, &x.lambda_bulk})
+    *v = r.pod<double>();
   return x;
 }
 
 void save_run(std::string& s, const FatigueRun& run, const RunHeader& h, const PvdSeries& pvd) {
   bytes::Writer w{s};
-  w.pod(h.tip0);
   w.pod(h.wall_offset);
   w.pod(h.kernel_s);
   w.pod(h.bond_steps);
@@ -274,7 +329,6 @@ void save_run(std::string& s, const FatigueRun& run, const RunHeader& h, const P
 }
 void load_run(const char*& p, const char* end, FatigueRun& run, RunHeader& h, PvdSeries& pvd) {
   bytes::Reader r{p, end};
-  h.tip0 = r.pod<double>();
   h.wall_offset = r.pod<double>();
   h.kernel_s = r.pod<double>();
   h.bond_steps = r.pod<std::uint64_t>();
@@ -294,10 +348,11 @@ void load_run(const char*& p, const char* end, FatigueRun& run, RunHeader& h, Pv
 }
 
 // A fatigue run's checkpoint (checkpoint.hpp), one section per owner: the scene it belongs to,
-// the model state (model.hpp), the run's records, the fatigue state, the solver state (chord's
-// factor, rebuilt on load: after the model state, whose intact bonds it needs).
+// the model state (model.hpp), the run's records, the fatigue state, the crack paths with the
+// rows of crack_path.csv so far, the solver state (chord's factor, rebuilt on load: after the
+// model state, whose intact bonds it needs).
 std::vector<CheckpointSection> run_sections(Model& m, FatigueState& st, FatigueRun& run, RunHeader& h, PvdSeries& pvd,
-                                            SolverState& solver) {
+                                            CrackPaths& cracks, std::string& path_csv, SolverState& solver) {
   return {
       {"scene",
        [&m](std::string& s) {
@@ -319,6 +374,15 @@ std::vector<CheckpointSection> run_sections(Model& m, FatigueState& st, FatigueR
       {"run", [&](std::string& s) { save_run(s, run, h, pvd); },
        [&](const char*& p, const char* end) { load_run(p, end, run, h, pvd); }},
       {"fatigue", [&st](std::string& s) { st.save(s); }, [&st](const char*& p, const char* end) { st.load(p, end); }},
+      {"cracks",
+       [&](std::string& s) {
+         cracks.save(s);
+         bytes::Writer{s}.str(path_csv);
+       },
+       [&](const char*& p, const char* end) {
+         cracks.load(p, end);
+         path_csv = bytes::Reader{p, end}.str();
+       }},
       {"solver", [&solver](std::string& s) { solver.save(s); },
        [&solver, &m](const char*& p, const char* end) { solver.load(p, end, m); }},
   };
@@ -326,28 +390,41 @@ std::vector<CheckpointSection> run_sections(Model& m, FatigueState& st, FatigueR
 
 std::string csv_header() {
   return "step,cycles,dN,da_mm,bonds_broken,mean_stretch,solver_iterations,restarts,residual,wall_s,"
-         "continuation_cuts\n";
+         "continuation_cuts,lambda_bulk,bonds_broken_inverted\n";
 }
 std::string csv_row(const FatigueRecord& r) {
-  return fmt::format("{},{:.10g},{:.10g},{:.10g},{},{:.8g},{},{},{:.4e},{:.4f},{}\n", r.step, r.cycles, r.dN,
+  return fmt::format("{},{:.10g},{:.10g},{:.10g},{},{:.8g},{},{},{:.4e},{:.4f},{},{:.6g},{}\n", r.step, r.cycles, r.dN,
                      1e3 * r.da, r.bonds_broken, r.mean_stretch, r.solver_iterations, r.restarts, r.residual,
-                     r.wall_s, r.continuation_cuts);
+                     r.wall_s, r.continuation_cuts, r.lambda_bulk, r.bonds_broken_inverted);
+}
+// crack_path.csv: a row per tip (crack_paths.hpp), positions and lengths in mm.
+std::string path_header() { return "step,cycles,crack,tip,x,y,length\n"; }
+std::string path_rows(const FatigueRecord& r, const CrackPaths& c) {
+  std::string out;
+  for (const CrackTip& t : c.tips())
+    out += fmt::format("{},{:.10g},{},{},{:.6f},{:.6f},{:.6f}\n", r.step, r.cycles, t.crack, t.tip, 1e3 * t.x.x(),
+                       1e3 * t.x.y(), 1e3 * t.length);
+  return out;
 }
 }  // namespace
 
 namespace {
+// At most this many bonds per step broken for having no plane-stress state (fatigue.break_inverted).
+constexpr int kMaxInvertedPerStep = 8;
+
 // One fatigue run (run_fatigue): its state and the named steps of the loop. Not reusable.
 class FatigueLoop {
  public:
   FatigueLoop(Model& m, const FatigueOutput& out)
       : m_(m), out_(out), fc_(m.cfg.fatigue), lambda_(m.cfg.loading.lambda_bulk), files_(!out.dir.empty()),
         vtu_(files_ && m.cfg.output.vtu), ckpt_(out.dir / "checkpoint.bin"), pvd_(out.dir / "damage.pvd"), st_(m),
-        solver_(m.cfg.solver) {}
+        cracks_(m), solver_(m.cfg.solver) {}
 
   FatigueRun run() {
     run_.solver_method = method_name(resolve_method(m_, solver_, solver_.options()));
     if (out_.resume) resume();
     else start();
+    lambda_ = st_.load();
     u_eq_ = m_.u;
     int last_snapshot = run_.records.back().step;
     run_.stop_reason = finished(run_.records.back());
@@ -378,20 +455,23 @@ class FatigueLoop {
     r0.residual = s.residual;
     run_.kernel_s += s.kernel_s;
     run_.bond_steps += s.bond_steps;
-    h_.tip0 = crack_tip_x(m_);
+    r0.lambda_bulk = lambda_;
     record(r0);
     snapshot(r0);
   }
 
   // The state of the checkpoint, and its records rewritten.
   void resume() {
-    read_checkpoint(ckpt_, run_sections(m_, st_, run_, h_, pvd_, solver_));
+    read_checkpoint(ckpt_, run_sections(m_, st_, run_, h_, pvd_, cracks_, path_csv_, solver_));
     run_.kernel_s = h_.kernel_s;
     run_.bond_steps = h_.bond_steps;
     run_.initial_solver_iterations = h_.initial_solver_iterations;
     h_.wall_offset = run_.records.back().wall_s;
     for (const auto& r : run_.records) csv_ += csv_row(r);
-    if (files_) write_file_atomic(out_.dir / "crack_growth.csv", csv_);
+    if (files_) {
+      write_file_atomic(out_.dir / "crack_growth.csv", csv_);
+      write_file_atomic(out_.dir / "crack_path.csv", path_csv_);
+    }
     if (vtu_) pvd_.write();  // drops snapshots written after the checkpoint; they are redone
   }
 
@@ -408,11 +488,31 @@ class FatigueLoop {
       run_.stop_reason = "arrested";
       return false;
     }
+    if (r.block_end && st_.load() != lambda_) {
+      // The next block's load: the last equilibrium scaled as the grips are, (lambda' - 1) /
+      // (lambda - 1) (exact for a linear sheet; the grips land on their new place).
+      const double next = st_.load(), scale = (next - 1.0) / (lambda_ - 1.0);
+      for (std::size_t i = 0; i < m_.points(); ++i) u_eq_[i] = lambda_ > 1.0 ? Vec2(scale * u_eq_[i]) : Vec2(Vec2::Zero());
+      apply_grips(m_, next, false);
+      for (std::size_t i = 0; i < m_.points(); ++i)
+        if (m_.is_free(i)) m_.u[i] = u_eq_[i];
+      u_eq_ = m_.u;
+      lambda_ = next;
+    } else if (r.block_end && r.bonds_broken == 0) {
+      // Nothing changed (same load, no bond broken): the last equilibrium stands.
+      u_eq_ = m_.u;
+      r.residual = run_.records.back().residual;
+      cracks_.add(m_, {});
+      r.da = cracks_.extension();
+      record(r);
+      return true;
+    }
     const SolveResult s = resolve(step, r);
     u_eq_ = m_.u;
     r.solver_iterations = s.iterations;
     r.residual = s.residual;
-    r.da = crack_tip_x(m_) - h_.tip0;
+    cracks_.add(m_, st_.last_broken());
+    r.da = cracks_.extension();
     run_.kernel_s += s.kernel_s;
     run_.bond_steps += s.bond_steps;
     record(r);
@@ -421,6 +521,23 @@ class FatigueLoop {
 
   // The re-solve from the last equilibrium, by continuation if it fails (solver.hpp).
   SolveResult resolve(int step, FatigueRecord& r) {
+    for (;;) {
+      try {
+        return resolve_once(step, r);
+      } catch (const SolverError& e) {
+        // A bond no equilibrium keeps in a plane-stress state (a ligament torn open, fatigue.hpp)
+        // breaks, and the step is solved again from the last equilibrium.
+        if (!fc_.break_inverted || r.bonds_broken_inverted >= kMaxInvertedPerStep || !st_.break_inverted(m_, e.bond))
+          throw;
+        ++r.bonds_broken_inverted;
+        ++r.bonds_broken;
+        m_.u = u_eq_;
+        for (auto& v : m_.v) v.setZero();
+      }
+    }
+  }
+
+  SolveResult resolve_once(int step, FatigueRecord& r) {
     try {
       if (step == out_.fail_resolve_at_step) throw SolverError("re-solve skipped (test hook fail_resolve_at_step)");
       return solve_with_recovery(m_, solver_, u_eq_, lambda_, 0, r.restarts);
@@ -431,7 +548,8 @@ class FatigueLoop {
       try {
         s = solve_by_continuation(m_, solver_, u_eq_, lambda_, st_.last_broken(), more);
       } catch (const SolverError& c) {
-        throw SolverError(fmt::format("fatigue step {}: {}; then: {}", step, e.what(), c.what()));
+        throw SolverError(fmt::format("fatigue step {}: {}; then: {}", step, e.what(), c.what()),
+                          c.bond != SolverError::kNoBond ? c.bond : e.bond);
       }
       r.restarts += more;
       r.continuation_cuts = s.cuts;
@@ -442,6 +560,7 @@ class FatigueLoop {
   const char* finished(const FatigueRecord& r) const {
     if (r.da >= fc_.target_crack_extension) return "target_crack_extension";
     if (r.cycles > fc_.max_cycles) return "max_cycles";
+    if (st_.history_done()) return "end_of_loading";
     return "";
   }
 
@@ -449,7 +568,11 @@ class FatigueLoop {
     r.wall_s = h_.wall_offset + since(t0_);
     run_.records.push_back(r);
     csv_ += csv_row(r);
-    if (files_) write_file_atomic(out_.dir / "crack_growth.csv", csv_);
+    path_csv_ += path_rows(r, cracks_);
+    if (files_) {
+      write_file_atomic(out_.dir / "crack_growth.csv", csv_);
+      write_file_atomic(out_.dir / "crack_path.csv", path_csv_);
+    }
   }
 
   void snapshot(const FatigueRecord& r) {
@@ -471,23 +594,25 @@ class FatigueLoop {
     h_.kernel_s = run_.kernel_s;
     h_.bond_steps = run_.bond_steps;
     h_.initial_solver_iterations = run_.initial_solver_iterations;
-    write_checkpoint(ckpt_, run_sections(m_, st_, run_, h_, pvd_, solver_));
+    write_checkpoint(ckpt_, run_sections(m_, st_, run_, h_, pvd_, cracks_, path_csv_, solver_));
     run_.checkpoint_solver = solver_.carried();
   }
 
   Model& m_;
   const FatigueOutput& out_;
   const FatigueConfig& fc_;
-  const double lambda_;
+  double lambda_;  // the load now (block loading changes it)
   const bool files_, vtu_;
   const fs::path ckpt_;
   const Clock::time_point t0_ = Clock::now();
   PvdSeries pvd_;
   FatigueState st_;
+  CrackPaths cracks_;
   SolverState solver_;  // the re-solves' solver, kept from step to step (chord's factor)
   RunHeader h_;
   FatigueRun run_;
   std::string csv_ = csv_header();
+  std::string path_csv_ = path_header();
   std::vector<Vec2> u_eq_;  // the last equilibrium
 };
 }  // namespace

@@ -16,9 +16,10 @@ namespace pdf {
 namespace fs = std::filesystem;
 
 namespace {
-// Format 7: named sections, each owner writing its own, each with a checksum (format 6 had
+// Format 8: format 7 plus the crack paths and the block position (format 7: named sections,
+// each owner writing its own, each with a checksum; format 6 had
 // none; format 5: one block of raw structs).
-constexpr char kMagic[8] = {'P', 'D', 'F', 'C', 'K', 'P', 'T', '7'};
+constexpr char kMagic[8] = {'P', 'D', 'F', 'C', 'K', 'P', 'T', '8'};
 
 // FNV-1a, 64 bits: a changed byte of a section is refused rather than resumed from.
 std::uint64_t checksum(const std::string& s) {

@@ -25,7 +25,7 @@ using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<do
 
 namespace {
 // Step 1: every point's family (radius search, sorted), in CSR with the bond vectors.
-void find_families(Bonds& b, const std::vector<Eigen::Vector2d>& X, double r) {
+void find_families(Bonds& b, const std::vector<Eigen::Vector2d>& X, double r, const BondFilter& blocked) {
   const std::size_t n = X.size();
   CloudAdaptor cloud{X};
   Tree tree(2, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(16));
@@ -40,7 +40,7 @@ void find_families(Bonds& b, const std::vector<Eigen::Vector2d>& X, double r) {
       tree.radiusSearch(X[i].data(), r * r, hits, nanoflann::SearchParams(32, 0.0f, false));
       auto& f = fam[i];
       for (const auto& h : hits)
-        if (h.first != i) f.push_back(static_cast<std::uint32_t>(h.first));
+        if (h.first != i && !(blocked && blocked(X[i], X[h.first]))) f.push_back(static_cast<std::uint32_t>(h.first));
       std::sort(f.begin(), f.end());
     }
   }
@@ -153,11 +153,11 @@ void number_patterns(Bonds& b, const std::vector<std::uint32_t>& run_offset, con
 }  // namespace
 
 Bonds build_bonds(const std::vector<Eigen::Vector2d>& X, const std::vector<double>& volume,
-                  double delta) {
+                  double delta, const BondFilter& blocked) {
   Bonds b;
   b.delta = delta;
   const double r = delta * (1.0 + 1e-10);
-  find_families(b, X, r);
+  find_families(b, X, r, blocked);
   find_reverse_bonds(b, X.size());
   std::vector<std::uint32_t> run_offset;
   std::vector<Bonds::Run> runs;
@@ -191,6 +191,13 @@ bool segments_cross(const Eigen::Vector2d& p0, const Eigen::Vector2d& p1,
   const double t = cross(d, s) / den, u = cross(d, r) / den;
   constexpr double eps = 1e-9;
   return t > eps && t < 1 - eps && u > eps && u < 1 - eps;
+}
+
+double segment_distance(const Eigen::Vector2d& p0, const Eigen::Vector2d& p1, const Eigen::Vector2d& c) {
+  const Eigen::Vector2d d = p1 - p0;
+  const double len2 = d.squaredNorm();
+  const double t = len2 > 0.0 ? std::clamp((c - p0).dot(d) / len2, 0.0, 1.0) : 0.0;
+  return (p0 + t * d - c).norm();
 }
 
 }  // namespace pdf

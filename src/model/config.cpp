@@ -59,6 +59,12 @@ std::string range_text(const KeySpec& k) {
   if (std::holds_alternative<std::vector<std::array<double, 2>>*>(k.target))
     return fmt::format("a list of pairs [a, b], a in {}{:g}, {:g}], b in {}{:g}, {:g}]", k.lo_open ? "(" : "[", k.lo,
                        k.hi, k.lo2_open ? "(" : "[", k.lo2, k.hi2);
+  if (std::holds_alternative<std::vector<NotchSegment>*>(k.target))
+    return "tables {start = [x, y], end = [x, y]} with both ends in the sheet [0, length] x [0, height] [m], "
+           "at least dx long";
+  if (std::holds_alternative<std::vector<HoleSpec>*>(k.target))
+    return "tables {center = [x, y], radius = r} inside the sheet (center +- r within [0, length] x "
+           "[0, height]) [m], r >= dx, holes not overlapping";
   auto f = [](double v) { return std::isinf(v) ? std::string("inf") : fmt::format("{:g}", v); };
   const bool is_int = std::holds_alternative<int*>(k.target);
   return fmt::format("{}{}{}, {}]", is_int ? "an integer in " : "", k.lo_open ? "(" : "[",
@@ -85,6 +91,35 @@ double as_double(const toml::node& v) {
 struct Origin {
   std::string where;  // file path or "--set a.b=c"
 };
+
+// The entries of an array-of-tables key ([[geometry.notch]] or notch = [{...}, ...]), each a
+// table with exactly the keys `keys`, passed to f with its name for messages ("geometry.notch[2]").
+template <class F>
+void for_each_table(const KeySpec& k, const toml::node& v, const std::string& where,
+                    const std::vector<std::string>& keys, F&& f) {
+  const auto* arr = v.as_array();
+  if (!arr)
+    throw InputError(fmt::format("{}: key {} is not an array of tables ([[{}]] blocks); accepted: {}", where, k.full(),
+                                 k.full(), range_text(k)));
+  for (std::size_t q = 0; q < arr->size(); ++q) {
+    const std::string name = fmt::format("{}[{}]", k.full(), q + 1);
+    const auto* t = (*arr)[q].as_table();
+    if (!t) throw InputError(fmt::format("{}: {} is not a table; accepted: {}", where, name, range_text(k)));
+    for (auto&& [key, val] : *t)
+      if (std::find(keys.begin(), keys.end(), std::string(key.str())) == keys.end())
+        throw InputError(fmt::format("{}: unknown key {}.{}; known: {}", where, name, key.str(), fmt::join(keys, ", ")));
+    f(*t, name);
+  }
+}
+
+// A point [x, y] of a geometry table.
+std::array<double, 2> point_of(const toml::table& t, const char* key, const std::string& name, const std::string& where) {
+  const auto* a = t.get(key) ? t.get(key)->as_array() : nullptr;
+  if (!a || a->size() != 2 || !(*a)[0].is_number() || !(*a)[1].is_number() || !std::isfinite(as_double((*a)[0])) ||
+      !std::isfinite(as_double((*a)[1])))
+    throw InputError(fmt::format("{}: key {}.{} is missing or not a point [x, y] of two numbers [m]", where, name, key));
+  return {as_double((*a)[0]), as_double((*a)[1])};
+}
 
 void assign(const KeySpec& k, const toml::node& v, const std::string& where) {
   auto fail = [&](const std::string& why) {
@@ -130,6 +165,22 @@ void assign(const KeySpec& k, const toml::node& v, const std::string& where) {
       out.push_back(x);
     }
     **pp = out;
+  } else if (auto* pn = std::get_if<std::vector<NotchSegment>*>(&k.target)) {
+    std::vector<NotchSegment> out;
+    for_each_table(k, v, where, {"start", "end"}, [&](const toml::table& t, const std::string& name) {
+      out.push_back({point_of(t, "start", name, where), point_of(t, "end", name, where)});
+    });
+    **pn = out;
+  } else if (auto* ph = std::get_if<std::vector<HoleSpec>*>(&k.target)) {
+    std::vector<HoleSpec> out;
+    for_each_table(k, v, where, {"center", "radius"}, [&](const toml::table& t, const std::string& name) {
+      const toml::node* r = t.get("radius");
+      if (!r || !r->is_number() || !std::isfinite(as_double(*r)) || !(as_double(*r) > 0.0))
+        throw InputError(fmt::format("{}: key {}.radius is missing or not a positive number; accepted: {}", where, name,
+                                     range_text(k)));
+      out.push_back({point_of(t, "center", name, where), as_double(*r)});
+    });
+    **ph = out;
   } else if (auto* pe = std::get_if<EnumRef>(&k.target)) {
     if (!v.is_string()) fail("is not a string");
     const auto x = *v.value<std::string>();
@@ -156,8 +207,47 @@ std::pair<std::string, toml::table> parse_override(const std::string& ov) {
   return {key, std::move(frag)};
 }
 
+// Notches and holes lie in the sheet: [0, length] x [0, height], whose top and bottom are the
+// grips' faces.
+void check_geometry(const Config& c, const std::string& where) {
+  const auto& g = c.geometry;
+  const double dx = c.dx();
+  auto in_sheet = [&](const std::array<double, 2>& p) {
+    return p[0] >= 0.0 && p[0] <= g.length && p[1] >= 0.0 && p[1] <= g.height;
+  };
+  const std::string sheet = fmt::format("the sheet [0, {:g}] x [0, {:g}] m (geometry.length x geometry.height; "
+                                        "beyond y = 0 and y = height are the grips)", g.length, g.height);
+  for (std::size_t q = 0; q < g.notches.size(); ++q) {
+    const auto& n = g.notches[q];
+    for (const auto& [key, p] : {std::pair{"start", n.start}, std::pair{"end", n.end}})
+      if (!in_sheet(p))
+        throw InputError(fmt::format("{}: key geometry.notch[{}].{} = [{:g}, {:g}] lies outside the sheet; accepted: "
+                                     "points in {}", where, q + 1, key, p[0], p[1], sheet));
+    const double len = std::hypot(n.end[0] - n.start[0], n.end[1] - n.start[1]);
+    if (len < dx)
+      throw InputError(fmt::format("{}: geometry.notch[{}] is {:g} m long, shorter than one grid spacing; accepted: "
+                                   "length >= dx = {:g} m", where, q + 1, len, dx));
+  }
+  for (std::size_t q = 0; q < g.holes.size(); ++q) {
+    const auto& h = g.holes[q];
+    const auto& o = h.center;
+    if (h.radius < dx)
+      throw InputError(fmt::format("{}: key geometry.hole[{}].radius = {:g} m is smaller than one grid spacing; "
+                                   "accepted: radius >= dx = {:g} m", where, q + 1, h.radius, dx));
+    if (!in_sheet({o[0] - h.radius, o[1] - h.radius}) || !in_sheet({o[0] + h.radius, o[1] + h.radius}))
+      throw InputError(fmt::format("{}: geometry.hole[{}] (center [{:g}, {:g}], radius {:g}) reaches outside the "
+                                   "sheet; accepted: center +- radius within {}", where, q + 1, o[0], o[1], h.radius,
+                                   sheet));
+    for (std::size_t r = 0; r < q; ++r) {
+      const auto& o2 = g.holes[r].center;
+      if (std::hypot(o[0] - o2[0], o[1] - o2[1]) < h.radius + g.holes[r].radius)
+        throw InputError(fmt::format("{}: geometry.hole[{}] overlaps geometry.hole[{}]; accepted: holes apart "
+                                     "(distance of centres >= sum of radii)", where, q + 1, r + 1));
+    }
+  }
+}
+
 void check_consistency(const Config& c, const std::string& where) {
-  const auto& p = c.peridynamics;
   const auto& g = c.geometry;
   const double dx = g.length / g.nx, dy = g.height / g.ny;
   if (std::abs(dx - dy) > 1e-9 * dx)
@@ -169,6 +259,7 @@ void check_consistency(const Config& c, const std::string& where) {
     throw InputError(fmt::format(
         "{}: key geometry.notch_length = {:g} reaches past the sheet; accepted: [0, {:g}) "
         "(geometry.length)", where, g.notch_length, g.length));
+  check_geometry(c, where);
   if (uses_tangent(c.solver.method) && c.loading.ramp_iterations > 0)
     throw InputError(fmt::format(
         "{}: key loading.ramp_iterations = {} is a ramp of relaxation iterations, which "
@@ -218,6 +309,7 @@ Config load_table(toml::table root, const std::string& source,
                                  known_in(sec)));
   };
 
+  std::set<std::string> given;  // keys the file or --set assigned
   for (auto&& [sec, node] : root) {
     const std::string s(sec.str());
     if (!node.is_table()) {
@@ -229,12 +321,22 @@ Config load_table(toml::table root, const std::string& source,
     for (auto&& [key, v] : *node.as_table()) {
       const KeySpec& k = lookup(s + "." + std::string(key.str()), source);
       assign(k, v, source);
+      given.insert(k.full());
     }
   }
   for (const auto& ov : overrides) {
     auto [full, frag] = parse_override(ov);
     const KeySpec& k = lookup(full, "--set " + ov);
     assign(k, *frag.get("v"), "--set " + ov);
+    given.insert(k.full());
+  }
+  if (!c.loading.blocks.empty()) {
+    const double first = c.loading.blocks.front()[0];
+    if (given.count("loading.lambda_bulk") && c.loading.lambda_bulk != first)
+      throw InputError(fmt::format("{}: key loading.lambda_bulk = {:g} contradicts loading.blocks, whose first block is "
+                                   "at {:g}; accepted: leave lambda_bulk out (it is the first block's load) or "
+                                   "set it to {:g}", source, c.loading.lambda_bulk, first, first));
+    c.loading.lambda_bulk = first;
   }
   check_consistency(c, source);
   return c;
@@ -257,6 +359,13 @@ std::vector<KeySpec> schema(Config& c) {
       inum("geometry", "ny", &g.ny, 4, 100000, "points along y"),
       num("geometry", "notch_length", &g.notch_length, 0, 10, false, "m",
           "pre-notch at mid-height from the left edge; 0 = intact sheet"),
+      KeySpec{"geometry", "notch", &g.notches, 0, 0, false, {}, "m",
+              "more pre-notches as straight segments, edge or interior, any angle ([[geometry.notch]] "
+              "tables with start = [x, y] and end = [x, y]): every bond crossing one starts broken; an end "
+              "within dx/2 of the sheet's boundary is an edge end, any other end a crack tip"},
+      KeySpec{"geometry", "hole", &g.holes, 0, 0, false, {}, "m",
+              "circular holes ([[geometry.hole]] tables with center = [x, y] and radius = r): no point "
+              "inside and no bond across one"},
       num("material", "shear_modulus", &m.shear_modulus, 0, 1e12, true, "Pa", "mu"),
       num("material", "bulk_modulus", &m.bulk_modulus, 0, 1e15, true, "Pa",
           "K (slight compressibility, Eq. 11); default 50 mu"),
@@ -277,6 +386,12 @@ std::vector<KeySpec> schema(Config& c) {
           "below this"),
       num("loading", "lambda_bulk", &c.loading.lambda_bulk, 1.0, 10.0, false, "-",
           "grip stretch; the far field reaches F = diag(~1, lambda_bulk)"),
+      KeySpec{"loading", "blocks", &c.loading.blocks, 1.0, 10.0, false, {}, "-, cycles",
+              "fatigue: block loading as [lambda_bulk, cycles] pairs, run in order; [] = constant "
+              "loading at lambda_bulk (which, with blocks, is the first block's load)",
+              0.0, 1e300, true},
+      inum("loading", "repeat", &c.loading.repeat, 1, 100000000,
+           "fatigue: the blocks are run this many times in a row"),
       inum("loading", "ramp_iterations", &c.loading.ramp_iterations, 0, 10000000,
            "first solve: 0 starts from the affine pure-shear field at lambda_bulk; n > 0 starts "
            "from the reference state and raises the grips linearly over n iterations (a "
@@ -374,6 +489,10 @@ std::vector<KeySpec> schema(Config& c) {
            "fatigue steps before giving up (an error)"),
       num("fatigue", "fit_from", &fa.fit_from, 0, 10, false, "m",
           "da/dN is the least-squares slope of da against N over da >= fit_from"),
+      flag("fatigue", "break_inverted", &fa.break_inverted,
+           "when a re-solve fails, even by continuation, at a bond whose F has det F <= 0 (a thin "
+           "ligament torn open), that bond pair breaks and the step is solved again (at most 8 per "
+           "step); false: the run stops with the solver's error"),
   };
 }
 
@@ -413,6 +532,9 @@ Config load_scene_from_string(const std::string& text, const std::string& source
   return load_table(std::move(root), source_name, overrides);
 }
 
+void to_json(nlohmann::json& j, const NotchSegment& n) { j = {{"start", n.start}, {"end", n.end}}; }
+void to_json(nlohmann::json& j, const HoleSpec& h) { j = {{"center", h.center}, {"radius", h.radius}}; }
+
 nlohmann::json scene_json(const Config& c0) {
   Config c = c0;
   nlohmann::json j = nlohmann::json::object();
@@ -446,6 +568,22 @@ std::string toml_value(const KeySpec& k, bool exact) {
             std::string v;
             for (std::size_t q = 0; q < t->size(); ++q) v += (q ? ", " : "") + n((*t)[q]);
             return "[" + v + "]";
+          } else if constexpr (std::is_same_v<T, std::vector<NotchSegment>>) {
+            std::string v;
+            for (std::size_t q = 0; q < t->size(); ++q) {
+              const auto& x = (*t)[q];
+              v += fmt::format("{}{{start = [{}, {}], end = [{}, {}]}}", q ? ", " : "", n(x.start[0]), n(x.start[1]),
+                               n(x.end[0]), n(x.end[1]));
+            }
+            return "[" + v + "]";
+          } else if constexpr (std::is_same_v<T, std::vector<HoleSpec>>) {
+            std::string v;
+            for (std::size_t q = 0; q < t->size(); ++q) {
+              const auto& x = (*t)[q];
+              v += fmt::format("{}{{center = [{}, {}], radius = {}}}", q ? ", " : "", n(x.center[0]), n(x.center[1]),
+                               n(x.radius));
+            }
+            return "[" + v + "]";
           } else {
             std::string v;
             for (std::size_t q = 0; q < t->size(); ++q) v += fmt::format("{}[{}, {}]", q ? ", " : "", n((*t)[q][0]), n((*t)[q][1]));
@@ -476,6 +614,18 @@ std::string schema_markdown() {
   for (const auto& k : schema(c))
     out += fmt::format("| `{}` | {} | {} | {} | {} |\n", k.full(), k.unit, toml_value(k, false), range_text(k), k.doc);
   return out;
+}
+
+std::vector<NotchSegment> Config::notch_segments() const {
+  std::vector<NotchSegment> out;
+  if (geometry.notch_length > 0.0) out.push_back({{-delta(), crack_line_y()}, {geometry.notch_length, crack_line_y()}});
+  out.insert(out.end(), geometry.notches.begin(), geometry.notches.end());
+  return out;
+}
+
+bool Config::on_boundary(const std::array<double, 2>& p) const {
+  const double tol = 0.5 * dx();
+  return p[0] <= tol || p[0] >= geometry.length - tol || p[1] <= tol || p[1] >= geometry.height - tol;
 }
 
 const char* method_name(SolverMethod k) {

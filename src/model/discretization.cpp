@@ -4,6 +4,12 @@
 
 namespace pdf {
 
+bool in_hole(const Config& c, const Eigen::Vector2d& x) {
+  for (const HoleSpec& h : c.geometry.holes)
+    if ((x - Eigen::Vector2d(h.center[0], h.center[1])).norm() < h.radius) return true;
+  return false;
+}
+
 Cloud build_sheet(const Config& c) {
   Cloud cl;
   const double dx = c.dx();
@@ -17,7 +23,9 @@ Cloud build_sheet(const Config& c) {
   for (int j = -g; j < ny + g; ++j) {
     const PointKind k = j < 0 ? PointKind::grip_bottom : j >= ny ? PointKind::grip_top : PointKind::free;
     for (int i = 0; i < nx; ++i) {
-      cl.X.emplace_back((i + 0.5) * dx, (j + 0.5) * dx);
+      const Eigen::Vector2d x((i + 0.5) * dx, (j + 0.5) * dx);
+      if (in_hole(c, x)) continue;
+      cl.X.push_back(x);
       cl.volume.push_back(dx * dx);
       cl.kind.push_back(k);
     }

@@ -13,7 +13,14 @@ namespace pdf {
 Model build_model(const Config& cfg) {
   Model m(cfg);
   m.cloud = build_sheet(cfg);
-  m.bonds = build_bonds(m.cloud.X, m.cloud.volume, cfg.delta());
+  BondFilter across_hole;
+  if (!cfg.geometry.holes.empty())
+    across_hole = [&cfg](const Vec2& a, const Vec2& b) {
+      for (const HoleSpec& h : cfg.geometry.holes)
+        if (segment_distance(a, b, Vec2(h.center[0], h.center[1])) < h.radius) return true;
+      return false;
+    };
+  m.bonds = build_bonds(m.cloud.X, m.cloud.volume, cfg.delta(), across_hole);
   m.mat = NeoHookean{cfg.material.shear_modulus, cfg.material.bulk_modulus};
   const std::size_t n = m.points(), nb = m.bonds.size();
   const auto& B = m.bonds;
@@ -36,9 +43,10 @@ Model build_model(const Config& cfg) {
   m.f.assign(n, Vec2::Zero());
   m.dirty.assign(n, 1);
 
-  // Pre-notch along the crack line from outside the left edge to notch_length.
-  if (cfg.geometry.notch_length > 0.0) {
-    const Vec2 q0(-B.delta, cfg.crack_line_y()), q1(cfg.geometry.notch_length, cfg.crack_line_y());
+  // Pre-notches (Config::notch_segments: notch_length's along the crack line from outside the
+  // left edge, then geometry.notch): every bond crossing one is broken.
+  for (const NotchSegment& s : cfg.notch_segments()) {
+    const Vec2 q0(s.start[0], s.start[1]), q1(s.end[0], s.end[1]);
     for (std::size_t i = 0; i < n; ++i)
       for (std::uint32_t e = B.offset[i]; e < B.offset[i + 1]; ++e)
         if (B.nbr[e] > i && segments_cross(m.cloud.X[i], m.cloud.X[B.nbr[e]], q0, q1)) break_bond(m, e);

@@ -123,7 +123,8 @@ SolveResult solve_with_recovery(Model& m, SolverState& st, const std::vector<Vec
         throw SolverError(fmt::format("{} (after {} restarts from the last equilibrium with up to "
                                       "{:g}x the fictitious density{})",
                                       e.what(), max_restarts, opt.density_safety / st.options().density_safety,
-                                      fallback ? "; solver.method = auto had tried chord first: " + chord_error : ""));
+                                      fallback ? "; solver.method = auto had tried chord first: " + chord_error : ""),
+                          e.bond);
       opt.density_safety *= 2.0;
     }
   }
@@ -184,7 +185,8 @@ SolveResult solve_by_continuation(Model& m, SolverState& st, std::vector<Vec2> u
         if (ds * 0.5 < ds_min)
           throw SolverError(fmt::format("{}; continuation (solver.continuation_steps = {}: {} bonds faded, {} "
                                         "bonds deactivated with them) found no equilibrium between bond share "
-                                        "{:.4g} and {:.4g}", e.what(), cuts, bonds.size(), lost.size(), s, next));
+                                        "{:.4g} and {:.4g}", e.what(), cuts, bonds.size(), lost.size(), s, next),
+                            e.bond);
         ds *= 0.5;
       }
     }
@@ -345,7 +347,7 @@ SolveResult relax(Model& m, const SolverConfig& opt, SolverMethod kind, double l
     r.bond_steps += active;
     if (!fs.ok)
       throw SolverError(no_state_message(m, fs.bad_bond, it, method_name(kind)) +
-                        " (try a larger solver.density_safety)");
+                        " (try a larger solver.density_safety)", fs.bad_bond);
   };
 
   forces(0);

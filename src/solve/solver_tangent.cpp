@@ -71,7 +71,7 @@ SolveResult solve_newton(Model& m, const SolverConfig& opt, double lambda) {
   const char* trace_env = std::getenv("PDF_TRACE");
   std::uint32_t& bad = evaluate.bad;
   double res = evaluate();
-  if (!std::isfinite(res)) throw SolverError(no_state_message(m, bad, 0, "newton"));
+  if (!std::isfinite(res)) throw SolverError(no_state_message(m, bad, 0, "newton"), bad);
   Stiffness S(m);
   Eigen::SparseLU<Eigen::SparseMatrix<double>, Eigen::COLAMDOrdering<int>> lu;
   bool analysed = false;
@@ -87,7 +87,7 @@ SolveResult solve_newton(Model& m, const SolverConfig& opt, double lambda) {
       throw SolverError(fmt::format("solver (newton) did not converge in {} steps: residual {:.3g} > "
                                     "solver.tolerance {:g}", it, res, opt.tolerance));
     auto ta = Clock::now();
-    if (!S.assemble(m, &bad)) throw SolverError(no_state_message(m, bad, it, "newton"));
+    if (!S.assemble(m, &bad)) throw SolverError(no_state_message(m, bad, it, "newton"), bad);
     t_asm += seconds_since(ta);
     ta = Clock::now();
     if (!analysed) {
@@ -223,7 +223,7 @@ void solver_detail::factorize_chord(ChordFactor& C, const Model& m, int it, bool
   C.stale = true;
   C.carryable = false;
   std::uint32_t bad = 0;
-  if (!C.S.assemble(m, &bad, false)) throw SolverError(no_state_message(m, bad, it, "chord"));
+  if (!C.S.assemble(m, &bad, false)) throw SolverError(no_state_message(m, bad, it, "chord"), bad);
   if (!C.analysed) {
     C.lu.analyse(C.S.rows(), band_order(m, C.S));
     C.analysed = true;
@@ -294,7 +294,7 @@ class ChordSolve {
   SolveResult solve() {
     const auto t0 = Clock::now();
     res_ = evaluate_();
-    if (!std::isfinite(res_)) throw SolverError(no_state_message(m_, evaluate_.bad, 0, "chord"));
+    if (!std::isfinite(res_)) throw SolverError(no_state_message(m_, evaluate_.bad, 0, "chord"), evaluate_.bad);
     if (C_.stale && res_ > opt_.tolerance) factorize(0);
     start_history();
     try {

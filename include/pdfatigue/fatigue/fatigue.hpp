@@ -8,7 +8,7 @@
 // every life do not depend on A at all, and N (hence da/dN) is exactly proportional to 1/A (A).
 // The fatigue-law fit (fatigue_fit.hpp) relies on this.
 //
-// One fatigue step, from an equilibrium at lambda_bulk:
+// One fatigue step, from an equilibrium at the current load:
 //   1. every candidate pair - intact, both end points in the sheet (not grips), at least one
 //      direction carrying force (as in the crack-tip study), stretched (l > 1) - that is in
 //      phase II and whose bond energy eps = mu/2 (l^2 + 2/l - 3) (l: current bond stretch,
@@ -17,17 +17,32 @@
 //      index); N += dN; every pair with remaining cycles <= dN breaks (phi = 0; at least k
 //      pairs, more on exact ties), every other rate-carrying pair loses r dN of its life;
 //   3. re-solve from the previous equilibrium (solve_with_recovery), record, repeat.
+// Block loading (loading.blocks, loading.repeat): a step never jumps past the end of its block.
+// When the k-th smallest remaining cycles reach past it, the step's jump is the rest of the
+// block: every rate-carrying pair loses r dN, the pairs whose remaining cycles end within it
+// (if any) break, and the re-solve is at the next block's load, from the last equilibrium plus
+// the affine change of the grips. A block in which no pair is above eps_inf elapses with no
+// growth; only a whole pass of the history without one is an arrest. The run ends when the
+// history does ("end_of_loading"). Constant loading is one block without end: bit for bit the
+// same steps.
+// Torn ligaments (fatigue.break_inverted): when a re-solve fails, even by continuation, because
+// a bond's bond-associated F has det F <= 0 (no plane-stress state: a thin ligament between a
+// crack and a free surface, another crack or a hole, turned inside out), that bond pair breaks
+// as part of the step and the step is solved again from the last equilibrium, up to 8 pairs
+// per step. A run that needs none of it is unchanged. Without it such a run stops with the
+// solver's error.
 // Phase II (Sec. 4): a pair is in phase II when one of its end points, or a member of one end
 // point's family, has damage D >= D0. Damage only grows, so the phase-II set only grows; it is
 // kept incrementally from the points whose damage crossed D0.
 //
-// Crack extension da = crack_tip_x(m) - crack_tip_x at the start (model.hpp: the furthest
-// point at which a broken sheet bond crosses the crack line), so da = 0 for the pre-notch.
+// Crack extension da: the growth of the cracks' total path length (crack_paths.hpp), so da = 0
+// for the pre-notches; DIR/crack_path.csv has every tip's position and length per step.
 //
 // Single Model, called from outside any parallel region; the solves inside use OpenMP. The
 // sequence of broken bonds and every recorded number are identical for any thread count.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -53,6 +68,10 @@ struct FatigueRecord {
   double residual = 0.0;     // of the re-solve
   double wall_s = 0.0;       // since the start of the run
   int continuation_cuts = 0; // cuts of the continuation fallback (solver.hpp), 0 if not needed
+  double lambda_bulk = 0.0;  // the load this step's cycles were spent at (its re-solve is at the
+                             // next block's load when the step ends a block)
+  bool block_end = false;    // the step ends a block (its jump is the rest of the block)
+  int bonds_broken_inverted = 0;  // of bonds_broken: pairs broken for having no plane-stress state
 };
 
 class FatigueState {
@@ -61,9 +80,20 @@ class FatigueState {
   explicit FatigueState(const Model& m);
 
   // Step 1-2 of the loop on the model's current (equilibrium) state: breaks bonds in `m` and
-  // returns the record (solver fields left 0). `ok` false: no pair in phase II above eps_inf
-  // (the crack is arrested); nothing changed.
+  // returns the record (solver fields left 0). false: the crack is arrested - no pair in phase
+  // II above eps_inf, at constant loading now, under blocks in every block of a whole pass of the
+  // history; nothing changed.
   bool advance(Model& m, FatigueRecord& rec);
+
+  // Breaks the pair of bond b, whose bond-associated F has no plane-stress state in any
+  // equilibrium the solver could reach (fatigue.break_inverted), and adds it to last_broken().
+  // False (nothing changed) if b is not an intact bond between two sheet points.
+  bool break_inverted(Model& m, std::uint32_t b);
+
+  // Block loading (loading.blocks): the load now (lambda_bulk at constant loading), and whether
+  // the history has ended (never at constant loading).
+  double load() const;
+  bool history_done() const;
 
   double cycles() const { return cycles_ / A_; }
   double life(std::uint32_t bond) const { return life_[bond]; }
@@ -86,6 +116,8 @@ class FatigueState {
  private:
   void mark_near(const Model& m, std::uint32_t i);
   void update_damage(const Model& m, std::uint32_t i);
+  // Lives 0, bonds broken, damage and phase II updated (in the order given; sorted by the caller).
+  void break_pairs(Model& m, const std::vector<std::uint32_t>& pairs);
 
   std::vector<double> life_;               // per bond; a pair's two entries are equal
   std::vector<std::uint8_t> phase2_flag_;  // per bond, set on the pair's lower index
@@ -94,8 +126,15 @@ class FatigueState {
   std::vector<std::uint8_t> near_;         // point has D >= D0 or a family member has
   std::vector<std::uint8_t> over_;         // point has D >= D0
   double A_ = 1.0;       // fatigue.A: N = cycles_ / A_
+  double lambda0_ = 1.0; // loading.lambda_bulk
   double cycles_ = 0.0;  // N times A
   int step_ = 0;
+  // Block loading: the block index into the repeated history, the cycles (times A) spent in it,
+  // and how many blocks in a row passed with no pair above eps_inf.
+  std::vector<std::array<double, 2>> blocks_;
+  std::uint64_t block_ = 0, history_blocks_ = 0;
+  double in_block_ = 0.0;
+  std::uint64_t idle_blocks_ = 0;
   std::vector<std::uint32_t> broken_;      // bonds (one per pair) broken by the last advance()
   // Scratch, reused every step.
   struct Candidate {
@@ -107,7 +146,7 @@ class FatigueState {
 
 struct FatigueRun {
   std::vector<FatigueRecord> records;
-  std::string stop_reason;  // "target_crack_extension", "max_cycles" or "arrested"
+  std::string stop_reason;  // "target_crack_extension", "max_cycles", "arrested" or "end_of_loading"
   std::string solver_method;  // the method the re-solves use (solver.method, auto resolved)
   int initial_solver_iterations = 0;
   double wall_s = 0.0, kernel_s = 0.0;

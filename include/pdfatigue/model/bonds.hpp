@@ -23,6 +23,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include <Eigen/Core>
@@ -66,8 +67,10 @@ struct Bonds {
 // Largest family a kernel's scratch array must hold.
 inline constexpr int kMaxFamily = 512;
 
+// `blocked(a, b)`: no bond between points at a and b (a hole lies across it); empty: none blocked.
+using BondFilter = std::function<bool(const Eigen::Vector2d&, const Eigen::Vector2d&)>;
 Bonds build_bonds(const std::vector<Eigen::Vector2d>& X, const std::vector<double>& volume,
-                  double delta);
+                  double delta, const BondFilter& blocked = {});
 
 // Owner of every bond (inverse of offset), for loops over bonds.
 std::vector<std::uint32_t> bond_owners(const Bonds& b);
@@ -76,5 +79,9 @@ std::vector<std::uint32_t> bond_owners(const Bonds& b);
 // properly crosses q0-q1.
 bool segments_cross(const Eigen::Vector2d& p0, const Eigen::Vector2d& p1,
                     const Eigen::Vector2d& q0, const Eigen::Vector2d& q1);
+
+// Distance from point c to the closed segment p0-p1 (holes: a bond passes through a disc when
+// this is below its radius).
+double segment_distance(const Eigen::Vector2d& p0, const Eigen::Vector2d& p1, const Eigen::Vector2d& c);
 
 }  // namespace pdf

@@ -26,12 +26,25 @@ enum class SolverMethod { adr, damped_explicit, newton, chord, automatic };
 inline bool uses_tangent(SolverMethod k) { return k == SolverMethod::newton || k == SolverMethod::chord; }
 const char* method_name(SolverMethod k);  // as in the scene: "adr", ..., "auto"
 
+// A pre-notch as a straight segment (edge or interior, any angle): every bond whose segment
+// crosses it starts broken. An end within dx/2 of the sheet's boundary is an edge end.
+struct NotchSegment {
+  std::array<double, 2> start{}, end{};  // [m]
+};
+// A circular hole: no point inside, no bond across it.
+struct HoleSpec {
+  std::array<double, 2> center{};  // [m]
+  double radius = 0.0;             // [m]
+};
+
 struct GeometryConfig {
   double length = 0.050;        // sheet length along x [m]
   double height = 0.010;        // sheet height along y (between the grips) [m]
   int nx = 150;                 // points along x
   int ny = 30;                  // points along y
   double notch_length = 0.020;  // pre-notch from the left edge at mid-height [m]; 0 = none
+  std::vector<NotchSegment> notches;  // [[geometry.notch]]: more pre-notches as segments
+  std::vector<HoleSpec> holes;        // [[geometry.hole]]
 };
 
 struct MaterialConfig {
@@ -48,7 +61,11 @@ struct PeridynamicsConfig {
 };
 
 struct LoadingConfig {
-  double lambda_bulk = 1.65;  // grip stretch
+  double lambda_bulk = 1.65;  // grip stretch (the first block's load when blocks are given)
+  // Block loading: (lambda_bulk, cycles) pairs, run in order `repeat` times; empty: constant
+  // loading at lambda_bulk (fatigue.hpp).
+  std::vector<std::array<double, 2>> blocks;
+  int repeat = 1;
   int ramp_iterations = 0;    // first solve: 0 = start from the affine field at lambda_bulk;
                               // n > 0 = start from the reference state, ramp grips over n steps
 };
@@ -102,6 +119,7 @@ struct FatigueConfig {
   double max_cycles = 1e9;            // stop (run-out) beyond this many cycles
   int max_steps = 100000;             // fatigue steps before giving up (an error)
   double fit_from = 0.002;            // da/dN is fitted over da >= fit_from [m]
+  bool break_inverted = true;         // a bond no equilibrium keeps in a plane-stress state breaks
 };
 
 struct Config {
@@ -120,6 +138,11 @@ struct Config {
   // The notch and crack line: the grid line between rows nearest mid-height, y = (ny/2) dx
   // (integer division), so no point lies on it; = height/2 for even ny.
   double crack_line_y() const { return dx() * (geometry.ny / 2); }
+  // Every pre-notch as a segment: geometry.notch_length's (from outside the left edge, x = -delta,
+  // to notch_length on the crack line) first, then geometry.notch in order.
+  std::vector<NotchSegment> notch_segments() const;
+  // The end of a notch segment lies on the sheet's boundary (within dx/2): an edge end.
+  bool on_boundary(const std::array<double, 2>& p) const;
 };
 
 // An enum key of the schema: its value as an index into KeySpec::choices.
@@ -132,7 +155,7 @@ struct EnumRef {
 struct KeySpec {
   std::string section, name;
   std::variant<double*, int*, bool*, EnumRef, std::vector<double>*,
-               std::vector<std::array<double, 2>>*> target;
+               std::vector<std::array<double, 2>>*, std::vector<NotchSegment>*, std::vector<HoleSpec>*> target;
   double lo = 0, hi = 0;           // accepted closed range for numbers (a pair's first entry)
   bool lo_open = false;            // lo excluded (e.g. > 0)
   std::vector<std::string> choices;  // accepted names of an enum key

@@ -6,6 +6,7 @@
 // points are held: u_x = 0 (clamped) and u_y = (lambda_bulk - 1)(y - height/2), i.e. the
 // affine pure-shear field, so the grip faces sit lambda_bulk * height apart and the far field
 // reaches F_yy = lambda_bulk.
+// Points inside a hole (geometry.hole: |x - center| < radius) are not created.
 // Single threaded; called once per run.
 #pragma once
 
@@ -30,6 +31,9 @@ struct Cloud {
 };
 
 Cloud build_sheet(const Config& c);
+
+// x lies inside one of the scene's holes.
+bool in_hole(const Config& c, const Eigen::Vector2d& x);
 
 // The held displacement of a grip point at the given stretch (zero x, affine y).
 Eigen::Vector2d grip_displacement(const Eigen::Vector2d& X, double lambda, double height);

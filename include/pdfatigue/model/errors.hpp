@@ -1,6 +1,7 @@
 // Exceptions thrown by the library. Only main() turns them into exit codes.
 #pragma once
 
+#include <cstdint>
 #include <stdexcept>
 #include <string>
 
@@ -14,8 +15,12 @@ struct InputError : std::runtime_error {
 
 // A quasi-static solve that did not converge: NaN/Inf, residual blow-up, a material point
 // without a plane-stress state, or the iteration cap. The state it leaves is not a result.
+// `bond`: the bond without a plane-stress state (det F <= 0) that ended the solve, if that is
+// what ended it (kNoBond otherwise); the fatigue loop breaks such a bond (fatigue.hpp).
 struct SolverError : std::runtime_error {
-  using std::runtime_error::runtime_error;
+  static constexpr std::uint32_t kNoBond = 0xffffffffu;
+  explicit SolverError(const std::string& what, std::uint32_t b = kNoBond) : std::runtime_error(what), bond(b) {}
+  std::uint32_t bond = kNoBond;
 };
 
 }  // namespace pdf

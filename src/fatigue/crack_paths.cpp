@@ -1,0 +1,192 @@
+#include "pdfatigue/fatigue/crack_paths.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <queue>
+#include <stdexcept>
+
+#include "model/bytes.hpp"
+
+namespace pdf {
+
+namespace {
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+}  // namespace
+
+CrackPaths::CrackPaths(const Model& m) {
+  const Config& c = m.cfg;
+  link_ = 2.0 * m.bonds.delta;
+  lo_ = Vec2(-link_, -link_);
+  gx_ = static_cast<int>(std::ceil((c.geometry.length + 2 * link_) / link_)) + 1;
+  gy_ = static_cast<int>(std::ceil((c.geometry.height + 2 * link_) / link_)) + 1;
+  cells_.assign(static_cast<std::size_t>(gx_) * gy_, {});
+  int crack = 0;
+  for (const NotchSegment& s : c.notch_segments()) {
+    ++crack;
+    const bool e0 = c.on_boundary(s.start), e1 = c.on_boundary(s.end);
+    // notch_length's segment starts outside the sheet (x = -delta): its origin is the edge.
+    auto clamp = [&](const std::array<double, 2>& p) {
+      return Vec2(std::clamp(p[0], 0.0, c.geometry.length), std::clamp(p[1], 0.0, c.geometry.height));
+    };
+    const Vec2 a = clamp(s.start), b = clamp(s.end);
+    auto add_tip = [&](const Vec2& seed, const Vec2& origin, int tip) {
+      const int t = static_cast<int>(tips_.size());
+      tips_.push_back({crack, tip, seed, 0.0});
+      seeds_.sources.push_back({seed, t});
+      origins_.sources.push_back({origin, t});
+    };
+    if (e0 && !e1) add_tip(b, a, 1);
+    else if (e1 && !e0) add_tip(a, b, 1);
+    else if (!e0 && !e1) {
+      add_tip(a, 0.5 * (a + b), 1);
+      add_tip(b, 0.5 * (a + b), 2);
+    }
+  }
+  std::vector<Vec2> fresh;
+  const Bonds& B = m.bonds;
+  for (std::size_t i = 0; i < m.points(); ++i)
+    for (std::uint32_t e = B.offset[i]; e < B.offset[i + 1]; ++e)
+      if (B.nbr[e] > i && !m.bs.intact[e] && m.is_free(i) && m.is_free(B.nbr[e]))
+        fresh.push_back(0.5 * (m.cloud.X[i] + m.cloud.X[B.nbr[e]]));
+  insert(fresh, true);
+  length0_ = total_length();
+}
+
+void CrackPaths::add(const Model& m, const std::vector<std::uint32_t>& broken) {
+  std::vector<Vec2> fresh;
+  for (const std::uint32_t e : broken) {
+    const std::uint32_t j = m.bonds.nbr[e], i = m.bonds.nbr[m.bonds.rev[e]];
+    if (m.is_free(i) && m.is_free(j)) fresh.push_back(0.5 * (m.cloud.X[i] + m.cloud.X[j]));
+  }
+  if (!fresh.empty()) insert(fresh, false);
+}
+
+double CrackPaths::total_length() const {
+  double s = 0.0;
+  for (const CrackTip& t : tips_) s += t.length;
+  return s;
+}
+
+std::size_t CrackPaths::cell_of(const Vec2& x) const {
+  const int cx = std::clamp(static_cast<int>((x.x() - lo_.x()) / link_), 0, gx_ - 1);
+  const int cy = std::clamp(static_cast<int>((x.y() - lo_.y()) / link_), 0, gy_ - 1);
+  return static_cast<std::size_t>(cy) * gx_ + cx;
+}
+
+template <class F>
+void CrackPaths::for_neighbours(const Vec2& x, F&& f) const {
+  const int cx = static_cast<int>((x.x() - lo_.x()) / link_), cy = static_cast<int>((x.y() - lo_.y()) / link_);
+  for (int j = std::max(0, cy - 1); j <= std::min(gy_ - 1, cy + 1); ++j)
+    for (int i = std::max(0, cx - 1); i <= std::min(gx_ - 1, cx + 1); ++i)
+      for (const std::uint32_t q : cells_[static_cast<std::size_t>(j) * gx_ + i]) {
+        const double r = (pos_[q] - x).norm();
+        if (r <= link_) f(q, r);
+      }
+}
+
+void CrackPaths::insert(const std::vector<Vec2>& fresh, bool from_notch) {
+  const std::size_t first = pos_.size();
+  for (const Vec2& x : fresh) {
+    cells_[cell_of(x)].push_back(static_cast<std::uint32_t>(pos_.size()));
+    pos_.push_back(x);
+    notch_.push_back(from_notch);
+    for (Field* f : {&seeds_, &origins_}) {
+      f->d.push_back(kInf);
+      f->label.push_back(-1);
+    }
+  }
+  propagate(seeds_, first);
+  propagate(origins_, first);
+  locate_tips();
+}
+
+void CrackPaths::propagate(Field& f, std::size_t first) {
+  using Item = std::pair<double, std::uint32_t>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<>> heap;
+  for (std::size_t p = first; p < pos_.size(); ++p) {
+    double best = kInf;
+    int label = -1;
+    for (const Source& s : f.sources) {
+      const double r = (pos_[p] - s.x).norm();
+      if (r <= link_ && r < best) best = r, label = s.tip;
+    }
+    for_neighbours(pos_[p], [&](std::uint32_t q, double r) {
+      if (f.d[q] + r < best) best = f.d[q] + r, label = f.label[q];
+    });
+    if (best < f.d[p]) {
+      f.d[p] = best;
+      f.label[p] = label;
+      heap.push({best, static_cast<std::uint32_t>(p)});
+    }
+  }
+  while (!heap.empty()) {
+    const auto [d, p] = heap.top();
+    heap.pop();
+    if (d > f.d[p]) continue;
+    for_neighbours(pos_[p], [&](std::uint32_t q, double r) {
+      const double nd = d + r;
+      if (nd < f.d[q] || (nd == f.d[q] && f.label[p] < f.label[q])) {
+        f.d[q] = nd;
+        f.label[q] = f.label[p];
+        heap.push({nd, q});
+      }
+    });
+  }
+}
+
+void CrackPaths::locate_tips() {
+  std::vector<std::int64_t> best(tips_.size(), -1);
+  for (std::size_t p = 0; p < pos_.size(); ++p) {
+    const int t = seeds_.label[p];
+    if (t < 0 || !std::isfinite(origins_.d[p])) continue;
+    if (best[t] < 0 || origins_.d[p] > origins_.d[static_cast<std::size_t>(best[t])]) best[t] = static_cast<std::int64_t>(p);
+  }
+  for (std::size_t t = 0; t < tips_.size(); ++t) {
+    if (best[t] < 0) continue;  // no sample yet: the tip stays at its seed, length 0
+    tips_[t].x = pos_[static_cast<std::size_t>(best[t])];
+    tips_[t].length = origins_.d[static_cast<std::size_t>(best[t])];
+  }
+}
+
+void CrackPaths::save(std::string& out) const {
+  bytes::Writer w{out};
+  w.vec(pos_);
+  w.vec(notch_);
+  for (const Field* f : {&seeds_, &origins_}) {
+    w.vec(f->d);
+    w.vec(f->label);
+  }
+  w.pod(length0_);
+}
+
+void CrackPaths::load(const char*& p, const char* end) {
+  bytes::Reader r{p, end};
+  r.vec(pos_);
+  r.vec(notch_);
+  for (Field* f : {&seeds_, &origins_}) {
+    r.vec(f->d);
+    r.vec(f->label);
+  }
+  length0_ = r.pod<double>();
+  const std::size_t n = pos_.size();
+  const int tips = static_cast<int>(tips_.size());
+  if (notch_.size() != n || seeds_.d.size() != n || seeds_.label.size() != n || origins_.d.size() != n ||
+      origins_.label.size() != n)
+    throw std::runtime_error("its crack paths do not match in size");
+  for (const Field* f : {&seeds_, &origins_})
+    for (const int l : f->label)
+      if (l < -1 || l >= tips) throw std::runtime_error("its crack paths name a tip the scene does not have");
+  rebuild_grid();
+  locate_tips();
+}
+
+void CrackPaths::rebuild_grid() {
+  for (auto& c : cells_) c.clear();
+  for (std::size_t q = 0; q < pos_.size(); ++q) {
+    cells_[cell_of(pos_[q])].push_back(static_cast<std::uint32_t>(q));
+  }
+}
+
+}  // namespace pdf

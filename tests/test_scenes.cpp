@@ -1,0 +1,219 @@
+// Scenes beyond the paper's sheet: notches as segments, holes, crack paths, block loading, and
+// the refusal of bad geometry.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <string>
+
+#include "pdfatigue/fatigue/crack_paths.hpp"
+#include "pdfatigue/fatigue/fatigue.hpp"
+#include "pdfatigue/model/errors.hpp"
+#include "small_sheet.hpp"
+
+namespace {
+pdf::Config small_fatigue() {
+  pdf::Config c = small_notched_sheet();
+  c.loading.lambda_bulk = 1.8;
+  c.fatigue.enabled = true;
+  c.fatigue.eps_inf = 6000.0;
+  c.fatigue.target_crack_extension = 0.0015;
+  c.fatigue.fit_from = 0.0003;
+  c.output.vtu = false;
+  return c;
+}
+
+pdf::FatigueRun run(const pdf::Config& c) {
+  pdf::Model m = pdf::build_model(c);
+  return pdf::run_fatigue(m, {});
+}
+
+// The crack paths of a finished run rebuilt in one batch from its model: every sheet bond broken
+// since the start is a sample.
+pdf::CrackPaths final_paths(const pdf::Model& m) {
+  const pdf::Model m0 = pdf::build_model(m.cfg);
+  pdf::CrackPaths p(m0);
+  std::vector<std::uint32_t> broken;
+  for (std::uint32_t e = 0; e < m.bonds.size(); ++e)
+    if (m.bonds.rev[e] > e && !m.bs.intact[e] && m0.bs.intact[e]) broken.push_back(e);
+  p.add(m, broken);
+  return p;
+}
+
+void check_same_records(const pdf::FatigueRun& a, const pdf::FatigueRun& b) {
+  REQUIRE(a.records.size() == b.records.size());
+  for (std::size_t k = 0; k < a.records.size(); ++k) {
+    CHECK(a.records[k].cycles == b.records[k].cycles);
+    CHECK(a.records[k].da == b.records[k].da);
+    CHECK(a.records[k].bonds_broken == b.records[k].bonds_broken);
+    CHECK(a.records[k].solver_iterations == b.records[k].solver_iterations);
+  }
+}
+
+std::string refusal(const std::string& toml) {
+  try {
+    pdf::load_scene_from_string(toml, "bad.toml");
+  } catch (const pdf::InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+}  // namespace
+
+TEST_CASE("a horizontal notch given as a segment equals geometry.notch_length bit for bit") {
+  pdf::Config a = small_fatigue();
+  pdf::Config b = a;
+  b.geometry.notch_length = 0.0;
+  b.geometry.notches = {{{0.0, a.crack_line_y()}, {a.geometry.notch_length, a.crack_line_y()}}};
+  pdf::Model ma = pdf::build_model(a), mb = pdf::build_model(b);
+  CHECK(ma.bs.intact == mb.bs.intact);
+  pdf::Model ra = pdf::build_model(a), rb = pdf::build_model(b);
+  const auto x = pdf::run_fatigue(ra, {}), y = pdf::run_fatigue(rb, {});
+  check_same_records(x, y);
+  CHECK(ra.bs.intact == rb.bs.intact);
+}
+
+TEST_CASE("crack paths: da within one dx of the crack-line crossing on a straight crack") {
+  pdf::Config c = small_fatigue();
+  const double tip0 = pdf::crack_tip_x(pdf::build_model(c));
+  pdf::Model m = pdf::build_model(c);
+  const auto r = pdf::run_fatigue(m, {});
+  REQUIRE(r.stop_reason == "target_crack_extension");
+  CHECK(std::abs(r.records.back().da - (pdf::crack_tip_x(m) - tip0)) <= c.dx());
+  // One tip, at the crack line, its length the notch plus da (within a dx).
+  pdf::CrackPaths p(pdf::build_model(c));
+  REQUIRE(p.tips().size() == 1);
+  CHECK(std::abs(p.tips()[0].length - c.geometry.notch_length) <= c.dx());
+}
+
+TEST_CASE("an interior crack grows its two tips symmetrically") {
+  pdf::Config c = small_fatigue();
+  c.geometry.length = 0.030;
+  c.geometry.nx = 90;
+  c.geometry.notch_length = 0.0;
+  const double y = c.crack_line_y();
+  c.geometry.notches = {{{0.010, y}, {0.020, y}}};
+  c.fatigue.target_crack_extension = 0.005;
+  pdf::Model m = pdf::build_model(c);
+  const auto r = pdf::run_fatigue(m, {});
+  REQUIRE(r.stop_reason == "target_crack_extension");
+  const pdf::CrackPaths p = final_paths(m);
+  const auto& t = p.tips();
+  REQUIRE(t.size() == 2);
+  CHECK(std::abs(p.extension() - r.records.back().da) < 1e-12);
+  CHECK(std::abs(t[0].length - t[1].length) <= c.dx());
+  CHECK(std::abs(t[0].x.x() - (c.geometry.length - t[1].x.x())) <= c.dx());  // mirror images in x = 15 mm
+  CHECK(t[0].x.x() < 0.010 - 0.002);  // both grew (2.5 mm each, within a dx)
+  CHECK(t[1].x.x() > 0.020 + 0.002);
+}
+
+TEST_CASE("block loading: one block equals constant loading bit for bit") {
+  pdf::Config c = small_fatigue();
+  pdf::Config b = c;
+  b.loading.blocks = {{c.loading.lambda_bulk, 1e9}};
+  check_same_records(run(c), run(b));
+}
+
+TEST_CASE("block loading: two equal blocks in a row equal one block of their total") {
+  pdf::Config c = small_fatigue();
+  const auto whole = run(c);
+  const double half = 0.5 * whole.records.back().cycles;
+  pdf::Config one = c, two = c;
+  one.loading.blocks = {{c.loading.lambda_bulk, 4 * half}};
+  two.loading.blocks = {{c.loading.lambda_bulk, half}, {c.loading.lambda_bulk, 3 * half}};
+  const auto a = run(one), b = run(two);
+  REQUIRE(b.records.size() == a.records.size() + 1);  // the step that ends the first block
+  std::size_t k = 0;
+  for (const auto& x : b.records) {
+    if (x.block_end) {
+      CHECK(x.cycles == doctest::Approx(half).epsilon(1e-12));
+      continue;
+    }
+    CHECK(x.cycles == doctest::Approx(a.records[k].cycles).epsilon(1e-9));
+    CHECK(x.da == a.records[k].da);
+    ++k;
+  }
+}
+
+TEST_CASE("block loading: a block below the threshold elapses without growth; the history ends the run") {
+  pdf::Config c = small_fatigue();
+  c.fatigue.target_crack_extension = 0.005;
+  c.loading.blocks = {{1.8, 200.0}, {1.05, 1000.0}};
+  c.loading.repeat = 2;
+  const auto r = run(c);
+  CHECK(r.stop_reason == "end_of_loading");
+  CHECK(r.records.back().cycles == doctest::Approx(2400.0).epsilon(1e-12));
+  for (std::size_t k = 1; k < r.records.size(); ++k)
+    if (r.records[k].lambda_bulk == 1.05) {
+      CHECK(r.records[k].bonds_broken == 0);  // no pair above eps_inf at 1.05
+      CHECK(r.records[k].block_end);
+      CHECK(r.records[k].dN == doctest::Approx(1000.0));
+    }
+}
+
+TEST_CASE("a crack that reaches a hole stops there") {
+  pdf::Config c = small_fatigue();
+  c.geometry.holes = {{{0.012, c.crack_line_y()}, 0.001}};  // hole from x = 11 to 13 mm, notch tip at 8
+  c.fatigue.target_crack_extension = 0.008;
+  pdf::Model m = pdf::build_model(c);
+  const auto r = pdf::run_fatigue(m, {});
+  CHECK(r.stop_reason == "arrested");
+  const double tip = final_paths(m).tips()[0].x.x();
+  CHECK(tip > 0.011 - 2 * c.dx());  // it reached the hole
+  CHECK(tip < 0.012);               // and nothing grew from its far side
+  const auto& X = m.cloud.X;
+  for (std::uint32_t e = 0; e < m.bonds.size(); ++e)  // no broken bond beyond the hole
+    if (!m.bs.intact[e]) CHECK(std::max(X[m.bonds.nbr[e]].x(), X[m.bonds.nbr[m.bonds.rev[e]]].x()) < 0.013);
+}
+
+TEST_CASE("holes: no point inside and no bond across") {
+  pdf::Config c = small_notched_sheet();
+  c.geometry.holes = {{{0.015, 0.002}, 0.001}};
+  const pdf::Model m = pdf::build_model(c);
+  const pdf::Model full = pdf::build_model(small_notched_sheet());
+  const Eigen::Vector2d o(0.015, 0.002);
+  std::size_t inside = 0;
+  for (const auto& x : full.cloud.X) inside += (x - o).norm() < 0.001;
+  CHECK(inside > 0);
+  CHECK(m.points() == full.points() - inside);
+  for (std::size_t i = 0; i < m.points(); ++i) {
+    CHECK((m.cloud.X[i] - o).norm() >= 0.001);
+    for (std::uint32_t e = m.bonds.offset[i]; e < m.bonds.offset[i + 1]; ++e)
+      CHECK(pdf::segment_distance(m.cloud.X[i], m.cloud.X[m.bonds.nbr[e]], o) >= 0.001);
+  }
+}
+
+TEST_CASE("bad geometry and blocks are refused, naming the key") {
+  const std::string g = "[geometry]\nlength = 0.02\nheight = 0.004\nnx = 60\nny = 12\nnotch_length = 0.008\n";
+  CHECK(refusal(g + "[[geometry.notch]]\nstart = [0.0, 0.002]\nend = [0.025, 0.002]\n").find("geometry.notch[1].end") !=
+        std::string::npos);
+  CHECK(refusal(g + "[[geometry.notch]]\nstart = [0.005, 0.002]\nend = [0.006, 0.0045]\n").find("geometry.notch[1].end") !=
+        std::string::npos);  // into the top grip
+  CHECK(refusal(g + "[[geometry.notch]]\nstart = [0.005, 0.002]\nend = [0.005, 0.002]\n").find("geometry.notch[1]") !=
+        std::string::npos);  // zero length
+  CHECK(refusal(g + "[[geometry.notch]]\nstart = [0.005, 0.002]\n").find("geometry.notch[1].end") != std::string::npos);
+  CHECK(refusal(g + "[[geometry.notch]]\nstart = [0.005, 0.002]\nend = [0.006, 0.002]\ndepth = 1\n")
+            .find("geometry.notch[1].depth") != std::string::npos);
+  CHECK(refusal(g + "[[geometry.hole]]\ncenter = [0.019, 0.002]\nradius = 0.002\n").find("geometry.hole[1]") !=
+        std::string::npos);  // outside the sheet
+  CHECK(refusal(g + "[[geometry.hole]]\ncenter = [0.01, 0.0035]\nradius = 0.001\n").find("geometry.hole[1]") !=
+        std::string::npos);  // into the grip
+  CHECK(refusal(g + "[[geometry.hole]]\ncenter = [0.01, 0.002]\nradius = 0.001\n[[geometry.hole]]\ncenter = "
+                    "[0.0115, 0.002]\nradius = 0.001\n")
+            .find("geometry.hole[2] overlaps geometry.hole[1]") != std::string::npos);
+  CHECK(refusal(g + "[[geometry.hole]]\ncenter = [0.01, 0.002]\nradius = 0.0\n").find("geometry.hole[1].radius") !=
+        std::string::npos);
+  CHECK(refusal(g + "[loading]\nblocks = [[1.6, 100], [1.5, 0]]\n").find("loading.blocks") != std::string::npos);
+  CHECK(refusal(g + "[loading]\nblocks = [[1.6, 100]]\nlambda_bulk = 1.5\n").find("loading.lambda_bulk") !=
+        std::string::npos);
+  // Accepted: the first block's load is lambda_bulk; the geometry reads back from scene_toml.
+  pdf::Config ok = pdf::load_scene_from_string(
+      g + "[loading]\nblocks = [[1.6, 100], [1.5, 50]]\n[[geometry.notch]]\nstart = [0.0, 0.001]\nend = [0.005, "
+          "0.003]\n[[geometry.hole]]\ncenter = [0.012, 0.002]\nradius = 0.001\n",
+      "ok.toml");
+  CHECK(ok.loading.lambda_bulk == 1.6);
+  const pdf::Config back = pdf::load_scene_from_string(pdf::scene_toml(ok, ""), "back.toml");
+  CHECK(pdf::scene_json(back) == pdf::scene_json(ok));
+  REQUIRE(back.geometry.notches.size() == 1);
+  CHECK(back.geometry.notches[0].end[1] == 0.003);
+  CHECK(back.geometry.holes[0].radius == 0.001);
+}
