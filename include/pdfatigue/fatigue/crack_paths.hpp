@@ -16,10 +16,11 @@
 //     extension da (crack_growth.csv) is its growth since the start.
 // Samples no seed reaches (a crack born apart from every notch) belong to no tip. Distances
 // only shrink as samples are added, so each update propagates from the new samples alone
-// (incremental Dijkstra): a few microseconds per step on the paper's scene.
+// (incremental Dijkstra): about 8 us per step on the main job (1,800 samples at its end), 6 ms
+// to start from the notch.
 // On a straight crack this reads the crack as its furthest broken bond's midpoint; against the
-// crack-line crossing of the paper's scene (crack_tip_x) da differs by at most 0.26 dx over
-// the main job (docs/scenes.md).
+// crack-line crossing of the paper's scene (crack_tip_x) da reads 0.27 dx lower over
+// the main job (docs/validation.md).
 // Deterministic (no threads, ties by index); not thread safe.
 #pragma once
 
