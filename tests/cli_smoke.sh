@@ -93,4 +93,7 @@ cmp -s "$tmp/a.csv" "$tmp/b.csv" && cmp -s "$tmp/bfull/crack_path.csv" "$tmp/bre
 [ $? -eq 2 ] && grep -q "geometry.hole\[1\]" "$tmp/err" && [ ! -e "$tmp/badg" ] || fail "hole into the grip accepted"
 "$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/badg" --set 'geometry.notch=[{start=[0.01,0.005],end=[0.01,0.005]}]' 2>"$tmp/err"
 [ $? -eq 2 ] && grep -q "geometry.notch\[1\]" "$tmp/err" && [ ! -e "$tmp/badg" ] || fail "zero-length notch accepted"
+# The calibrations run constant loads: a block scene is refused, naming the key.
+"$exe" calibrate-A "$src/input/blocks_high_low.toml" --out "$tmp/calb" 2>"$tmp/err"
+[ $? -eq 2 ] && grep -q "loading.blocks" "$tmp/err" && [ ! -e "$tmp/calb" ] || fail "calibrate-A of a block scene accepted"
 echo "cli smoke: ok"

@@ -19,6 +19,19 @@ inline pdf::Config small_notched_sheet() {
   return c;
 }
 
+// The small sheet as a fatigue scene that grows its crack 1.5 mm in a second: lambda_bulk 1.8,
+// eps_inf 6000 J/m^3, da/dN fitted over da >= 0.3 mm, no VTU.
+inline pdf::Config small_fatigue() {
+  pdf::Config c = small_notched_sheet();
+  c.loading.lambda_bulk = 1.8;
+  c.fatigue.enabled = true;
+  c.fatigue.eps_inf = 6000.0;
+  c.fatigue.target_crack_extension = 0.0015;
+  c.fatigue.fit_from = 0.0003;
+  c.output.vtu = false;
+  return c;
+}
+
 // Breaks each bond pair with probability `share` (fixed seed), then refreshes the shapes.
 inline void cut_random_bonds(pdf::Model& m, double share, unsigned seed) {
   std::mt19937 rng(seed);

@@ -11,17 +11,6 @@
 #include "small_sheet.hpp"
 
 namespace {
-pdf::Config small_fatigue() {
-  pdf::Config c = small_notched_sheet();
-  c.loading.lambda_bulk = 1.8;
-  c.fatigue.enabled = true;
-  c.fatigue.eps_inf = 6000.0;
-  c.fatigue.target_crack_extension = 0.0015;
-  c.fatigue.fit_from = 0.0003;
-  c.output.vtu = false;
-  return c;
-}
-
 pdf::FatigueRun run(const pdf::Config& c) {
   pdf::Model m = pdf::build_model(c);
   return pdf::run_fatigue(m, {});

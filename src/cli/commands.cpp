@@ -28,6 +28,20 @@ Config load_command_scene(const SceneCommand& opt) {
 namespace {
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// The calibration commands run constant loads (each at a load they choose), and the crack-tip
+// study (`tip_study`) follows the one crack of geometry.notch_length along the crack line.
+Config load_calibration_scene(const SceneCommand& opt, const char* command, bool tip_study) {
+  Config cfg = load_command_scene(opt);
+  if (!cfg.loading.blocks.empty())
+    throw InputError(fmt::format("{}: key loading.blocks is set, but {} runs constant loads; accepted: [] "
+                                 "(`--set loading.blocks=[]`)", cfg.source, command));
+  if (tip_study && (!cfg.geometry.notches.empty() || !cfg.geometry.holes.empty()))
+    throw InputError(fmt::format("{}: key {} is set, but {} runs the crack-tip study on the sheet with "
+                                 "geometry.notch_length alone; accepted: []", cfg.source,
+                                 cfg.geometry.notches.empty() ? "geometry.hole" : "geometry.notch", command));
+  return cfg;
+}
 nlohmann::json number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
 void print_tip_progress(double load, const TipRecord& r) {
@@ -84,7 +98,7 @@ Table1Text table1_text(const Table1Result& t) {
 
 nlohmann::json calibrate(const SceneCommand& opt) {
   const auto t0 = Clock::now();
-  const Config cfg = load_command_scene(opt);
+  const Config cfg = load_calibration_scene(opt, "calibrate", true);
   if (cfg.geometry.notch_length <= 0.0)
     throw InputError(fmt::format("{}: the crack-tip study needs a notch; geometry.notch_length = 0", cfg.source));
   prepare_output_dir(opt.out);
@@ -122,7 +136,7 @@ nlohmann::json calibrate(const SceneCommand& opt) {
 }
 
 nlohmann::json calibrate_A(const SceneCommand& opt) {
-  const Config cfg = load_command_scene(opt);
+  const Config cfg = load_calibration_scene(opt, "calibrate-A", false);
   if (!cfg.fatigue.enabled)
     throw InputError(fmt::format("{}: calibrate-A needs a fatigue scene (fatigue.enabled = true)", cfg.source));
   if (cfg.geometry.notch_length <= 0.0)
@@ -253,7 +267,7 @@ nlohmann::json fit_command(const Config& cfg, const SceneCommand& opt, const std
 
 nlohmann::json calibrate_fatigue(const SceneCommand& opt) {
   const auto t0 = Clock::now();
-  const Config cfg = load_command_scene(opt);
+  const Config cfg = load_calibration_scene(opt, "calibrate-fatigue", false);
   check_fit_input(cfg);
   prepare_output_dir(opt.out);
   return fit_command(cfg, opt, "calibrate-fatigue", t0, nlohmann::json::object());
@@ -261,7 +275,7 @@ nlohmann::json calibrate_fatigue(const SceneCommand& opt) {
 
 nlohmann::json calibrate_all(const SceneCommand& opt) {
   const auto t0 = Clock::now();
-  Config cfg = load_command_scene(opt);
+  Config cfg = load_calibration_scene(opt, "calibrate-all", true);
   check_fit_input(cfg);
   prepare_output_dir(opt.out);
   const double lam_th = threshold_load(cfg);
