@@ -176,3 +176,36 @@ TEST_CASE("auto: a chord solve that fails is redone by adr from the same start")
   CHECK(s.method == pdf::SolverMethod::chord);
   CHECK(restarts == 0);
 }
+
+TEST_CASE("auto follows its cost model: chord where it fits and is cheaper, adr on large grids or without memory") {
+  pdf::Config c = small_notched_sheet();
+  c.solver.method = pdf::SolverMethod::automatic;
+  const pdf::Model m = pdf::build_model(c);
+  const pdf::AutoCost a = pdf::auto_cost(m, c.solver);
+  CHECK(a.factor_bytes == pdf::chord_factor_bytes(m));
+  CHECK(a.fits);
+  CHECK(a.chord_s < a.adr_s);  // a small band: a factorisation costs a few force evaluations
+  pdf::SolverState st(c.solver);
+  CHECK(pdf::resolve_method(m, st, c.solver) == a.choice);
+  CHECK(a.choice == pdf::SolverMethod::chord);
+  // The same grid planned from the scene has the same band.
+  CHECK(pdf::auto_cost(c).factor_bytes == a.factor_bytes);
+  // No memory for the factor: adr.
+  pdf::SolverConfig tight = c.solver;
+  tight.memory_fraction = 1e-12;
+  CHECK(!pdf::auto_cost(m, tight).fits);
+  pdf::SolverState ts(tight);
+  CHECK(pdf::resolve_method(m, ts, tight) == pdf::SolverMethod::adr);
+  // The cost grows as n band^2 for chord's factorisation and as n for adr: on the paper's grid
+  // chord, from about 900 x 180 adr (planned from the scene, nothing built).
+  pdf::Config paper;
+  CHECK(pdf::auto_cost(paper).choice == pdf::SolverMethod::chord);
+  pdf::Config big = paper;
+  big.geometry.nx = 1200;
+  big.geometry.ny = 240;
+  const pdf::AutoCost b = pdf::auto_cost(big);
+  CHECK(b.chord_s > b.adr_s);
+  CHECK(b.choice == pdf::SolverMethod::adr);
+  CHECK(pdf::estimate_chord_bytes(big) == 0.0);  // what check_memory plans with: no factor
+}
+

@@ -128,8 +128,12 @@ TEST_CASE("block loading: a block below the threshold elapses without growth; th
   c.fatigue.target_crack_extension = 0.005;
   c.loading.blocks = {{1.8, 200.0}, {1.05, 1000.0}};
   c.loading.repeat = 2;
-  const auto r = run(c);
+  pdf::Model m = pdf::build_model(c);
+  const auto r = pdf::run_fatigue(m, {});
   CHECK(r.stop_reason == "end_of_loading");
+  for (std::size_t i = 0; i < m.points(); ++i)  // the run ends at the last block's load
+    if (m.cloud.kind[i] == pdf::PointKind::grip_top)
+      CHECK(m.u[i].y() == doctest::Approx(0.05 * (m.cloud.X[i].y() - 0.5 * c.geometry.height)));
   CHECK(r.records.back().cycles == doctest::Approx(2400.0).epsilon(1e-12));
   for (std::size_t k = 1; k < r.records.size(); ++k)
     if (r.records[k].lambda_bulk == 1.05) {
@@ -152,6 +156,22 @@ TEST_CASE("a crack that reaches a hole stops there") {
   const auto& X = m.cloud.X;
   for (std::uint32_t e = 0; e < m.bonds.size(); ++e)  // no broken bond beyond the hole
     if (!m.bs.intact[e]) CHECK(std::max(X[m.bonds.nbr[e]].x(), X[m.bonds.nbr[m.bonds.rev[e]]].x()) < 0.013);
+}
+
+TEST_CASE("crack paths do not jump onto another notch the crack has not reached") {
+  // A cut from edge to edge (no tip of its own) 4 mm ahead of the notch tip.
+  pdf::Config c = small_fatigue();
+  c.geometry.notches = {{{0.012, 0.0}, {0.012, c.geometry.height}}};
+  c.fatigue.target_crack_extension = 0.004;
+  pdf::Model m = pdf::build_model(c);
+  const auto r = pdf::run_fatigue(m, {});
+  double far = 0.0;  // the furthest fatigue-broken bond's midpoint, x
+  const pdf::Model m0 = pdf::build_model(c);
+  for (std::uint32_t e = 0; e < m.bonds.size(); ++e)
+    if (!m.bs.intact[e] && m0.bs.intact[e])
+      far = std::max(far, 0.5 * (m.cloud.X[m.bonds.nbr[e]].x() + m.cloud.X[m.bonds.nbr[m.bonds.rev[e]]].x()));
+  CHECK(r.records.back().da <= far - 0.008 + c.dx());
+  for (std::size_t k = 1; k < r.records.size(); ++k) CHECK(r.records[k].da - r.records[k - 1].da <= 2 * c.dx());
 }
 
 TEST_CASE("holes: no point inside and no bond across") {
@@ -186,18 +206,27 @@ TEST_CASE("bad geometry and blocks are refused, naming the key") {
         std::string::npos);  // outside the sheet
   CHECK(refusal(g + "[[geometry.hole]]\ncenter = [0.01, 0.0035]\nradius = 0.001\n").find("geometry.hole[1]") !=
         std::string::npos);  // into the grip
-  CHECK(refusal(g + "[[geometry.hole]]\ncenter = [0.01, 0.002]\nradius = 0.001\n[[geometry.hole]]\ncenter = "
-                    "[0.0115, 0.002]\nradius = 0.001\n")
+  CHECK(refusal(g + "[[geometry.hole]]\ncenter = [0.014, 0.002]\nradius = 0.001\n[[geometry.hole]]\ncenter = "
+                    "[0.0155, 0.002]\nradius = 0.001\n")
             .find("geometry.hole[2] overlaps geometry.hole[1]") != std::string::npos);
   CHECK(refusal(g + "[[geometry.hole]]\ncenter = [0.01, 0.002]\nradius = 0.0\n").find("geometry.hole[1].radius") !=
         std::string::npos);
-  CHECK(refusal(g + "[loading]\nblocks = [[1.6, 100], [1.5, 0]]\n").find("loading.blocks") != std::string::npos);
-  CHECK(refusal(g + "[loading]\nblocks = [[1.6, 100]]\nlambda_bulk = 1.5\n").find("loading.lambda_bulk") !=
+  CHECK(refusal(g + "[[geometry.hole]]\ncenter = [0.0015, 0.002]\nradius = 0.0012\n").find("geometry.hole[1]") !=
+        std::string::npos);  // a strip thinner than the horizon at the left edge
+  CHECK(refusal(g + "[[geometry.hole]]\ncenter = [0.0095, 0.002]\nradius = 0.0012\n").find("notch_length") !=
+        std::string::npos);  // a ligament thinner than the horizon ahead of the notch tip
+  CHECK(refusal(g + "[[geometry.hole]]\ncenter = [0.014, 0.002]\nradius = 0.001\n[[geometry.hole]]\ncenter = "
+                    "[0.0165, 0.002]\nradius = 0.001\n").find("geometry.hole[2] is") != std::string::npos);
+  CHECK(refusal(g + "[loading]\nblocks = [[1.6, 100]]\n").find("fatigue.enabled") != std::string::npos);
+  CHECK(refusal(g + "[loading]\nrepeat = 3\n").find("loading.repeat") != std::string::npos);
+  const std::string f = "[fatigue]\nenabled = true\ntarget_crack_extension = 0.005\n";
+  CHECK(refusal(g + f + "[loading]\nblocks = [[1.6, 100], [1.5, 0]]\n").find("loading.blocks") != std::string::npos);
+  CHECK(refusal(g + f + "[loading]\nblocks = [[1.6, 100]]\nlambda_bulk = 1.5\n").find("loading.lambda_bulk") !=
         std::string::npos);
   // Accepted: the first block's load is lambda_bulk; the geometry reads back from scene_toml.
   pdf::Config ok = pdf::load_scene_from_string(
-      g + "[loading]\nblocks = [[1.6, 100], [1.5, 50]]\n[[geometry.notch]]\nstart = [0.0, 0.001]\nend = [0.005, "
-          "0.003]\n[[geometry.hole]]\ncenter = [0.012, 0.002]\nradius = 0.001\n",
+      g + f + "[loading]\nblocks = [[1.6, 100], [1.5, 50]]\n[[geometry.notch]]\nstart = [0.0, 0.001]\nend = [0.005, "
+          "0.003]\n[[geometry.hole]]\ncenter = [0.014, 0.002]\nradius = 0.001\n",
       "ok.toml");
   CHECK(ok.loading.lambda_bulk == 1.6);
   const pdf::Config back = pdf::load_scene_from_string(pdf::scene_toml(ok, ""), "back.toml");

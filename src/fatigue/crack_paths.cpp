@@ -17,7 +17,7 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 
 CrackPaths::CrackPaths(const Model& m) {
   const Config& c = m.cfg;
-  link_ = 2.0 * m.bonds.delta;
+  link_ = 1.5 * c.dx();
   lo_ = Vec2(-link_, -link_);
   gx_ = static_cast<int>(std::ceil((c.geometry.length + 2 * link_) / link_)) + 1;
   gy_ = static_cast<int>(std::ceil((c.geometry.height + 2 * link_) / link_)) + 1;
@@ -25,6 +25,7 @@ CrackPaths::CrackPaths(const Model& m) {
   int crack = 0;
   for (const NotchSegment& s : c.notch_segments()) {
     ++crack;
+    ++cracks_;
     const bool e0 = c.on_boundary(s.start), e1 = c.on_boundary(s.end);
     // notch_length's segment starts outside the sheet (x = -delta): its origin is the edge.
     auto clamp = [&](const std::array<double, 2>& p) {
@@ -44,13 +45,23 @@ CrackPaths::CrackPaths(const Model& m) {
       add_tip(b, 0.5 * (a + b), 2);
     }
   }
+  // The pre-notches' samples, each owned by the first notch its bond crosses.
   std::vector<Vec2> fresh;
+  std::vector<int> owner;
   const Bonds& B = m.bonds;
+  const std::vector<NotchSegment> notches = c.notch_segments();
   for (std::size_t i = 0; i < m.points(); ++i)
-    for (std::uint32_t e = B.offset[i]; e < B.offset[i + 1]; ++e)
-      if (B.nbr[e] > i && !m.bs.intact[e] && m.is_free(i) && m.is_free(B.nbr[e]))
-        fresh.push_back(0.5 * (m.cloud.X[i] + m.cloud.X[B.nbr[e]]));
-  insert(fresh, true);
+    for (std::uint32_t e = B.offset[i]; e < B.offset[i + 1]; ++e) {
+      if (B.nbr[e] < i || m.bs.intact[e] || !m.is_free(i) || !m.is_free(B.nbr[e])) continue;
+      const Vec2 &a = m.cloud.X[i], &b = m.cloud.X[B.nbr[e]];
+      int k = 0;
+      while (k < static_cast<int>(notches.size()) &&
+             !segments_cross(a, b, {notches[k].start[0], notches[k].start[1]}, {notches[k].end[0], notches[k].end[1]}))
+        ++k;
+      fresh.push_back(0.5 * (a + b));
+      owner.push_back(k < static_cast<int>(notches.size()) ? k + 1 : 0);
+    }
+  insert(fresh, owner);
   length0_ = total_length();
 }
 
@@ -60,13 +71,17 @@ void CrackPaths::add(const Model& m, const std::vector<std::uint32_t>& broken) {
     const std::uint32_t j = m.bonds.nbr[e], i = m.bonds.nbr[m.bonds.rev[e]];
     if (m.is_free(i) && m.is_free(j)) fresh.push_back(0.5 * (m.cloud.X[i] + m.cloud.X[j]));
   }
-  if (!fresh.empty()) insert(fresh, false);
+  if (!fresh.empty()) insert(fresh, std::vector<int>(fresh.size(), 0));
 }
 
 double CrackPaths::total_length() const {
   double s = 0.0;
   for (const CrackTip& t : tips_) s += t.length;
   return s;
+}
+
+bool CrackPaths::accepts(std::size_t p, int tip) const {
+  return owner_[p] == 0 || tips_[static_cast<std::size_t>(tip)].crack == owner_[p];
 }
 
 std::size_t CrackPaths::cell_of(const Vec2& x) const {
@@ -86,12 +101,13 @@ void CrackPaths::for_neighbours(const Vec2& x, F&& f) const {
       }
 }
 
-void CrackPaths::insert(const std::vector<Vec2>& fresh, bool from_notch) {
+void CrackPaths::insert(const std::vector<Vec2>& fresh, const std::vector<int>& owner) {
   const std::size_t first = pos_.size();
-  for (const Vec2& x : fresh) {
+  for (std::size_t k = 0; k < fresh.size(); ++k) {
+    const Vec2& x = fresh[k];
     cells_[cell_of(x)].push_back(static_cast<std::uint32_t>(pos_.size()));
     pos_.push_back(x);
-    notch_.push_back(from_notch);
+    owner_.push_back(owner[k]);
     for (Field* f : {&seeds_, &origins_}) {
       f->d.push_back(kInf);
       f->label.push_back(-1);
@@ -105,15 +121,18 @@ void CrackPaths::insert(const std::vector<Vec2>& fresh, bool from_notch) {
 void CrackPaths::propagate(Field& f, std::size_t first) {
   using Item = std::pair<double, std::uint32_t>;
   std::priority_queue<Item, std::vector<Item>, std::greater<>> heap;
+  // A candidate (distance, label) is better when shorter, or as short with the lower label.
+  auto better = [](double d, int l, double d0, int l0) { return d < d0 || (d == d0 && l < l0); };
   for (std::size_t p = first; p < pos_.size(); ++p) {
     double best = kInf;
     int label = -1;
     for (const Source& s : f.sources) {
       const double r = (pos_[p] - s.x).norm();
-      if (r <= link_ && r < best) best = r, label = s.tip;
+      if (r <= link_ && accepts(p, s.tip) && better(r, s.tip, best, label)) best = r, label = s.tip;
     }
     for_neighbours(pos_[p], [&](std::uint32_t q, double r) {
-      if (f.d[q] + r < best) best = f.d[q] + r, label = f.label[q];
+      if (f.label[q] >= 0 && accepts(p, f.label[q]) && better(f.d[q] + r, f.label[q], best, label))
+        best = f.d[q] + r, label = f.label[q];
     });
     if (best < f.d[p]) {
       f.d[p] = best;
@@ -127,7 +146,7 @@ void CrackPaths::propagate(Field& f, std::size_t first) {
     if (d > f.d[p]) continue;
     for_neighbours(pos_[p], [&](std::uint32_t q, double r) {
       const double nd = d + r;
-      if (nd < f.d[q] || (nd == f.d[q] && f.label[p] < f.label[q])) {
+      if (accepts(q, f.label[p]) && better(nd, f.label[p], f.d[q], f.label[q])) {
         f.d[q] = nd;
         f.label[q] = f.label[p];
         heap.push({nd, q});
@@ -141,7 +160,11 @@ void CrackPaths::locate_tips() {
   for (std::size_t p = 0; p < pos_.size(); ++p) {
     const int t = seeds_.label[p];
     if (t < 0 || !std::isfinite(origins_.d[p])) continue;
-    if (best[t] < 0 || origins_.d[p] > origins_.d[static_cast<std::size_t>(best[t])]) best[t] = static_cast<std::int64_t>(p);
+    // The furthest; on a tie the lower x, then y (the same whatever order the samples came in).
+    const auto q = static_cast<std::size_t>(best[t]);
+    if (best[t] < 0 || origins_.d[p] > origins_.d[q] ||
+        (origins_.d[p] == origins_.d[q] && std::make_pair(pos_[p].x(), pos_[p].y()) < std::make_pair(pos_[q].x(), pos_[q].y())))
+      best[t] = static_cast<std::int64_t>(p);
   }
   for (std::size_t t = 0; t < tips_.size(); ++t) {
     if (best[t] < 0) continue;  // no sample yet: the tip stays at its seed, length 0
@@ -153,7 +176,7 @@ void CrackPaths::locate_tips() {
 void CrackPaths::save(std::string& out) const {
   bytes::Writer w{out};
   w.vec(pos_);
-  w.vec(notch_);
+  w.vec(owner_);
   for (const Field* f : {&seeds_, &origins_}) {
     w.vec(f->d);
     w.vec(f->label);
@@ -164,7 +187,7 @@ void CrackPaths::save(std::string& out) const {
 void CrackPaths::load(const char*& p, const char* end) {
   bytes::Reader r{p, end};
   r.vec(pos_);
-  r.vec(notch_);
+  r.vec(owner_);
   for (Field* f : {&seeds_, &origins_}) {
     r.vec(f->d);
     r.vec(f->label);
@@ -172,12 +195,14 @@ void CrackPaths::load(const char*& p, const char* end) {
   length0_ = r.pod<double>();
   const std::size_t n = pos_.size();
   const int tips = static_cast<int>(tips_.size());
-  if (notch_.size() != n || seeds_.d.size() != n || seeds_.label.size() != n || origins_.d.size() != n ||
+  if (owner_.size() != n || seeds_.d.size() != n || seeds_.label.size() != n || origins_.d.size() != n ||
       origins_.label.size() != n)
     throw std::runtime_error("its crack paths do not match in size");
   for (const Field* f : {&seeds_, &origins_})
     for (const int l : f->label)
       if (l < -1 || l >= tips) throw std::runtime_error("its crack paths name a tip the scene does not have");
+  for (const int o : owner_)
+    if (o < 0 || o > static_cast<int>(cracks_)) throw std::runtime_error("its crack paths name a notch the scene does not have");
   rebuild_grid();
   locate_tips();
 }

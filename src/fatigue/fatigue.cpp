@@ -275,7 +275,7 @@ namespace {
 // What a checkpoint's "run" section carries besides the records and the PVD entries.
 struct RunHeader {
   double wall_offset = 0.0, kernel_s = 0.0;
-  std::uint64_t bond_steps = 0;
+  std::uint64_t bond_steps = 0, factorizations = 0;
   std::int32_t initial_solver_iterations = 0;
 };
 
@@ -318,6 +318,7 @@ void save_run(std::string& s, const FatigueRun& run, const RunHeader& h, const P
   w.pod(h.wall_offset);
   w.pod(h.kernel_s);
   w.pod(h.bond_steps);
+  w.pod(h.factorizations);
   w.pod(h.initial_solver_iterations);
   w.pod<std::uint64_t>(run.records.size());
   for (const auto& x : run.records) save_record(w, x);
@@ -332,6 +333,7 @@ void load_run(const char*& p, const char* end, FatigueRun& run, RunHeader& h, Pv
   h.wall_offset = r.pod<double>();
   h.kernel_s = r.pod<double>();
   h.bond_steps = r.pod<std::uint64_t>();
+  h.factorizations = r.pod<std::uint64_t>();
   h.initial_solver_iterations = r.pod<std::int32_t>();
   const auto n = r.pod<std::uint64_t>();
   if (n == 0 || n > static_cast<std::uint64_t>(end - p)) throw std::runtime_error("it holds no or too many records");
@@ -455,6 +457,7 @@ class FatigueLoop {
     r0.residual = s.residual;
     run_.kernel_s += s.kernel_s;
     run_.bond_steps += s.bond_steps;
+    run_.factorizations += s.factorizations;
     r0.lambda_bulk = lambda_;
     record(r0);
     snapshot(r0);
@@ -465,6 +468,7 @@ class FatigueLoop {
     read_checkpoint(ckpt_, run_sections(m_, st_, run_, h_, pvd_, cracks_, path_csv_, solver_));
     run_.kernel_s = h_.kernel_s;
     run_.bond_steps = h_.bond_steps;
+    run_.factorizations = h_.factorizations;
     run_.initial_solver_iterations = h_.initial_solver_iterations;
     h_.wall_offset = run_.records.back().wall_s;
     for (const auto& r : run_.records) csv_ += csv_row(r);
@@ -488,10 +492,12 @@ class FatigueLoop {
       run_.stop_reason = "arrested";
       return false;
     }
-    if (r.block_end && st_.load() != lambda_) {
+    // The next block's load; the last block's own when the history has ended.
+    const double next_load = st_.history_done() ? lambda_ : st_.load();
+    if (r.block_end && next_load != lambda_) {
       // The next block's load: the last equilibrium scaled as the grips are, (lambda' - 1) /
       // (lambda - 1) (exact for a linear sheet; the grips land on their new place).
-      const double next = st_.load(), scale = (next - 1.0) / (lambda_ - 1.0);
+      const double next = next_load, scale = (next - 1.0) / (lambda_ - 1.0);
       for (std::size_t i = 0; i < m_.points(); ++i) u_eq_[i] = lambda_ > 1.0 ? Vec2(scale * u_eq_[i]) : Vec2(Vec2::Zero());
       apply_grips(m_, next, false);
       for (std::size_t i = 0; i < m_.points(); ++i)
@@ -515,6 +521,7 @@ class FatigueLoop {
     r.da = cracks_.extension();
     run_.kernel_s += s.kernel_s;
     run_.bond_steps += s.bond_steps;
+    run_.factorizations += s.factorizations;
     record(r);
     return true;
   }
@@ -593,6 +600,7 @@ class FatigueLoop {
     if (!files_) return;
     h_.kernel_s = run_.kernel_s;
     h_.bond_steps = run_.bond_steps;
+    h_.factorizations = run_.factorizations;
     h_.initial_solver_iterations = run_.initial_solver_iterations;
     write_checkpoint(ckpt_, run_sections(m_, st_, run_, h_, pvd_, cracks_, path_csv_, solver_));
     run_.checkpoint_solver = solver_.carried();
@@ -660,6 +668,7 @@ nlohmann::json fatigue_results(const Model& m, const FatigueRun& run) {
   res["solver_iterations_total"] = iters;
   res["initial_solver_iterations"] = run.initial_solver_iterations;
   res["solver_restarts"] = restarts;
+  res["factorizations_total"] = run.factorizations;
   res["steps_solved_by_continuation"] = continued;
   res["mean_stretch_of_broken_bonds"] = num(nst ? stretch / nst : NAN);
   res["A_per_kJ_per_m3"] = fc.A * std::pow(1e3, fc.B);

@@ -15,6 +15,7 @@
 #define TOML_EXCEPTIONS 1
 #include <toml++/toml.h>
 
+#include "pdfatigue/model/bonds.hpp"
 #include "pdfatigue/model/errors.hpp"
 
 namespace pdf {
@@ -238,11 +239,33 @@ void check_geometry(const Config& c, const std::string& where) {
       throw InputError(fmt::format("{}: geometry.hole[{}] (center [{:g}, {:g}], radius {:g}) reaches outside the "
                                    "sheet; accepted: center +- radius within {}", where, q + 1, o[0], o[1], h.radius,
                                    sheet));
+    // A strip thinner than the horizon between a hole and a free edge, another hole or a notch
+    // has bonds that turn inside out in the first solve: refused.
+    const double gap = c.delta();
+    if (o[0] - h.radius < gap || o[0] + h.radius > g.length - gap)
+      throw InputError(fmt::format("{}: geometry.hole[{}] (center [{:g}, {:g}], radius {:g}) leaves less than the "
+                                   "horizon delta = {:g} m to the sheet's left or right edge; accepted: center.x - "
+                                   "radius >= delta and center.x + radius <= length - delta", where, q + 1, o[0], o[1],
+                                   h.radius, gap));
     for (std::size_t r = 0; r < q; ++r) {
       const auto& o2 = g.holes[r].center;
-      if (std::hypot(o[0] - o2[0], o[1] - o2[1]) < h.radius + g.holes[r].radius)
+      const double d = std::hypot(o[0] - o2[0], o[1] - o2[1]) - h.radius - g.holes[r].radius;
+      if (d < 0.0)
         throw InputError(fmt::format("{}: geometry.hole[{}] overlaps geometry.hole[{}]; accepted: holes apart "
-                                     "(distance of centres >= sum of radii)", where, q + 1, r + 1));
+                                     "(distance of centres >= sum of radii + delta)", where, q + 1, r + 1));
+      if (d < gap)
+        throw InputError(fmt::format("{}: geometry.hole[{}] is {:g} m from geometry.hole[{}], less than the horizon "
+                                     "delta = {:g} m; accepted: holes apart by at least delta", where, q + 1, d, r + 1, gap));
+    }
+    const Eigen::Vector2d oc(o[0], o[1]);
+    const auto segs = c.notch_segments();
+    for (std::size_t k = 0; k < segs.size(); ++k) {
+      const double d = segment_distance({segs[k].start[0], segs[k].start[1]}, {segs[k].end[0], segs[k].end[1]}, oc) - h.radius;
+      if (d > 0.0 && d < gap)
+        throw InputError(fmt::format("{}: geometry.hole[{}] is {:g} m from {}, less than the horizon delta = {:g} m; "
+                                     "accepted: a notch that reaches into the hole, or one at least delta away", where,
+                                     q + 1, d, g.notch_length > 0.0 && k == 0 ? std::string("the notch of geometry.notch_length")
+                                     : fmt::format("geometry.notch[{}]", k + (g.notch_length > 0.0 ? 0 : 1)), gap));
     }
   }
 }
@@ -330,6 +353,12 @@ Config load_table(toml::table root, const std::string& source,
     assign(k, *frag.get("v"), "--set " + ov);
     given.insert(k.full());
   }
+  if (!c.loading.blocks.empty() && !c.fatigue.enabled)
+    throw InputError(fmt::format("{}: key loading.blocks is a load history for the fatigue loop, which this scene does "
+                                 "not run (fatigue.enabled = false); accepted: [] or fatigue.enabled = true", source));
+  if (c.loading.blocks.empty() && c.loading.repeat != 1)
+    throw InputError(fmt::format("{}: key loading.repeat = {} repeats loading.blocks, which this scene does not set; "
+                                 "accepted: 1 without blocks", source, c.loading.repeat));
   if (!c.loading.blocks.empty()) {
     const double first = c.loading.blocks.front()[0];
     if (given.count("loading.lambda_bulk") && c.loading.lambda_bulk != first)
@@ -400,17 +429,21 @@ std::vector<KeySpec> schema(Config& c) {
              {{SolverMethod::automatic, "auto"}, {SolverMethod::adr, "adr"},
               {SolverMethod::damped_explicit, "damped_explicit"}, {SolverMethod::newton, "newton"},
               {SolverMethod::chord, "chord"}},
-             "quasi-static solver: auto is chord when its band factor needs at most "
-             "solver.chord_max_mb, else adr (chord on the paper's 150 x 30 grid and up to about "
-             "300 x 60, adr from about 305 x 61 up); adr: adaptive dynamic relaxation; damped_explicit: the paper's damped "
+             "quasi-static solver: auto is chord or adr, whichever a cost model of a fatigue "
+             "re-solve finds cheaper, chord only when its band factor fits solver.memory_fraction of "
+             "the machine's memory (docs/performance.md: chord up to about 600 x 120, adr beyond); "
+             "adr: adaptive dynamic relaxation; damped_explicit: the paper's damped "
              "explicit dynamics (Eq. 6); newton: Newton's method with the assembled tangent and a "
              "sparse LU (a reference for tight tolerances); chord: one band LU factorisation of "
              "that tangent kept over many solves, its steps accelerated by Anderson mixing "
              "(docs/performance.md: when each pays)"),
       num("solver", "chord_max_mb", &s.chord_max_mb, 0, 1e7, false, "MB",
-          "auto: the largest band factor (single-precision factors, the double-precision rows "
-          "being eliminated and the separator's Schur blocks) for which auto picks chord; 35 MB on "
-          "the paper's grid, 245 MB at 300 x 60, growing as nx * ny^2"),
+          "auto: a cap on chord's band factor (single-precision factors, the double-precision rows "
+          "being eliminated and the separator's Schur blocks: 35 MB on the paper's grid, 245 MB at "
+          "300 x 60, growing as nx * ny^2); 0: no cap beyond solver.memory_fraction"),
+      num("solver", "memory_fraction", &s.memory_fraction, 0, 0.8, true, "-",
+          "auto: chord only when the model and its band factor together fit in this share of the "
+          "machine's physical memory"),
       num("solver", "tolerance", &s.tolerance, 0, 1, true, "-",
           "stop when |net force on free points| <= tolerance * |grip reaction|"),
       inum("solver", "max_iterations", &s.max_iterations, 1, 100000000,
@@ -625,7 +658,10 @@ std::vector<NotchSegment> Config::notch_segments() const {
 
 bool Config::on_boundary(const std::array<double, 2>& p) const {
   const double tol = 0.5 * dx();
-  return p[0] <= tol || p[0] >= geometry.length - tol || p[1] <= tol || p[1] >= geometry.height - tol;
+  if (p[0] <= tol || p[0] >= geometry.length - tol || p[1] <= tol || p[1] >= geometry.height - tol) return true;
+  for (const HoleSpec& h : geometry.holes)  // a hole's rim is a boundary too
+    if (std::hypot(p[0] - h.center[0], p[1] - h.center[1]) <= h.radius + tol) return true;
+  return false;
 }
 
 const char* method_name(SolverMethod k) {

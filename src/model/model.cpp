@@ -236,11 +236,17 @@ void load_model_state(Model& m, const char*& p, const char* end) {
   for (auto& v : m.v) v.setZero();
 }
 
+double estimate_bonds(const Config& c) {
+  const double hf = c.peridynamics.horizon_factor;
+  const double grip_rows = 2.0 * std::floor(hf + 1e-9);
+  return double(c.geometry.nx) * (c.geometry.ny + grip_rows) * std::numbers::pi * hf * hf;
+}
+
 double estimate_model_bytes(const Config& c) {
   const double hf = c.peridynamics.horizon_factor;
   const double grip_rows = 2.0 * std::floor(hf + 1e-9);
   const double points = double(c.geometry.nx) * (c.geometry.ny + grip_rows);
-  const double bonds = points * std::numbers::pi * hf * hf;
+  const double bonds = estimate_bonds(c);
   const double members = bonds * 0.6 * std::numbers::pi * hf * hf;
   return points * 200.0 + bonds * 120.0 + members * 2.0;
 }

@@ -223,8 +223,12 @@ SolveResult solve_with_recovery(Model& m, std::vector<Vec2> u_eq, double lambda,
 SolverMethod resolve_method(const Model& m, SolverState& st, const SolverConfig& opt, int ramp) {
   if (opt.method != SolverMethod::automatic) return opt.method;
   if (ramp > 0) return SolverMethod::adr;
-  if (st.chord_bytes == SolverState::kUnknown) st.chord_bytes = chord_factor_bytes(m);
-  return static_cast<double>(st.chord_bytes) <= opt.chord_max_mb * 1e6 ? SolverMethod::chord : SolverMethod::adr;
+  if (st.auto_choice == SolverMethod::automatic) {
+    const AutoCost a = auto_cost(m, opt);
+    st.chord_bytes = a.factor_bytes;
+    st.auto_choice = a.choice;
+  }
+  return st.auto_choice;
 }
 
 namespace {

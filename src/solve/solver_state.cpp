@@ -114,6 +114,7 @@ void SolverState::load(const char*& p, const char* end, const Model& m) {
   bytes::Reader r{p, end};
   chord.reset();
   chord_bytes = kUnknown;
+  auto_choice = SolverMethod::automatic;
   if (!r.pod<std::uint8_t>()) return;
   ChordOrigin o = read_origin(r, m);
   try {

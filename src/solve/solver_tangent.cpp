@@ -24,6 +24,18 @@
 
 namespace pdf {
 
+namespace {
+// Seconds of the operations on 2 vCPUs (docs/decisions.md "When to refactorise"), from the
+// operation counts: a band factorisation (multiply-adds), a force evaluation per bond, a
+// chord iteration (a force evaluation and the two triangular solves).
+double factorization_seconds(double n, double p, double q) { return 0.080e-9 * n * p * q; }
+double force_seconds(double bonds) { return 17e-9 * bonds; }
+double chord_iteration_seconds(double n, double p, double q, double bonds) {
+  return force_seconds(bonds) + 0.17e-9 * n * (p + q);
+}
+constexpr double kAdrIterationsPerResolve = 30.0;  // force evaluations of an adr re-solve (auto_cost)
+}  // namespace
+
 using namespace solver_detail;
 
 namespace {
@@ -169,16 +181,53 @@ std::vector<int> band_order(const Model& m, const Stiffness& S) {
 }
 }  // namespace
 
-double estimate_chord_bytes(const Config& c) {
-  // chord_factor_bytes on the grid: both bands 2 * (2 delta / dx columns) * (points across) + 1,
-  // over 2 nx ny unknowns.
-  const auto dofs = static_cast<std::size_t>(2) * c.geometry.nx * c.geometry.ny;
+namespace {
+// chord's band on a grid scene before it is built: both bands 2 * (2 delta / dx columns) *
+// (points across) + 1 over 2 nx ny unknowns (what chord_band finds on the built model).
+BandShape grid_band(const Config& c) {
+  const auto n = static_cast<std::size_t>(2) * c.geometry.nx * c.geometry.ny;
   const auto band = static_cast<std::size_t>(
       2 * static_cast<long>(std::floor(2.0 * c.peridynamics.horizon_factor + 1e-9)) * std::min(c.geometry.nx, c.geometry.ny) + 1);
-  const double bytes = static_cast<double>(BandLU::bytes(dofs, band, band));
+  return {n, band};
+}
+
+double physical_memory() { return static_cast<double>(sysconf(_SC_PHYS_PAGES)) * sysconf(_SC_PAGE_SIZE); }
+
+// The constants of the cost model (solver.hpp, auto_cost).
+constexpr double kChordIterationsPerResolve = 3.6;
+constexpr double kFactorAgeing = 0.095;
+
+AutoCost cost_of(const BandShape& b, double bonds, double model_bytes, const SolverConfig& opt) {
+  AutoCost a;
+  const double n = static_cast<double>(b.n), p = static_cast<double>(b.band);
+  a.factor_bytes = BandLU::bytes(b.n, b.band, b.band);
+  a.model_bytes = model_bytes;
+  a.memory_limit = opt.memory_fraction * physical_memory();
+  a.fits = model_bytes + static_cast<double>(a.factor_bytes) <= a.memory_limit &&
+           (opt.chord_max_mb <= 0.0 || static_cast<double>(a.factor_bytes) <= opt.chord_max_mb * 1e6);
+  const double t_it = chord_iteration_seconds(n, p, p, bonds), t_fac = factorization_seconds(n, p, p);
+  a.chord_s = t_it * (kChordIterationsPerResolve + std::sqrt(kFactorAgeing * t_fac / t_it));
+  a.adr_s = kAdrIterationsPerResolve * force_seconds(bonds);
+  a.choice = a.fits && a.chord_s <= a.adr_s ? SolverMethod::chord : SolverMethod::adr;
+  return a;
+}
+}  // namespace
+
+AutoCost auto_cost(const Model& m, const SolverConfig& opt) {
+  return cost_of(chord_band(m), static_cast<double>(m.bonds.size()), estimate_model_bytes(m.cfg), opt);
+}
+
+AutoCost auto_cost(const Config& c) {
+  return cost_of(grid_band(c), estimate_bonds(c), estimate_model_bytes(c), c.solver);
+}
+
+double estimate_chord_bytes(const Config& c) {
   const SolverMethod k = c.solver.method;
-  if (k == SolverMethod::chord) return bytes;
-  if (k == SolverMethod::automatic && bytes <= c.solver.chord_max_mb * 1e6) return bytes;
+  if (k == SolverMethod::chord) return static_cast<double>(BandLU::bytes(grid_band(c).n, grid_band(c).band, grid_band(c).band));
+  if (k == SolverMethod::automatic) {
+    const AutoCost a = auto_cost(c);
+    if (a.choice == SolverMethod::chord) return static_cast<double>(a.factor_bytes);
+  }
   return 0.0;
 }
 
@@ -186,20 +235,19 @@ void check_memory(const Config& c) {
   const auto& g = c.geometry;
   const double chord = estimate_chord_bytes(c);
   const double need = estimate_model_bytes(c) + chord;
-  const double have = static_cast<double>(sysconf(_SC_PHYS_PAGES)) * sysconf(_SC_PAGE_SIZE);
+  const double have = physical_memory();
   if (need <= 0.8 * have) return;
   throw InputError(fmt::format(
       "{}: a {} x {} grid with horizon_factor {:g} needs about {:.1f} GiB, more than 80 % of this machine's "
       "{:.1f} GiB; reduce geometry.nx/geometry.ny{}",
       c.source, g.nx, g.ny, c.peridynamics.horizon_factor, need / (1 << 30), have / (1 << 30),
       chord > 0.5 * need
-          ? fmt::format(" (most of it, {:.1f} GiB, is the band factor of solver.method = {}: use adr{})", chord / (1 << 30),
-                        method_name(c.solver.method),
-                        c.solver.method == SolverMethod::automatic ? " or lower solver.chord_max_mb" : "")
+          ? fmt::format(" (most of it, {:.1f} GiB, is the band factor of solver.method = {}: use adr)", chord / (1 << 30),
+                        method_name(c.solver.method))
           : ""));
 }
 
-std::size_t chord_factor_bytes(const Model& m) {
+BandShape chord_band(const Model& m) {
   // The stiffness couples free points within two family hops (tangent.hpp): the widest such
   // pair in band order sets both bandwidths, as BandLU::analyse finds them.
   const std::vector<int> rank = band_ranks(m);
@@ -215,8 +263,12 @@ std::size_t chord_factor_bytes(const Model& m) {
         if (rank[B.nbr[f]] >= 0) reach = std::max(reach, std::abs(rank[B.nbr[f]] - rank[i]));
     }
   }
-  const std::size_t n = 2 * static_cast<std::size_t>(free), band = 2 * static_cast<std::size_t>(reach) + 1;
-  return BandLU::bytes(n, band, band);
+  return {2 * static_cast<std::size_t>(free), 2 * static_cast<std::size_t>(reach) + 1};
+}
+
+std::size_t chord_factor_bytes(const Model& m) {
+  const BandShape b = chord_band(m);
+  return BandLU::bytes(b.n, b.band, b.band);
 }
 
 void solver_detail::factorize_chord(ChordFactor& C, const Model& m, int it, bool trace) {
@@ -246,6 +298,7 @@ void solver_detail::factorize_chord(ChordFactor& C, const Model& m, int it, bool
   }
 }
 
+
 namespace {
 // What a factorisation costs in chord iterations (a force evaluation and a triangular solve),
 // from the operation counts with per-operation costs measured on a 2-vCPU machine (the
@@ -253,14 +306,13 @@ namespace {
 // refactorisation rule, and with it the results, do not depend on timings or threads.
 double factor_cost_in_iterations(const BandLU& lu, std::size_t active_bonds) {
   const double n = lu.size(), p = lu.lower(), q = lu.upper();
-  const double factor_s = 0.080e-9 * n * p * q;                               // multiply-adds
-  const double iteration_s = 17e-9 * active_bonds + 0.17e-9 * n * (p + q);  // kernel + solve
-  return factor_s / iteration_s;
+  return factorization_seconds(n, p, q) / chord_iteration_seconds(n, p, q, static_cast<double>(active_bonds));
 }
 
 constexpr int kRefactorAfter = 8;     // more iterations on one factor: refactorise for the next solve
 constexpr int kPatience = 12;         // iterations without halving the residual: a fresh factor
 constexpr int kMaxFreshFactors = 3;   // fresh factorisations within one solve before giving up
+constexpr double kHardAdrResolves = 10;  // a hard step costs adr this many normal re-solves (auto's hand-over)
 constexpr int kMaxChordIterations = 500;
 }  // namespace
 
@@ -291,11 +343,22 @@ class ChordSolve {
       : m_(m), opt_(opt), evaluate_(m, r_, lambda), trace_(std::getenv("PDF_TRACE") != nullptr),
         C_(factor_of(st, m)), nd_(C_.S.size()) {}
 
+  // Under auto, where a factorisation costs more than a hard re-solve by adr (kHardAdrResolves
+  // normal ones), a solve that fails takes one fresh factorisation before adr takes it over.
+  void hand_over_early(bool automatic) {
+    if (!automatic || C_.lu.size() == 0) return;
+    const double n = C_.lu.size(), p = C_.lu.lower(), q = C_.lu.upper();
+    if (factorization_seconds(n, p, q) > kHardAdrResolves * kAdrIterationsPerResolve *
+                                              force_seconds(static_cast<double>(m_.bonds.size())))
+      max_fresh_ = 1;
+  }
+
   SolveResult solve() {
     const auto t0 = Clock::now();
     res_ = evaluate_();
     if (!std::isfinite(res_)) throw SolverError(no_state_message(m_, evaluate_.bad, 0, "chord"), evaluate_.bad);
     if (C_.stale && res_ > opt_.tolerance) factorize(0);
+    hand_over_early(opt_.method == SolverMethod::automatic);
     start_history();
     try {
       iterate();
@@ -424,7 +487,7 @@ class ChordSolve {
   // Back to the best iterate with a fresh factor there and a new history; the
   // kMaxFreshFactors-th time ends the solve.
   void restart_with_fresh_factor(int it) {
-    if (fresh_ == kMaxFreshFactors)
+    if (fresh_ == max_fresh_)
       throw SolverError(fmt::format(
           "solver (chord) did not converge at iteration {}: residual {:.3g} (best {:.3g}) after {} fresh "
           "factorisations of the stiffness{}", it + 1, res_, best_, fresh_,
@@ -463,7 +526,9 @@ class ChordSolve {
       const double excess = static_cast<double>(o.iterations - o.solves * o.best);
       if (excess >= factor_cost_in_iterations(C_.lu, evaluate_.active)) C_.stale = true;
     }
-    if (since_ > kRefactorAfter) C_.stale = true;
+    // A solve of more than kRefactorAfter iterations refactorises for the next, unless a
+    // factorisation costs more than four times those (large grids: the cost rule decides there).
+    if (since_ > kRefactorAfter && since_ > 0.25 * factor_cost_in_iterations(C_.lu, evaluate_.active)) C_.stale = true;
     if (!C_.carryable) C_.stale = true;
   }
 
@@ -479,7 +544,7 @@ class ChordSolve {
   Eigen::VectorXd u_, g_, u_prev_, g_prev_, u_best_;
   double res_ = 0.0, best_ = 0.0;
   double gain_ref_ = 0.0;  // the residual at the last halving of it (or the last factorisation)
-  int since_ = 0, since_gain_ = 0, fresh_ = 0;
+  int since_ = 0, since_gain_ = 0, fresh_ = 0, max_fresh_ = kMaxFreshFactors;
 };
 }  // namespace
 

@@ -3,23 +3,27 @@
 //
 // Samples: every broken bond between two sheet points is a crack sample at the midpoint of its
 // reference end points (the pre-notches' bonds from the start, the fatigue steps' as they
-// break). Two samples closer than the link radius 2 delta are linked, at their distance; a
-// crack is then measured by shortest paths through the samples:
+// break). Two samples at most 1.5 dx apart are linked, at their distance (neighbouring broken
+// bonds: a crack's samples lie on a half-spacing lattice, and intact material between two
+// samples keeps them further apart); a crack is then measured by shortest paths through the
+// samples:
 //   - each pre-notch (Config::notch_segments) is a crack. An end on the sheet's boundary is an
 //     edge end. A notch with one edge end has its origin there and one tip, seeded at the other
 //     end; an interior notch has its origin at its midpoint and two tips, one seeded at each
 //     end (a notch with two edge ends has no tip);
 //   - every sample belongs to the tip whose seed is nearest along the samples (ties: the lower
-//     tip), and lies at its shortest distance from the nearest origin along the samples;
-//   - a tip is the sample of its own that lies furthest from the origin along the samples; its
-//     length is that distance. The total crack length is the sum over the tips, and the crack
+//     tip), and lies at its shortest distance from the nearest origin along the samples; a
+//     pre-notch's samples belong only to their own crack's tips and relay no other path (a
+//     notch without a tip, e.g. a cut from edge to edge, belongs to no tip);
+//   - a tip is the sample of its own that lies furthest from the origin along the samples (ties:
+//     the lower x, then y); its length is that distance. The total crack length is the sum over the tips, and the crack
 //     extension da (crack_growth.csv) is its growth since the start.
 // Samples no seed reaches (a crack born apart from every notch) belong to no tip. Distances
 // only shrink as samples are added, so each update propagates from the new samples alone
 // (incremental Dijkstra): about 8 us per step on the main job (1,800 samples at its end), 6 ms
 // to start from the notch.
 // On a straight crack this reads the crack as its furthest broken bond's midpoint; against the
-// crack-line crossing of the paper's scene (crack_tip_x) da reads 0.27 dx lower over
+// crack-line crossing of the paper's scene (crack_tip_x) da reads 0.35 dx lower over
 // the main job (docs/validation.md).
 // Deterministic (no threads, ties by index); not thread safe.
 #pragma once
@@ -68,7 +72,9 @@ class CrackPaths {
     std::vector<double> d;   // per sample, infinity if unreached
     std::vector<int> label;  // per sample: the source's tip, -1 if unreached
   };
-  void insert(const std::vector<Vec2>& fresh, bool from_notch);
+  void insert(const std::vector<Vec2>& fresh, const std::vector<int>& owner);
+  // Sample p may belong to `tip`: a pre-notch's sample only to its own crack's tips.
+  bool accepts(std::size_t p, int tip) const;
   void propagate(Field& f, std::size_t first_new);
   template <class F>
   void for_neighbours(const Vec2& x, F&& f) const;
@@ -81,7 +87,8 @@ class CrackPaths {
   int gx_ = 1, gy_ = 1;
   std::vector<std::vector<std::uint32_t>> cells_;  // grid of cell size link_, sample indices
   std::vector<Vec2> pos_;
-  std::vector<std::uint8_t> notch_;  // sample from a pre-notch
+  std::vector<int> owner_;  // per sample: the pre-notch (crack number) its bond crosses, 0 for a fatigue break
+  std::size_t cracks_ = 0;
   Field seeds_, origins_;
   std::vector<CrackTip> tips_;
   double length0_ = 0.0;  // total length at the start

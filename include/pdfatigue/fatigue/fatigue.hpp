@@ -20,10 +20,11 @@
 // Block loading (loading.blocks, loading.repeat): a step never jumps past the end of its block.
 // When the k-th smallest remaining cycles reach past it, the step's jump is the rest of the
 // block: every rate-carrying pair loses r dN, the pairs whose remaining cycles end within it
-// (if any) break, and the re-solve is at the next block's load, from the last equilibrium plus
-// the affine change of the grips. A block in which no pair is above eps_inf elapses with no
-// growth; only a whole pass of the history without one is an arrest. The run ends when the
-// history does ("end_of_loading"). Constant loading is one block without end: bit for bit the
+// (if any) break, and the re-solve is at the next block's load, from the last equilibrium scaled
+// as the grips' displacement is, (lambda' - 1) / (lambda - 1) (from zero after a block at 1);
+// at the same load and with nothing broken there is no re-solve. A block in which no pair is
+// above eps_inf elapses with no growth; only a whole pass of the history without one is an
+// arrest. The run ends when the history does ("end_of_loading"), at the last block's load. Constant loading is one block without end: bit for bit the
 // same steps.
 // Torn ligaments (fatigue.break_inverted): when a re-solve fails, even by continuation, because
 // a bond's bond-associated F has det F <= 0 (no plane-stress state: a thin ligament between a
@@ -151,6 +152,7 @@ struct FatigueRun {
   int initial_solver_iterations = 0;
   double wall_s = 0.0, kernel_s = 0.0;
   std::size_t bond_steps = 0;
+  std::uint64_t factorizations = 0;  // chord's and newton's LU factorisations, all solves
   SolverState::Carried checkpoint_solver;  // what the last checkpoint written carried of the solver
 };
 

@@ -18,8 +18,8 @@
 
 namespace pdf {
 
-// automatic ("auto") is not a method of its own: each solve resolves it to chord or adr by the
-// size of chord's factor (resolve_method, solver.hpp).
+// automatic ("auto") is not a method of its own: each solve resolves it to chord or adr by a
+// cost model and the machine's memory (auto_cost, solver.hpp).
 enum class SolverMethod { adr, damped_explicit, newton, chord, automatic };
 // adr and damped_explicit relax with a fictitious density (and may ramp the grips); newton and
 // chord solve with the assembled tangent: no density to raise on a divergence, no ramp.
@@ -27,11 +27,13 @@ inline bool uses_tangent(SolverMethod k) { return k == SolverMethod::newton || k
 const char* method_name(SolverMethod k);  // as in the scene: "adr", ..., "auto"
 
 // A pre-notch as a straight segment (edge or interior, any angle): every bond whose segment
-// crosses it starts broken. An end within dx/2 of the sheet's boundary is an edge end.
+// crosses it starts broken. An end within dx/2 of the sheet's boundary or a hole's rim is an
+// edge end.
 struct NotchSegment {
   std::array<double, 2> start{}, end{};  // [m]
 };
-// A circular hole: no point inside, no bond across it.
+// A circular hole: no point inside, no bond across it. At least the horizon away from the left
+// and right edges, other holes and notches (a notch may reach into it).
 struct HoleSpec {
   std::array<double, 2> center{};  // [m]
   double radius = 0.0;             // [m]
@@ -79,7 +81,8 @@ struct SolverConfig {
   double divergence_factor = 1e4;  // residual above this x its best value -> diverged
   int stall_iterations = 5000;   // no 1 % gain on the best residual in this many -> stalled
   int continuation_steps = 8;    // fatigue re-solve fallback: fade the step's bonds out in k cuts (0: off)
-  double chord_max_mb = 256;     // auto: chord when its band factor needs at most this, else adr
+  double chord_max_mb = 0;       // auto: chord's band factor may take at most this (0: no cap but memory_fraction)
+  double memory_fraction = 0.5;  // auto: chord only if model + factor fit in this share of physical memory
 };
 
 struct OutputConfig {
@@ -141,7 +144,8 @@ struct Config {
   // Every pre-notch as a segment: geometry.notch_length's (from outside the left edge, x = -delta,
   // to notch_length on the crack line) first, then geometry.notch in order.
   std::vector<NotchSegment> notch_segments() const;
-  // The end of a notch segment lies on the sheet's boundary (within dx/2): an edge end.
+  // The end of a notch segment lies on the sheet's boundary or a hole's rim (within dx/2): an
+  // edge end.
   bool on_boundary(const std::array<double, 2>& p) const;
 };
 

@@ -88,8 +88,10 @@ void check_stored_state(const Model& m, const std::vector<Vec2>& u, const std::v
                         const std::vector<std::uint8_t>& intact, const char* what);
 void load_model_state(Model& m, const char*& p, const char* end);
 
-// Rough peak memory of build_model's Model for this scene [bytes], before anything is built.
+// Rough peak memory of build_model's Model for this scene [bytes], and its number of bonds
+// (both directions), before anything is built.
 double estimate_model_bytes(const Config& c);
+double estimate_bonds(const Config& c);
 
 // Recomputes K_xi, activity and the force factors a for every bond of every dirty point
 // (all points at the first call). Returns the number of bonds recomputed.

@@ -100,17 +100,44 @@ class SolverState {
   std::shared_ptr<ChordFactor> chord;             // chord's K0 (solver_tangent.cpp), or none
   static constexpr std::size_t kUnknown = ~std::size_t{0};
   std::size_t chord_bytes = kUnknown;             // chord's band factor on this model, once known
+  SolverMethod auto_choice = SolverMethod::automatic;  // what auto resolves to on this model, once known
 
  private:
   SolverConfig opt_;
 };
 
-// The method a solve with `opt` uses: opt.method, or for auto chord when chord's band factor
-// (chord_factor_bytes) needs at most opt.chord_max_mb MB and the solve has no ramp, else adr.
-// Computes and keeps the factor size in `st` on first use.
+// auto's cost model (docs/performance.md, "What auto picks"): the modelled seconds of one
+// fatigue re-solve by chord and by adr on 2 vCPUs, from operation counts and the per-operation
+// costs measured for the refactorisation rule (deterministic: no timing, no thread count),
+// and whether chord's factor fits: model + factor <= solver.memory_fraction of this machine's
+// memory, and factor <= solver.chord_max_mb when that is set.
+//   chord: t_it (I_chord + sqrt(g F)), t_it = one force evaluation and one triangular solve,
+//          F = a factorisation's cost in iterations, I_chord = 3.6 iterations a re-solve and
+//          g = 0.095 (the main job: 1,466 iterations and 23 factorisations over 404 re-solves,
+//          F = 29), sqrt(g F) the factorisations' share under the refactorisation rule;
+//   adr:   I_adr t_force, I_adr = 30 force evaluations a re-solve (the main job by adr: 12,032
+//          over 403).
+struct AutoCost {
+  std::size_t factor_bytes = 0;  // chord's band factor (BandLU::bytes)
+  double model_bytes = 0.0, memory_limit = 0.0;  // the model's, and what chord may bring it to
+  double chord_s = 0.0, adr_s = 0.0;  // modelled seconds a re-solve
+  bool fits = false;                  // chord's factor is within the memory limits
+  SolverMethod choice = SolverMethod::adr;  // chord when it fits and is cheaper, else adr
+};
+// On a built model (exact band and bond counts), and on a scene before it is built (the grid's
+// band and the estimated bonds; what check_memory plans with).
+AutoCost auto_cost(const Model& m, const SolverConfig& opt);
+AutoCost auto_cost(const Config& c);
+
+// The method a solve with `opt` uses: opt.method, or for auto the choice of auto_cost (kept in
+// `st` on first use) when the solve has no ramp, else adr.
 SolverMethod resolve_method(const Model& m, SolverState& st, const SolverConfig& opt, int ramp_iterations = 0);
-// Bytes chord's band LU of m's stiffness takes (both precisions), from the bond topology
-// without assembling it (src/solve/solver_tangent.cpp).
+// chord's band LU of m's stiffness: unknowns and both bandwidths, and the bytes it takes (both
+// precisions), from the bond topology without assembling it (src/solve/solver_tangent.cpp).
+struct BandShape {
+  std::size_t n = 0, band = 0;
+};
+BandShape chord_band(const Model& m);
 std::size_t chord_factor_bytes(const Model& m);
 // The same estimated from the scene before anything is built: the grid's band (2 delta / dx
 // columns of points across the short side), what auto would decide by. 0 when neither
