@@ -650,6 +650,10 @@ nlohmann::json fatigue_results(const Model& m, const FatigueRun& run) {
   res["final_crack_extension_mm"] = 1e3 * r.back().da;
   res["stop_reason"] = run.stop_reason;
   res["solver_method"] = run.solver_method;
+  const AutoCost ac = auto_cost(m, m.cfg.solver);  // what auto decides by (solver.hpp)
+  res["auto_cost"] = {{"chord_s", ac.chord_s}, {"adr_s", ac.adr_s}, {"factor_bytes", ac.factor_bytes},
+                      {"model_bytes", ac.model_bytes}, {"memory_limit_bytes", ac.memory_limit}, {"fits", ac.fits},
+                      {"choice", method_name(ac.choice)}};
   res["steps"] = static_cast<int>(r.size()) - 1;
   int broken = 0, iters = 0, restarts = 0, continued = 0;
   double stretch = 0.0;
