@@ -33,7 +33,7 @@ double force_seconds(double bonds) { return 17e-9 * bonds; }
 double chord_iteration_seconds(double n, double p, double q, double bonds) {
   return force_seconds(bonds) + 0.17e-9 * n * (p + q);
 }
-constexpr double kAdrIterationsPerResolve = 30.0;  // force evaluations of an adr re-solve (auto_cost)
+constexpr double kAdrIterationsPerResolve = 30.0;  // force evaluations of an adr re-solve (the hand-over rule)
 }  // namespace
 
 using namespace solver_detail;
@@ -193,11 +193,18 @@ BandShape grid_band(const Config& c) {
 
 double physical_memory() { return static_cast<double>(sysconf(_SC_PHYS_PAGES)) * sysconf(_SC_PAGE_SIZE); }
 
-// The constants of the cost model (solver.hpp, auto_cost).
-constexpr double kChordIterationsPerResolve = 3.6;
+// The constants of the cost model (solver.hpp, auto_cost), fitted to perf/grid_cost.sh at
+// 4c3f6b5 (docs/scaling.md): iterations a re-solve at 5,400 points (150 x 30 with its grips)
+// and their growth per doubling of the points, the factorisations' ageing, and the margin by
+// which chord must win (the model's error at the grids measured, and chord's memory and first
+// factorisation, which a per-re-solve cost does not see).
+constexpr double kPaperPoints = 5400;
+constexpr double kChordIterations = 3.86, kChordIterationsPerDoubling = 0.72;
+constexpr double kAdrIterations = 29.2, kAdrIterationsPerDoubling = 1.8;
 constexpr double kFactorAgeing = 0.095;
+constexpr double kChordMargin = 0.75;
 
-AutoCost cost_of(const BandShape& b, double bonds, double model_bytes, const SolverConfig& opt) {
+AutoCost cost_of(const BandShape& b, double points, double bonds, double model_bytes, const SolverConfig& opt) {
   AutoCost a;
   const double n = static_cast<double>(b.n), p = static_cast<double>(b.band);
   a.factor_bytes = BandLU::bytes(b.n, b.band, b.band);
@@ -206,19 +213,25 @@ AutoCost cost_of(const BandShape& b, double bonds, double model_bytes, const Sol
   a.fits = model_bytes + static_cast<double>(a.factor_bytes) <= a.memory_limit &&
            (opt.chord_max_mb <= 0.0 || static_cast<double>(a.factor_bytes) <= opt.chord_max_mb * 1e6);
   const double t_it = chord_iteration_seconds(n, p, p, bonds), t_fac = factorization_seconds(n, p, p);
-  a.chord_s = t_it * (kChordIterationsPerResolve + std::sqrt(kFactorAgeing * t_fac / t_it));
-  a.adr_s = kAdrIterationsPerResolve * force_seconds(bonds);
-  a.choice = a.fits && a.chord_s <= a.adr_s ? SolverMethod::chord : SolverMethod::adr;
+  const double doublings = std::log2(std::max(points, 1.0) / kPaperPoints);
+  const double i_chord = std::max(2.0, kChordIterations + kChordIterationsPerDoubling * doublings);
+  const double i_adr = std::max(10.0, kAdrIterations + kAdrIterationsPerDoubling * doublings);
+  a.chord_s = t_it * (i_chord + std::sqrt(kFactorAgeing * t_fac / t_it));
+  a.adr_s = i_adr * force_seconds(bonds);
+  a.choice = a.fits && a.chord_s <= kChordMargin * a.adr_s ? SolverMethod::chord : SolverMethod::adr;
   return a;
 }
 }  // namespace
 
 AutoCost auto_cost(const Model& m, const SolverConfig& opt) {
-  return cost_of(chord_band(m), static_cast<double>(m.bonds.size()), estimate_model_bytes(m.cfg), opt);
+  return cost_of(chord_band(m), static_cast<double>(m.points()), static_cast<double>(m.bonds.size()),
+                 estimate_model_bytes(m.cfg), opt);
 }
 
 AutoCost auto_cost(const Config& c) {
-  return cost_of(grid_band(c), estimate_bonds(c), estimate_model_bytes(c), c.solver);
+  const double grip_rows = 2.0 * std::floor(c.peridynamics.horizon_factor + 1e-9);
+  return cost_of(grid_band(c), c.geometry.nx * (c.geometry.ny + grip_rows), estimate_bonds(c), estimate_model_bytes(c),
+                 c.solver);
 }
 
 double estimate_chord_bytes(const Config& c) {
