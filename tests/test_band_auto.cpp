@@ -196,10 +196,19 @@ TEST_CASE("auto follows its cost model: chord where it fits and is cheaper, adr 
   CHECK(!pdf::auto_cost(m, tight).fits);
   pdf::SolverState ts(tight);
   CHECK(pdf::resolve_method(m, ts, tight) == pdf::SolverMethod::adr);
-  // The cost grows as n band^2 for chord's factorisation and as n for adr: on the paper's grid
-  // chord, from about 900 x 180 adr (planned from the scene, nothing built).
+  // The cost grows as n band^2 for chord's factorisation and as n for adr: chord on the paper's
+  // grid and at 450 x 90, adr from 600 x 120 (planned from the scene, nothing built; the margin
+  // tested directly, as the memory limit follows the machine).
   pdf::Config paper;
   CHECK(pdf::auto_cost(paper).choice == pdf::SolverMethod::chord);
+  pdf::Config mid = paper;
+  mid.geometry.nx = 450;
+  mid.geometry.ny = 90;
+  CHECK(pdf::auto_cost(mid).chord_s <= 0.75 * pdf::auto_cost(mid).adr_s);
+  mid.geometry.nx = 600;
+  mid.geometry.ny = 120;
+  CHECK(pdf::auto_cost(mid).chord_s > 0.75 * pdf::auto_cost(mid).adr_s);
+  CHECK(pdf::auto_cost(mid).choice == pdf::SolverMethod::adr);
   pdf::Config big = paper;
   big.geometry.nx = 1200;
   big.geometry.ny = 240;

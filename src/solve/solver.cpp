@@ -225,7 +225,6 @@ SolverMethod resolve_method(const Model& m, SolverState& st, const SolverConfig&
   if (ramp > 0) return SolverMethod::adr;
   if (st.auto_choice == SolverMethod::automatic) {
     const AutoCost a = auto_cost(m, opt);
-    st.chord_bytes = a.factor_bytes;
     st.auto_choice = a.choice;
   }
   return st.auto_choice;

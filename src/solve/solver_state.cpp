@@ -95,6 +95,8 @@ SolverState::Carried SolverState::carried() const {
 void SolverState::save(std::string& out) const {
   bytes::Writer w{out};
   const ChordOrigin* o = carried_origin(chord.get());
+  // auto's choice (it follows the machine's memory): a resumed run keeps the method it ran with.
+  w.pod<std::uint8_t>(static_cast<std::uint8_t>(auto_choice));
   w.pod<std::uint8_t>(o != nullptr);
   if (!o) return;
   w.vec(o->u);
@@ -113,8 +115,10 @@ void SolverState::save(std::string& out) const {
 void SolverState::load(const char*& p, const char* end, const Model& m) {
   bytes::Reader r{p, end};
   chord.reset();
-  chord_bytes = kUnknown;
-  auto_choice = SolverMethod::automatic;
+  const auto choice = r.pod<std::uint8_t>();
+  if (choice > static_cast<std::uint8_t>(SolverMethod::automatic))
+    throw std::runtime_error("its solver section names no solver method");
+  auto_choice = static_cast<SolverMethod>(choice);
   if (!r.pod<std::uint8_t>()) return;
   ChordOrigin o = read_origin(r, m);
   try {

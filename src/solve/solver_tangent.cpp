@@ -216,7 +216,7 @@ AutoCost cost_of(const BandShape& b, double points, double bonds, double model_b
   const double doublings = std::log2(std::max(points, 1.0) / kPaperPoints);
   const double i_chord = std::max(2.0, kChordIterations + kChordIterationsPerDoubling * doublings);
   const double i_adr = std::max(10.0, kAdrIterations + kAdrIterationsPerDoubling * doublings);
-  a.chord_s = t_it * (i_chord + std::sqrt(kFactorAgeing * t_fac / t_it));
+  a.chord_s = t_it > 0.0 ? t_it * (i_chord + std::sqrt(kFactorAgeing * t_fac / t_it)) : 0.0;
   a.adr_s = i_adr * force_seconds(bonds);
   a.choice = a.fits && a.chord_s <= kChordMargin * a.adr_s ? SolverMethod::chord : SolverMethod::adr;
   return a;
@@ -339,13 +339,15 @@ namespace solver_detail {
 // takes care of what K0 misses (the bonds broken since u0, the nonlinearity). A step that turns
 // a bond inside out or more than doubles the residual is halved, up to 10 times.
 // K0 outlives the solve (in the SolverState). It is rebuilt at the current state when there is
-// none or it is stale: after a solve that took more than kRefactorAfter iterations on it, once
+// none or it is stale: after a solve that took more than kRefactorAfter iterations on it (and
+// more than a quarter of factor_cost_in_iterations: on large grids the cost rule decides), once
 // the solves on it have taken a factorisation's worth of iterations more than the fewest any of
 // them took (factor_cost_in_iterations), after a failed solve, or when it was made while bonds
 // fade (a continuation cut); a checkpoint carries it (carry_chord_factor). Within a solve it is rebuilt (at
 // the best state so far, with a new history) when the residual is NaN or tenfold above its best
 // value after the halvings, or has not halved in kPatience iterations; the kMaxFreshFactors-th
-// such failure, or kMaxChordIterations (or solver.max_iterations), ends the solve with a
+// such failure (under auto the first where a factorisation costs more than kHardAdrResolves adr
+// re-solves: adr takes the solve over), or kMaxChordIterations (or solver.max_iterations), ends the solve with a
 // SolverError. Fixed rules: divergence_factor and stall_iterations do not apply. An iteration
 // is one force evaluation and one triangular solve, plus one evaluation per halving.
 namespace {

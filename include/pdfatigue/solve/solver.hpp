@@ -15,9 +15,10 @@
 // the SolverState) and iterates u <- u + K0^-1 f(u) with Anderson mixing over the last 5
 // iterates (on a kept K0, from the solves before too), halving steps that more than double
 // the residual; K0 is refactorised for the next solve when a solve needs more than 8
-// iterations on it, or when its solves' iterations beyond the fewest any of them took add up
-// to what a factorisation costs (chord_refactor_iterations),
-// and within a solve that stops converging (solver_tangent.cpp, which
+// iterations on it and more than a quarter of a factorisation's cost in iterations, or when its
+// solves' iterations beyond the fewest any of them took add up to what a factorisation costs
+// (chord_refactor_iterations), and within a solve that stops converging (at most 3 times; under
+// auto once where a factorisation costs more than 10 adr re-solves) (solver_tangent.cpp, which
 // also gives its fixed failure rules: divergence_factor and stall_iterations do not apply). Same
 // convergence test, no ramp. A chord solve depends on the model's earlier solves through the
 // kept factor, deterministically (the same history gives the same numbers on any number of
@@ -98,25 +99,25 @@ class SolverState {
   Carried carried() const;
 
   std::shared_ptr<ChordFactor> chord;             // chord's K0 (solver_tangent.cpp), or none
-  static constexpr std::size_t kUnknown = ~std::size_t{0};
-  std::size_t chord_bytes = kUnknown;             // chord's band factor on this model, once known
-  SolverMethod auto_choice = SolverMethod::automatic;  // what auto resolves to on this model, once known
+  // What auto resolves to on this model (auto_cost), once known; a checkpoint carries it.
+  SolverMethod auto_choice = SolverMethod::automatic;
 
  private:
   SolverConfig opt_;
 };
 
-// auto's cost model (docs/performance.md, "What auto picks"): the modelled seconds of one
-// fatigue re-solve by chord and by adr on 2 vCPUs, from operation counts and the per-operation
-// costs measured for the refactorisation rule (deterministic: no timing, no thread count),
-// and whether chord's factor fits: model + factor <= solver.memory_fraction of this machine's
+// auto's cost model (docs/scaling.md, "What auto picks"): the modelled seconds of one fatigue
+// re-solve by chord and by adr on 2 vCPUs, from operation counts and the per-operation costs
+// measured for the refactorisation rule (deterministic: no timing, no thread count), and
+// whether chord's factor fits: model + factor <= solver.memory_fraction of this machine's
 // memory, and factor <= solver.chord_max_mb when that is set.
 //   chord: t_it (I_chord + sqrt(g F)), t_it = one force evaluation and one triangular solve,
-//          F = a factorisation's cost in iterations, I_chord = 3.6 iterations a re-solve and
-//          g = 0.095 (the main job: 1,466 iterations and 23 factorisations over 404 re-solves,
-//          F = 29), sqrt(g F) the factorisations' share under the refactorisation rule;
-//   adr:   I_adr t_force, I_adr = 30 force evaluations a re-solve (the main job by adr: 12,032
-//          over 403).
+//          F = a factorisation's cost in iterations, g = 0.095 (fitted on the main job: 1,466
+//          iterations and 23 factorisations over 404 re-solves, F = 29), sqrt(g F) the
+//          factorisations' share under the refactorisation rule;
+//   adr:   I_adr t_force;
+//   I_chord = 3.86 + 0.72 log2(points / 5400), I_adr = 29.2 + 1.8 log2(points / 5400) (fitted
+//   to perf/grid_cost.sh). chord is chosen when it fits and chord <= 0.75 adr.
 struct AutoCost {
   std::size_t factor_bytes = 0;  // chord's band factor (BandLU::bytes)
   double model_bytes = 0.0, memory_limit = 0.0;  // the model's, and what chord may bring it to
