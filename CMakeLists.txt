@@ -40,6 +40,7 @@ configure_file(include/pdfatigue/version.hpp.in ${CMAKE_BINARY_DIR}/generated/pd
 
 add_library(pdfcore
   src/model/config.cpp
+  src/model/config_schema.cpp
   src/model/discretization.cpp
   src/model/bonds.cpp
   src/model/model.cpp
@@ -57,6 +58,7 @@ add_library(pdfcore
   src/fatigue/side_by_side.cpp
   src/fatigue/fatigue_fit.cpp
   src/fatigue/fatigue.cpp
+  src/fatigue/fatigue_state.cpp
   src/fatigue/crack_paths.cpp
   src/io/checkpoint.cpp
   src/cli/bench.cpp)

@@ -1,7 +1,7 @@
 #!/bin/sh
 # Fuzz the scene parser (pdf::load_scene_from_string) with libFuzzer + ASan + UBSan.
 #
-# Builds tests/fuzz/fuzz_scene.cpp together with src/model/config.cpp directly with clang++ (the
+# Builds tests/fuzz/fuzz_scene.cpp together with src/model/config.cpp and config_schema.cpp directly with clang++ (the
 # project's CMake build is not touched), seeds a corpus from input/*.toml and fuzzes for
 # FUZZ_SECONDS. Prints the number of executions, coverage and any crash/leak/timeout/oom file.
 #
@@ -95,9 +95,10 @@ flags="-std=c++20 -g -O1 -fno-omit-frame-pointer -fsanitize=fuzzer,address,undef
 echo "fuzz.sh: building $build/fuzz_scene with $("$cxx" --version | head -n 1)"
 start=$(date +%s)
 # shellcheck disable=SC2086,SC2015
-"$cxx" $flags -I"$root/include" -c "$root/src/model/config.cpp" -o "$build/obj/config.o" &&
+"$cxx" $flags -I"$root/include" -I/usr/include/eigen3 -c "$root/src/model/config.cpp" -o "$build/obj/config.o" &&
+  "$cxx" $flags -I"$root/include" -c "$root/src/model/config_schema.cpp" -o "$build/obj/config_schema.o" &&
   "$cxx" $flags -I"$root/include" -c "$root/tests/fuzz/fuzz_scene.cpp" -o "$build/obj/fuzz_scene.o" &&
-  "$cxx" $flags "$build/obj/fuzz_scene.o" "$build/obj/config.o" -lfmt -o "$build/fuzz_scene" || {
+  "$cxx" $flags "$build/obj/fuzz_scene.o" "$build/obj/config.o" "$build/obj/config_schema.o" -lfmt -o "$build/fuzz_scene" || {
   echo "fuzz.sh: build failed" >&2; exit 2; }
 echo "fuzz.sh: built in $(($(date +%s) - start)) s"
 

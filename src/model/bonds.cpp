@@ -193,11 +193,5 @@ bool segments_cross(const Eigen::Vector2d& p0, const Eigen::Vector2d& p1,
   return t > eps && t < 1 - eps && u > eps && u < 1 - eps;
 }
 
-double segment_distance(const Eigen::Vector2d& p0, const Eigen::Vector2d& p1, const Eigen::Vector2d& c) {
-  const Eigen::Vector2d d = p1 - p0;
-  const double len2 = d.squaredNorm();
-  const double t = len2 > 0.0 ? std::clamp((c - p0).dot(d) / len2, 0.0, 1.0) : 0.0;
-  return (p0 + t * d - c).norm();
-}
 
 }  // namespace pdf

@@ -22,6 +22,7 @@
 // result is read-only afterwards.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <functional>
 #include <vector>
@@ -82,6 +83,11 @@ bool segments_cross(const Eigen::Vector2d& p0, const Eigen::Vector2d& p1,
 
 // Distance from point c to the closed segment p0-p1 (holes: a bond passes through a disc when
 // this is below its radius).
-double segment_distance(const Eigen::Vector2d& p0, const Eigen::Vector2d& p1, const Eigen::Vector2d& c);
+inline double segment_distance(const Eigen::Vector2d& p0, const Eigen::Vector2d& p1, const Eigen::Vector2d& c) {
+  const Eigen::Vector2d d = p1 - p0;
+  const double len2 = d.squaredNorm();
+  const double t = len2 > 0.0 ? std::clamp((c - p0).dot(d) / len2, 0.0, 1.0) : 0.0;
+  return (p0 + t * d - c).norm();
+}
 
 }  // namespace pdf
