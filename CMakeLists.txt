@@ -47,6 +47,7 @@ add_library(pdfcore
   src/model/kernel.cpp
   src/solve/solver.cpp
   src/solve/solver_tangent.cpp
+  src/solve/chord_patch.cpp
   src/solve/solver_state.cpp
   src/solve/band_lu.cpp
   src/solve/tangent.cpp

@@ -5,8 +5,11 @@
 # fatigue step, the solver iterations per re-solve, the factorisations, the peak memory
 # (/usr/bin/time), what auto chose and its modelled costs (summary.json), and the fitted
 # exponent of the time per step in the number of points (log-log least squares over the grids).
-#   GRIDS="75x15 150x30 300x60 600x120" TARGET=0.001 METHODS="auto adr" perf/grid_cost.sh
-# Writes out/grid_cost/<grid>_<method>/ and perf/results/grid_cost.{md,csv}.
+#   GRIDS="75x15 150x30 300x60 600x120" TARGET=0.001 METHODS="auto adr" RESULT=grid_cost perf/grid_cost.sh
+# Writes out/RESULT/<grid>_<method>/ and perf/results/RESULT.{md,csv}. The two runs of the 600 x 120
+# targets of docs/scaling.md:
+#   GRIDS=600x120 TARGET=0.002 RESULT=scale_600x120_2mm perf/grid_cost.sh     (default and adr side by side)
+#   GRIDS=600x120 TARGET=0.015 METHODS=auto RESULT=scale_600x120_15mm perf/grid_cost.sh
 set -eu
 . "$(dirname "$0")/lib.sh"
 perf_build
@@ -14,7 +17,8 @@ perf_load_check
 grids=${GRIDS:-"75x15 150x30 300x60 600x120"}
 target=${TARGET:-0.001}
 methods=${METHODS:-"auto adr"}
-out=out/grid_cost
+result=${RESULT:-grid_cost}
+out=out/$result
 mkdir -p $out
 for g in $grids; do
   nx=${g%x*}; ny=${g#*x}
@@ -27,14 +31,14 @@ for g in $grids; do
       echo "  $g $meth failed: $(cut -c1-300 "$d.err")" >&2
   done
 done
-$PY - "$out" "$PERF_COMMIT" "$grids" "$methods" "$target" > "$PERF_RESULTS/grid_cost.md" 3> "$PERF_RESULTS/grid_cost.csv" <<'PY'
+$PY - "$out" "$PERF_COMMIT" "$grids" "$methods" "$target" > "$PERF_RESULTS/$result.md" 3> "$PERF_RESULTS/$result.csv" <<'PY'
 import csv, json, math, os, sys
 out, commit, grids, methods, target = sys.argv[1], sys.argv[2], sys.argv[3].split(), sys.argv[4].split(), float(sys.argv[5])
 w = csv.writer(os.fdopen(3, "w"))
 cols = ["grid", "method", "resolved", "points", "steps", "wall_s", "first_solve_s", "s_per_step", "iterations_per_resolve",
         "factorizations", "peak_MB", "model_chord_s", "model_adr_s", "stop"]
 w.writerow(cols)
-print(f"Cost against grid (perf/grid_cost.sh at {commit}; input/fatigue_paper.toml to da = {1e3 * target:g} mm, "
+print(f"Cost against grid (perf/grid_cost.sh at {commit}, RESULT={os.path.basename(out)}; input/fatigue_paper.toml to da = {1e3 * target:g} mm, "
       "2 threads, no VTU)\n")
 print("| grid | method | points | steps | wall [s] | first solve [s] | s / step | iterations / re-solve | "
       "factorisations | peak [MB] | auto's model: chord / adr [s a re-solve] |")
@@ -72,4 +76,4 @@ for m, pts in per_step.items():
         k = sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / sum((x - mx) ** 2 for x in xs)
         print(f"- {m}: time per fatigue step grows as points^{k:.2f} over {len(pts)} grids")
 PY
-cat "$PERF_RESULTS/grid_cost.md"
+cat "$PERF_RESULTS/$result.md"

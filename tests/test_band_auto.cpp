@@ -197,8 +197,8 @@ TEST_CASE("auto follows its cost model: chord where it fits and is cheaper, adr 
   pdf::SolverState ts(tight);
   CHECK(pdf::resolve_method(m, ts, tight) == pdf::SolverMethod::adr);
   // The cost grows as n band^2 for chord's factorisation and as n for adr: chord on the paper's
-  // grid and at 450 x 90, adr from 600 x 120 (planned from the scene, nothing built; the margin
-  // tested directly, as the memory limit follows the machine).
+  // grid and, with the tip patch, up to 600 x 120; adr at 1200 x 240 (planned from the scene,
+  // nothing built; the margin tested directly, as the memory limit follows the machine).
   pdf::Config paper;
   CHECK(pdf::auto_cost(paper).choice == pdf::SolverMethod::chord);
   pdf::Config mid = paper;
@@ -207,8 +207,12 @@ TEST_CASE("auto follows its cost model: chord where it fits and is cheaper, adr 
   CHECK(pdf::auto_cost(mid).chord_s <= 0.75 * pdf::auto_cost(mid).adr_s);
   mid.geometry.nx = 600;
   mid.geometry.ny = 120;
-  CHECK(pdf::auto_cost(mid).chord_s > 0.75 * pdf::auto_cost(mid).adr_s);
-  CHECK(pdf::auto_cost(mid).choice == pdf::SolverMethod::adr);
+  CHECK(pdf::auto_cost(mid).chord_s <= 0.75 * pdf::auto_cost(mid).adr_s);
+  // Without the patch a re-solve takes about twice the iterations there: adr.
+  pdf::Config unpatched = mid;
+  unpatched.solver.chord_patch_hops = 0;
+  CHECK(pdf::auto_cost(unpatched).chord_s > 0.75 * pdf::auto_cost(unpatched).adr_s);
+  CHECK(pdf::auto_cost(unpatched).chord_s > pdf::auto_cost(mid).chord_s);
   pdf::Config big = paper;
   big.geometry.nx = 1200;
   big.geometry.ny = 240;
@@ -218,3 +222,51 @@ TEST_CASE("auto follows its cost model: chord where it fits and is cheaper, adr 
   CHECK(pdf::estimate_chord_bytes(big) == 0.0);  // what check_memory plans with: no factor
 }
 
+
+TEST_CASE("chord's tip patch: where it covers the sheet, a stale factor solves as a fresh one; without it, slower") {
+  // A 30 x 12 sheet (notch tip at 12 dx) that 8 family hops (24 dx) from a cut bond cover: the
+  // patch's exact tangent at the solve's start then stands for the whole stiffness, and chord
+  // on a factor of the uncut sheet takes the iterations of a factor made at that start.
+  pdf::Config c = small_notched_sheet();
+  c.geometry.nx = 30;
+  c.geometry.length = 0.01;
+  c.geometry.notch_length = 0.004;
+  c.solver.method = pdf::SolverMethod::chord;
+  c.solver.chord_patch_from_s = 0.0;
+  c.solver.chord_patch_hops = 8;
+  pdf::Model m = pdf::build_model(c);
+  pdf::SolverState st(c.solver);
+  const double lambda = c.loading.lambda_bulk;
+  pdf::solve_equilibrium(m, st, c.solver, lambda - 1e-3);
+  pdf::solve_equilibrium(m, st, c.solver, lambda);  // refactorised if the first solve aged it: a fresh factor
+  REQUIRE(st.carried().factor);
+  cut_random_bonds(m, 0.02, 3);
+  pdf::Model fresh = m, plain = m;
+  const pdf::SolveResult patched = pdf::solve_equilibrium(m, st, c.solver, lambda);
+  CHECK(patched.factorizations == 0);  // the stale factor, patched
+  const pdf::SolveResult anew = pdf::solve_equilibrium(fresh, c.solver, lambda);
+  CHECK(anew.factorizations == 1);
+  CAPTURE(patched.iterations);
+  CAPTURE(anew.iterations);
+  CHECK(std::abs(patched.iterations - anew.iterations) <= 1);
+  CHECK(patched.residual <= c.solver.tolerance);
+  // The converged states agree to the tolerance's order.
+  double du = 0.0, u = 0.0;
+  for (std::size_t i = 0; i < m.points(); ++i) {
+    du = std::max(du, (m.u[i] - fresh.u[i]).norm());
+    u = std::max(u, fresh.u[i].norm());
+  }
+  CHECK(du < 1e-3 * u);
+  // The same stale factor without the patch needs more.
+  pdf::SolverConfig off = c.solver;
+  off.chord_patch_hops = 0;
+  pdf::SolverState st0(off);
+  pdf::Model m0 = pdf::build_model(c);
+  pdf::solve_equilibrium(m0, st0, off, lambda - 1e-3);
+  pdf::solve_equilibrium(m0, st0, off, lambda);
+  cut_random_bonds(m0, 0.02, 3);
+  const pdf::SolveResult stale = pdf::solve_equilibrium(m0, st0, off, lambda);
+  CAPTURE(stale.iterations);
+  CHECK(stale.factorizations == 0);
+  CHECK(stale.iterations > patched.iterations);
+}

@@ -271,13 +271,49 @@ TEST_CASE("fatigue with the chord solver: identical for 1 and 2 threads, and the
   CHECK(std::abs(rel) < 0.02);
 }
 
-TEST_CASE("fatigue with chord: a run stopped at any step and resumed repeats the uninterrupted run bit for bit") {
+TEST_CASE("chord with the tip patch: identical for 1 and 2 threads, fewer iterations, the crack history of adr") {
+  // The patch is used where a chord iteration costs 10 ms or more (300 x 60 and up); forced on
+  // the small sheet here.
+  pdf::Config c = small_fatigue();
+  const auto base = run(c);
+  c.solver.method = pdf::SolverMethod::chord;
+  c.solver.chord_patch_from_s = 0.0;
+  const auto [r1, r2, i1, i2] = run_on_1_and_2_threads(c);
+  CHECK(r1.stop_reason == "target_crack_extension");
+  REQUIRE(r1.records.size() == r2.records.size());
+  CHECK(i1 == i2);
+  long patched = 0;
+  for (std::size_t k = 0; k < r1.records.size(); ++k) {
+    CAPTURE(k);
+    CHECK(r1.records[k].cycles == r2.records[k].cycles);
+    CHECK(r1.records[k].solver_iterations == r2.records[k].solver_iterations);
+    CHECK(r1.records[k].residual == r2.records[k].residual);
+    CHECK(r1.records[k].residual <= c.solver.tolerance);
+    if (k > 0) patched += r1.records[k].solver_iterations;
+  }
+  const double rel = r1.records.back().cycles / base.records.back().cycles - 1.0;
+  CAPTURE(rel);
+  CHECK(std::abs(rel) < 0.02);
+  // The same run without the patch takes more iterations a re-solve (2.5 against 3.1 here; at
+  // 600 x 120, 3.3 against 7.2).
+  c.solver.chord_patch_hops = 0;
+  const auto plain = run(c);
+  long unpatched = 0;
+  for (std::size_t k = 1; k < plain.records.size(); ++k) unpatched += plain.records[k].solver_iterations;
+  CAPTURE(patched);
+  CAPTURE(unpatched);
+  CHECK(static_cast<double>(patched) / (r1.records.size() - 1) < 0.9 * unpatched / (plain.records.size() - 1));
+}
+
+namespace {
+void check_chord_resume(bool patch) {
   // The checkpoint carries chord's factor (what it was computed from, and the counts of the
   // refactorisation rule). fatigue.max_cycles stops a run with a checkpoint at an arbitrary
   // step, mid-way through a factor's life; resuming with the full budget must give the same
-  // records.
+  // records. With and without the tip patch (whose rule counts the first solves on a factor).
   pdf::Config c = small_fatigue();
   c.solver.method = pdf::SolverMethod::chord;
+  if (patch) c.solver.chord_patch_from_s = 0.0;
   c.output.checkpoint_every = 0;  // only the stop's own checkpoint
   const auto full = run(c);
   REQUIRE(full.stop_reason == "target_crack_extension");
@@ -310,4 +346,13 @@ TEST_CASE("fatigue with chord: a run stopped at any step and resumed repeats the
     }
   }
   CHECK(factor_carried >= 2);  // most stops fall inside a factor's life, not on a stale factor
+}
+}  // namespace
+
+TEST_CASE("fatigue with chord: a run stopped at any step and resumed repeats the uninterrupted run bit for bit") {
+  check_chord_resume(false);
+}
+
+TEST_CASE("fatigue with chord and the tip patch: resumed at any step, the uninterrupted run bit for bit") {
+  check_chord_resume(true);
 }

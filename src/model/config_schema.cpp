@@ -108,6 +108,11 @@ std::vector<KeySpec> schema(Config& c) {
       num("solver", "memory_fraction", &s.memory_fraction, 0, 0.8, true, "-",
           "auto: chord only when the model and its band factor together fit in this share of the "
           "machine's physical memory"),
+      inum("solver", "chord_patch_hops", &s.chord_patch_hops, 0, 8,
+           "chord: the points within this many family hops of the bonds broken since the kept "
+           "factor was made are solved with their current tangent in every iteration (a two-level "
+           "preconditioner, docs/scaling.md); used where a chord iteration costs more than 10 ms "
+           "(300 x 60 and finer on the paper's sheet); 0: off"),
       num("solver", "tolerance", &s.tolerance, 0, 1, true, "-",
           "stop when |net force on free points| <= tolerance * |grip reaction|"),
       inum("solver", "max_iterations", &s.max_iterations, 1, 100000000,

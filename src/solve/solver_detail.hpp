@@ -55,6 +55,7 @@ struct ChordOrigin {
   std::vector<double> z;
   std::vector<std::uint8_t> intact;
   std::int64_t solves = 0, iterations = 0, best = 0;
+  std::int64_t first = 0;  // iterations of the first kFirstSolves solves on it (the rule with the tip patch)
   std::vector<std::vector<double>> du, dg;
 };
 
@@ -73,6 +74,7 @@ struct ChordFactor {
 
 namespace solver_detail {
 constexpr int kAndersonDepth = 5;  // iterates chord mixes (and a checkpoint may carry)
+constexpr int kFirstSolves = 8;    // the solves on a fresh factor whose mean the patched rule compares with
 
 // Assembles K at m's state and factorises it into C (iteration `it` for the messages); records
 // the origin. Throws SolverError (C is then stale).

@@ -30,6 +30,7 @@ ChordOrigin read_origin(bytes::Reader& r, const Model& m) {
   o.solves = r.pod<std::int64_t>();
   o.iterations = r.pod<std::int64_t>();
   o.best = r.pod<std::int64_t>();
+  o.first = r.pod<std::int64_t>();
   check_stored_state(m, o.u, o.z, o.intact, "its chord factor state");
   for (std::uint32_t e = 0; e < m.bonds.size(); ++e)
     if (m.bs.intact[e] && !o.intact[e])
@@ -37,7 +38,7 @@ ChordOrigin read_origin(bytes::Reader& r, const Model& m) {
   // The counts of a real run: at most ~1e9 iterations, the fewest per solve times the solves at
   // most all of them (keeps the rule's arithmetic far from overflow).
   if (o.solves < 0 || o.best < 0 || o.iterations < 0 || o.iterations > 1000000000 || o.solves > o.iterations + 1 ||
-      o.best > o.iterations || o.best * o.solves > o.iterations)
+      o.best > o.iterations || o.best * o.solves > o.iterations || o.first < 0 || o.first > o.iterations)
     throw std::runtime_error("its chord factor state has counts no run can have");
   const auto pairs = r.pod<std::uint64_t>();
   if (pairs > static_cast<std::uint64_t>(kAndersonDepth))
@@ -77,6 +78,7 @@ std::shared_ptr<ChordFactor> rebuild_factor(const Model& m, ChordOrigin origin) 
   C->origin.solves = origin.solves;
   C->origin.iterations = origin.iterations;
   C->origin.best = origin.best;
+  C->origin.first = origin.first;
   C->origin.du = std::move(origin.du);
   C->origin.dg = std::move(origin.dg);
   return C;
@@ -105,6 +107,7 @@ void SolverState::save(std::string& out) const {
   w.pod(o->solves);
   w.pod(o->iterations);
   w.pod(o->best);
+  w.pod(o->first);
   w.pod<std::uint64_t>(o->du.size());
   for (std::size_t j = 0; j < o->du.size(); ++j) {
     w.vec(o->du[j]);

@@ -20,6 +20,7 @@
 #include "pdfatigue/model/kernel.hpp"
 #include "pdfatigue/solve/solver.hpp"
 #include "pdfatigue/solve/tangent.hpp"
+#include "solve/chord_patch.hpp"
 #include "solve/solver_detail.hpp"
 
 namespace pdf {
@@ -201,6 +202,8 @@ double physical_memory() { return static_cast<double>(sysconf(_SC_PHYS_PAGES)) *
 constexpr double kPaperPoints = 5400;
 constexpr double kChordIterations = 3.86, kChordIterationsPerDoubling = 0.72;
 constexpr double kAdrIterations = 29.2, kAdrIterationsPerDoubling = 1.8;
+// With the tip patch (chord_patch.hpp, from 300 x 60): iterations at 19,800 points, and their growth.
+constexpr double kPatchPoints = 19800, kPatchIterations = 3.3, kPatchIterationsPerDoubling = 0.2;
 constexpr double kFactorAgeing = 0.095;
 constexpr double kChordMargin = 0.75;
 
@@ -214,7 +217,9 @@ AutoCost cost_of(const BandShape& b, double points, double bonds, double model_b
            (opt.chord_max_mb <= 0.0 || static_cast<double>(a.factor_bytes) <= opt.chord_max_mb * 1e6);
   const double t_it = chord_iteration_seconds(n, p, p, bonds), t_fac = factorization_seconds(n, p, p);
   const double doublings = std::log2(std::max(points, 1.0) / kPaperPoints);
-  const double i_chord = std::max(2.0, kChordIterations + kChordIterationsPerDoubling * doublings);
+  const bool patch = opt.chord_patch_hops > 0 && t_it >= opt.chord_patch_from_s;
+  const double i_chord = patch ? std::max(2.0, kPatchIterations + kPatchIterationsPerDoubling * std::log2(std::max(points, 1.0) / kPatchPoints))
+                               : std::max(2.0, kChordIterations + kChordIterationsPerDoubling * doublings);
   const double i_adr = std::max(10.0, kAdrIterations + kAdrIterationsPerDoubling * doublings);
   a.chord_s = t_it > 0.0 ? t_it * (i_chord + std::sqrt(kFactorAgeing * t_fac / t_it)) : 0.0;
   a.adr_s = i_adr * force_seconds(bonds);
@@ -300,7 +305,7 @@ void solver_detail::factorize_chord(ChordFactor& C, const Model& m, int it, bool
     fmt::print(stderr, "  chord: factorised K ({} non-zeros) at iteration {}: bands {} + {}, {:.0f} MB\n",
                C.S.nonzeros(), it, C.lu.lower(), C.lu.upper(), C.lu.bytes() / 1e6);
   C.stale = false;
-  C.origin.solves = C.origin.iterations = C.origin.best = 0;
+  C.origin.solves = C.origin.iterations = C.origin.best = C.origin.first = 0;
   C.origin.du.clear();
   C.origin.dg.clear();
   if (m.fading.empty()) {
@@ -359,13 +364,45 @@ class ChordSolve {
         C_(factor_of(st, m)), nd_(C_.S.size()) {}
 
   // Under auto, where a factorisation costs more than a hard re-solve by adr (kHardAdrResolves
-  // normal ones), a solve that fails takes one fresh factorisation before adr takes it over.
+  // normal ones), a solve that fails hands over to adr at once, without a fresh factorisation,
+  // and K0 stays for the next solve: the failure counts half a factorisation's worth of
+  // iterations towards the refactorisation rule (keep_history_and_rule), so a second one
+  // refactorises.
   void hand_over_early(bool automatic) {
     if (!automatic || C_.lu.size() == 0) return;
     const double n = C_.lu.size(), p = C_.lu.lower(), q = C_.lu.upper();
     if (factorization_seconds(n, p, q) > kHardAdrResolves * kAdrIterationsPerResolve *
                                               force_seconds(static_cast<double>(m_.bonds.size())))
-      max_fresh_ = 1;
+      max_fresh_ = 0;
+  }
+  // The iterations K0's age has cost: beyond the fewest any solve on it took; with the tip patch
+  // beyond the mean of its first kFirstSolves solves (the patch takes the tip, so a solve's
+  // iterations vary with the bonds broken, 1 to ~10, more than with the factor's age: the fewest
+  // would make every factor look old).
+  double excess_iterations(const ChordOrigin& o) const {
+    if (!patch_pays()) return static_cast<double>(o.iterations - o.solves * o.best);
+    const double beyond = static_cast<double>(std::max<std::int64_t>(0, o.solves - kFirstSolves));
+    return static_cast<double>(o.iterations - o.first) - beyond * static_cast<double>(o.first) / kFirstSolves;
+  }
+
+  void count_failure() {
+    ChordOrigin& o = C_.origin;
+    if (max_fresh_ > 0 || !C_.carryable || r_.factorizations > 0 || o.solves == 0) {
+      C_.stale = true;  // a factor that failed this solve is not trusted with the next
+      return;
+    }
+    const double F = factor_cost_in_iterations(C_.lu, evaluate_.active);
+    o.iterations += static_cast<std::int64_t>(std::ceil(0.5 * F));  // excess only: not a solve, nor a first one
+    if (excess_iterations(o) >= F) C_.stale = true;
+  }
+
+  // The patch (chord_patch.hpp) where a chord iteration is modelled to cost at least
+  // solver.chord_patch_from_s (10 ms): below, building it (~10 ms) costs more than the
+  // iterations it saves (2 to 3 a re-solve).
+  bool patch_pays() const {
+    if (opt_.chord_patch_hops <= 0 || C_.lu.size() == 0) return false;
+    const double n = C_.lu.size(), p = C_.lu.lower(), q = C_.lu.upper();
+    return chord_iteration_seconds(n, p, q, static_cast<double>(evaluate_.active)) >= opt_.chord_patch_from_s;
   }
 
   SolveResult solve() {
@@ -374,17 +411,22 @@ class ChordSolve {
     if (!std::isfinite(res_)) throw SolverError(no_state_message(m_, evaluate_.bad, 0, "chord"), evaluate_.bad);
     if (C_.stale && res_ > opt_.tolerance) factorize(0);
     hand_over_early(opt_.method == SolverMethod::automatic);
+    if (!C_.stale && r_.factorizations == 0 && C_.carryable && patch_pays()) {
+      const auto tp = Clock::now();
+      patch_.build(m_, C_.S, C_.origin.intact, opt_.chord_patch_hops);
+      t_patch_ += seconds_since(tp);
+    }
     start_history();
     try {
       iterate();
     } catch (...) {
-      C_.stale = true;  // a factor that failed this solve is not trusted with the next
+      count_failure();
       throw;
     }
     keep_history_and_rule();
     if (trace_)
-      fmt::print(stderr, "  chord: {} iterations, {} factorisations ({:.3f} s), triangular solves {:.3f} s, kernel {:.3f} s\n",
-                 r_.iterations, r_.factorizations, t_fact_, t_solve_, r_.kernel_s);
+      fmt::print(stderr, "  chord: {} iterations, {} factorisations ({:.3f} s), triangular solves {:.3f} s, kernel {:.3f} s, patch {} points {:.3f} s\n",
+                 r_.iterations, r_.factorizations, t_fact_, t_solve_, r_.kernel_s, patch_.points(), t_patch_);
     for (auto& x : m_.v) x.setZero();
     r_.factor_bytes = C_.lu.bytes();
     r_.wall_s = seconds_since(t0);
@@ -421,8 +463,27 @@ class ChordSolve {
     }
     u_.resize(nd_);
     gather(m_.u, u_);
-    u_best_ = u_;
+    u_best_ = u_start_ = u_;
     best_ = gain_ref_ = res_;
+    carried_ = dU_.size();
+  }
+
+  // The patched map failed: from the solve's start again with K0 alone and the carried history,
+  // as a solve without a patch (the iterations so far still count for the refactorisation rule).
+  void drop_patch() {
+    patch_.clear();
+    dU_.resize(carried_);
+    dG_.resize(carried_);
+    for (std::size_t j = 0; j < carried_; ++j) {
+      dU_[j] = Eigen::Map<const Eigen::VectorXd>(C_.origin.du[j].data(), nd_);
+      dG_[j] = Eigen::Map<const Eigen::VectorXd>(C_.origin.dg[j].data(), nd_);
+    }
+    u_prev_.resize(0);
+    u_ = u_best_ = u_start_;
+    scatter(u_);
+    res_ = evaluate_();
+    best_ = gain_ref_ = res_;
+    since_gain_ = 0;
   }
 
   void iterate() {
@@ -438,7 +499,7 @@ class ChordSolve {
                                       "solver.tolerance {:g}", it, res_, opt_.tolerance));
       gather(m_.f, f);
       const auto ts = Clock::now();
-      g_ = C_.lu.solve(f);
+      g_ = patch_.apply(C_.lu, f);
       t_solve_ += seconds_since(ts);
       step_with_backtracking(anderson_step());
       ++since_;
@@ -502,6 +563,7 @@ class ChordSolve {
   // Back to the best iterate with a fresh factor there and a new history; the
   // kMaxFreshFactors-th time ends the solve.
   void restart_with_fresh_factor(int it) {
+    if (!patch_.empty() && max_fresh_ > 0) return drop_patch();
     if (fresh_ == max_fresh_)
       throw SolverError(fmt::format(
           "solver (chord) did not converge at iteration {}: residual {:.3g} (best {:.3g}) after {} fresh "
@@ -511,6 +573,7 @@ class ChordSolve {
     scatter(u_);
     res_ = evaluate_();
     factorize(it + 1);
+    patch_.clear();
     ++fresh_;
     since_ = since_gain_ = 0;
     gain_ref_ = res_;
@@ -536,10 +599,10 @@ class ChordSolve {
     }
     if (r_.factorizations == 0) {
       o.best = o.solves == 0 ? since_ : std::min<std::int64_t>(o.best, since_);
+      if (o.solves < kFirstSolves) o.first += since_;
       ++o.solves;
       o.iterations += since_;
-      const double excess = static_cast<double>(o.iterations - o.solves * o.best);
-      if (excess >= factor_cost_in_iterations(C_.lu, evaluate_.active)) C_.stale = true;
+      if (excess_iterations(o) >= factor_cost_in_iterations(C_.lu, evaluate_.active)) C_.stale = true;
     }
     // A solve of more than kRefactorAfter iterations refactorises for the next, unless a
     // factorisation costs more than four times those (large grids: the cost rule decides there).
@@ -554,9 +617,11 @@ class ChordSolve {
   const bool trace_;
   ChordFactor& C_;
   const int nd_;
-  double t_fact_ = 0.0, t_solve_ = 0.0;
+  double t_fact_ = 0.0, t_solve_ = 0.0, t_patch_ = 0.0;
+  ChordPatch patch_;
   std::vector<Eigen::VectorXd> dU_, dG_;
-  Eigen::VectorXd u_, g_, u_prev_, g_prev_, u_best_;
+  Eigen::VectorXd u_, g_, u_prev_, g_prev_, u_best_, u_start_;
+  std::size_t carried_ = 0;  // the history pairs carried from the solves before
   double res_ = 0.0, best_ = 0.0;
   double gain_ref_ = 0.0;  // the residual at the last halving of it (or the last factorisation)
   int since_ = 0, since_gain_ = 0, fresh_ = 0, max_fresh_ = kMaxFreshFactors;

@@ -78,17 +78,43 @@ bool Stiffness::assemble(const Model& m, std::uint32_t* bad_bond, bool column_ma
   return true;
 }
 
-// Per bond: w_k = (dP/dF_k) a_b at the bond's F.
-std::uint32_t Stiffness::bond_tangents(const Model& m) {
+bool Stiffness::assemble_rows_of(const Model& m, const std::vector<std::uint32_t>& points, std::uint32_t* bad_bond) {
+  // Row i reads the tangents of i's bonds and of its neighbours' (their reverse bonds).
+  const Bonds& B = m.bonds;
+  std::vector<std::uint8_t> mark(m.points(), 0);
+  std::vector<std::uint32_t> owners;
+  auto add = [&](std::uint32_t p) {
+    if (!mark[p]) {
+      mark[p] = 1;
+      owners.push_back(p);
+    }
+  };
+  for (auto i : points) {
+    add(i);
+    for (std::uint32_t e = B.offset[i]; e < B.offset[i + 1]; ++e) add(B.nbr[e]);
+  }
+  std::sort(owners.begin(), owners.end());
+  const std::uint32_t bad = bond_tangents(m, &owners);
+  if (bad != std::numeric_limits<std::uint32_t>::max()) {
+    if (bad_bond) *bad_bond = bad;
+    return false;
+  }
+  assemble_rows(m, &points);
+  return true;
+}
+
+// Per bond: w_k = (dP/dF_k) a_b at the bond's F (of the bonds of `owners`, or of all).
+std::uint32_t Stiffness::bond_tangents(const Model& m, const std::vector<std::uint32_t>* owners) {
   const Bonds& B = m.bonds;
   const BondState& bs = m.bs;
-  const std::size_t n = m.points();
+  const std::size_t n = owners ? owners->size() : m.points();
   std::uint32_t bad = std::numeric_limits<std::uint32_t>::max();
-#pragma omp parallel
+#pragma omp parallel if (n > 256)
   {
     std::array<Mat2, kMaxFamily> F;
 #pragma omp for schedule(dynamic, 64) reduction(min : bad)
-    for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t k = 0; k < n; ++k) {
+      const std::size_t i = owners ? (*owners)[k] : k;
       point_deformation_gradients(m, i, F.data());
       for (std::uint32_t e = B.offset[i]; e < B.offset[i + 1]; ++e) {
         if (!bs.active[e]) continue;
@@ -114,17 +140,18 @@ std::uint32_t Stiffness::bond_tangents(const Model& m) {
   return bad;
 }
 
-// The rows of K from w_: each free point's row, by owner (no atomics).
-void Stiffness::assemble_rows(const Model& m) {
+// The rows of K from w_: each free point's row (of `rows`, or all), by owner (no atomics).
+void Stiffness::assemble_rows(const Model& m, const std::vector<std::uint32_t>* rows) {
   const Bonds& B = m.bonds;
   const BondState& bs = m.bs;
-  const std::size_t n = m.points();
+  const std::size_t n = m.points(), count = rows ? rows->size() : n;
   const double diag_scale = m.mat.mu / (m.cloud.dx * m.cloud.dx);
-#pragma omp parallel
+#pragma omp parallel if (count > 256)
   {
     std::vector<int> pos(n, -1);  // block position of a column point in the current row
 #pragma omp for schedule(dynamic, 64)
-    for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t k = 0; k < count; ++k) {
+      const std::size_t i = rows ? (*rows)[k] : k;
       const int r = dof_[i];
       if (r < 0) continue;
       const int len = outer_[r + 1] - outer_[r];

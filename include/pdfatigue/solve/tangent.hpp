@@ -34,6 +34,10 @@ class Stiffness {
   // always current.
   bool assemble(const Model& m, std::uint32_t* bad_bond = nullptr, bool column_major = true);
 
+  // Only the rows of the free points in `points` (rows() holds them at m's state; the other
+  // rows keep what they held): the tangent near the crack tip for chord's patch (chord_patch.hpp).
+  bool assemble_rows_of(const Model& m, const std::vector<std::uint32_t>& points, std::uint32_t* bad_bond = nullptr);
+
   const Eigen::SparseMatrix<double>& matrix() const { return K_; }  // column major
   Eigen::Map<const Eigen::SparseMatrix<double, Eigen::RowMajor, int>> rows() const {  // row major, no copy
     return {size(), size(), static_cast<Eigen::Index>(inner_.size()), outer_.data(), inner_.data(), val_.data()};
@@ -44,9 +48,9 @@ class Stiffness {
 
  private:
   // assemble's two passes: w_ per bond at its F (returns the smallest bond without a
-  // plane-stress state, or UINT32_MAX), then the rows of K from w_.
-  std::uint32_t bond_tangents(const Model& m);
-  void assemble_rows(const Model& m);
+  // plane-stress state, or UINT32_MAX), then the rows of K from w_; both over all points or a list.
+  std::uint32_t bond_tangents(const Model& m, const std::vector<std::uint32_t>* owners = nullptr);
+  void assemble_rows(const Model& m, const std::vector<std::uint32_t>* rows = nullptr);
   std::vector<int> dof_;
   std::vector<std::uint32_t> bptr_, bcol_;  // per point: the column points of its rows (sorted)
   std::vector<int> outer_, inner_;  // row-major scalar pattern (rows x, y of a point are adjacent)

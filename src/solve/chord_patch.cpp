@@ -1,0 +1,106 @@
+// chord's patch around the crack tip (chord_patch.hpp).
+#include "solve/chord_patch.hpp"
+
+#include <algorithm>
+
+namespace pdf::solver_detail {
+
+namespace {
+// Grows the marked set by `hops` family hops (every bond, broken or not: the geometric family).
+void grow(const Bonds& B, std::vector<std::uint8_t>& mark, std::vector<std::uint32_t>& set, int hops) {
+  for (int h = 0; h < hops; ++h) {
+    const std::size_t end = set.size();
+    for (std::size_t k = 0; k < end; ++k) {
+      const std::uint32_t i = set[k];
+      for (std::uint32_t e = B.offset[i]; e < B.offset[i + 1]; ++e)
+        if (!mark[B.nbr[e]]) {
+          mark[B.nbr[e]] = 1;
+          set.push_back(B.nbr[e]);
+        }
+    }
+  }
+}
+}  // namespace
+
+bool ChordPatch::build(const Model& m, Stiffness& S, const std::vector<std::uint8_t>& intact_then, int hops) {
+  clear();
+  if (hops <= 0 || intact_then.size() != m.bs.intact.size()) return true;
+  const Bonds& B = m.bonds;
+  const std::size_t n = m.points();
+  std::vector<std::uint8_t> mark(n, 0);
+  std::vector<std::uint32_t> set;
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::uint32_t e = B.offset[i]; e < B.offset[i + 1]; ++e)
+      if (intact_then[e] && !m.bs.intact[e])
+        for (std::uint32_t p : {static_cast<std::uint32_t>(i), B.nbr[e]})
+          if (!mark[p]) {
+            mark[p] = 1;
+            set.push_back(p);
+          }
+  if (set.empty()) return true;
+  grow(B, mark, set, hops);
+  const std::size_t patch = set.size();
+  grow(B, mark, set, 2);  // the rows that couple to the patch
+  std::vector<std::uint32_t> patch_points(set.begin(), set.begin() + patch), rows(set);
+  std::sort(patch_points.begin(), patch_points.end());
+  std::sort(rows.begin(), rows.end());
+  if (!S.assemble_rows_of(m, rows)) return false;
+
+  const int nd = S.size();
+  std::vector<int> ppos(nd, -1);
+  for (auto i : patch_points)
+    if (S.dof(i) >= 0)
+      for (int d = 0; d < 2; ++d) {
+        ppos[S.dof(i) + d] = static_cast<int>(pdofs_.size());
+        pdofs_.push_back(S.dof(i) + d);
+      }
+  for (auto i : rows)
+    if (S.dof(i) >= 0)
+      for (int d = 0; d < 2; ++d) rdofs_.push_back(S.dof(i) + d);
+  if (pdofs_.empty()) return true;
+  const auto K = S.rows();
+  std::vector<Eigen::Triplet<double>> rp, pa, pp;
+  for (std::size_t k = 0; k < rdofs_.size(); ++k)
+    for (decltype(K)::InnerIterator it(K, rdofs_[k]); it; ++it) {
+      const int c = ppos[it.col()];
+      if (c >= 0) rp.emplace_back(static_cast<int>(k), c, it.value());
+    }
+  for (std::size_t k = 0; k < pdofs_.size(); ++k)
+    for (decltype(K)::InnerIterator it(K, pdofs_[k]); it; ++it) {
+      pa.emplace_back(static_cast<int>(k), static_cast<int>(it.col()), it.value());
+      const int c = ppos[it.col()];
+      if (c >= 0) pp.emplace_back(static_cast<int>(k), c, it.value());
+    }
+  const auto np = static_cast<Eigen::Index>(pdofs_.size());
+  KRP_.resize(static_cast<Eigen::Index>(rdofs_.size()), np);
+  KRP_.setFromTriplets(rp.begin(), rp.end());
+  KPA_.resize(np, nd);
+  KPA_.setFromTriplets(pa.begin(), pa.end());
+  Eigen::SparseMatrix<double> A(np, np);
+  A.setFromTriplets(pp.begin(), pp.end());
+  lu_.compute(A);
+  if (lu_.info() != Eigen::Success) {
+    clear();
+    return false;
+  }
+  return true;
+}
+
+Eigen::VectorXd ChordPatch::apply(const BandLU& K0, const Eigen::VectorXd& f) const {
+  if (empty()) return K0.solve(f);
+  const auto np = static_cast<Eigen::Index>(pdofs_.size());
+  Eigen::VectorXd fp(np);
+  for (Eigen::Index k = 0; k < np; ++k) fp[k] = f[pdofs_[k]];
+  const Eigen::VectorXd d = lu_.solve(fp);
+  Eigen::VectorXd r = f;
+  const Eigen::VectorXd kd = KRP_ * d;
+  for (std::size_t k = 0; k < rdofs_.size(); ++k) r[rdofs_[k]] -= kd[static_cast<Eigen::Index>(k)];
+  Eigen::VectorXd z = K0.solve(r);
+  for (Eigen::Index k = 0; k < np; ++k) z[pdofs_[k]] += d[k];
+  const Eigen::VectorXd r2 = fp - KPA_ * z;
+  const Eigen::VectorXd d2 = lu_.solve(r2);
+  for (Eigen::Index k = 0; k < np; ++k) z[pdofs_[k]] += d2[k];
+  return z;
+}
+
+}  // namespace pdf::solver_detail

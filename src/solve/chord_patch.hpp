@@ -1,0 +1,50 @@
+// Private to chord (src/solve/solver_tangent.cpp): the patch around the crack tip that chord's
+// kept factor K0 does not know. K0 is the tangent at an earlier state; since then bonds have
+// broken at the tip and the material there has moved along its most nonlinear stretch, so the
+// fixed-point map u <- u + K0^-1 f(u) contracts slowly there and only there. The patch P is the
+// free points within `hops` family hops of the bonds broken since K0 was made; its rows of the
+// tangent K at the solve's start are assembled (Stiffness::assemble_rows_of) and K_PP is
+// factorised by a sparse LU. The preconditioner is multiplicative (two-level Schwarz, the
+// patch before and after the global factor):
+//   d = K_PP^-1 f_P,  z = d + K0^-1 (f - K_:P d),  z_P += K_PP^-1 (f - K z)_P,
+// which is exact on the patch and K0's elsewhere. Everything is sequential or row by row, so
+// the result does not depend on the thread count.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include <Eigen/SparseCore>
+#include <Eigen/SparseLU>
+
+#include "pdfatigue/model/model.hpp"
+#include "pdfatigue/solve/band_lu.hpp"
+#include "pdfatigue/solve/tangent.hpp"
+
+namespace pdf::solver_detail {
+
+class ChordPatch {
+ public:
+  // On m's state (forces evaluated): the patch of the bonds intact in `intact_then` (the
+  // factor's) and broken now, `hops` hops wide; empty when none broke or hops = 0. Returns
+  // false (the patch empty) when a bond there has no plane-stress state or K_PP is singular;
+  // chord then goes on with K0 alone.
+  bool build(const Model& m, Stiffness& S, const std::vector<std::uint8_t>& intact_then, int hops);
+  void clear() {
+    pdofs_.clear();
+    rdofs_.clear();
+  }
+  bool empty() const { return pdofs_.empty(); }
+  int points() const { return static_cast<int>(pdofs_.size() / 2); }
+  // z = M^-1 f over the free dofs (S's numbering).
+  Eigen::VectorXd apply(const BandLU& K0, const Eigen::VectorXd& f) const;
+
+ private:
+  std::vector<int> pdofs_;     // the patch's dofs in S's numbering, ascending
+  std::vector<int> rdofs_;     // the dofs whose rows couple to the patch (P and 2 hops around)
+  Eigen::SparseMatrix<double> KRP_;  // K rows rdofs_, columns pdofs_
+  Eigen::SparseMatrix<double, Eigen::RowMajor> KPA_;  // K rows pdofs_, all columns
+  Eigen::SparseLU<Eigen::SparseMatrix<double>, Eigen::COLAMDOrdering<int>> lu_;
+};
+
+}  // namespace pdf::solver_detail
