@@ -95,7 +95,7 @@ std::vector<KeySpec> schema(Config& c) {
               {SolverMethod::chord, "chord"}},
              "quasi-static solver: auto is chord or adr, whichever a cost model of a fatigue "
              "re-solve finds cheaper, chord only when its band factor fits solver.memory_fraction of "
-             "the machine's memory (docs/scaling.md: chord up to about 450 x 90, adr from about 600 x 120); "
+             "the machine's memory (docs/scaling.md: chord up to 600 x 120, adr on larger grids); "
              "adr: adaptive dynamic relaxation; damped_explicit: the paper's damped "
              "explicit dynamics (Eq. 6); newton: Newton's method with the assembled tangent and a "
              "sparse LU (a reference for tight tolerances); chord: one band LU factorisation of "

@@ -14,6 +14,10 @@
 namespace pdf {
 
 namespace {
+// Pivots eliminated together (Part::eliminate). At 600 x 120 (bands 1441) a factorisation with
+// its assembly took 36.2 s one pivot at a time, 21.9 s with 16, 19.0 s with 32 (PDF_TRACE).
+constexpr int kBlock = 32;
+
 // The inner loops are compiled for AVX-512, AVX2 and SSE2 (simd.hpp), with the same bits: the
 // AVX2 factorisation is ~1.7x faster than SSE2's, AVX-512's ~10 % faster than AVX2's.
 
@@ -36,27 +40,32 @@ PDF_SIMD_CLONES_WIDE void axpy_float(float* __restrict y, const float* __restric
 
 std::size_t BandLU::Part::bytes(std::size_t n, std::size_t p, std::size_t q, std::size_t pivots) {
   p = std::max<std::size_t>(p, 1);  // as allocate()
-  const std::size_t s = n - pivots, slots = std::max(p, s) + 1;
+  const std::size_t s = n - pivots, slots = std::max(p + kBlock - 1, s) + 1;
   return (slots * (p + q + 1) + s * s) * sizeof(double) + (pivots * p + n * (q + 1)) * sizeof(float);
 }
 
 void BandLU::Part::allocate() {
   p = std::max(p, 1);  // the elimination fills row k + p at step k (an empty subdiagonal costs nothing)
   w = p + q + 1;
-  slots = std::max(p, n - pivots) + 1;
+  slots = std::max(p + kBlock - 1, n - pivots) + 1;
   window.assign(static_cast<std::size_t>(slots) * w, 0.0);
   l.assign(static_cast<std::size_t>(pivots) * p, 0.0f);
   u.assign(static_cast<std::size_t>(n) * (q + 1), 0.0f);
   schur.assign(static_cast<std::size_t>(n - pivots) * (n - pivots), 0.0);
 }
 
-// Right-looking elimination of the first `pivots` unknowns: step k scales column k below the
-// pivot into L and updates the rows k+1 .. k+p over columns k+1 .. k+q, each row a unit-stride
-// axpy with row k. Row k + p is filled (fill(i, row): row i's entries, row[j - i + p] = a(i, j),
-// into a cleared row) when step k first reaches it, into slot (k + p) % slots, whose last row
-// (k + p - slots <= k - 1) has had its U row kept. Only p + 1 rows are live at a time (1 MB in
-// each half on the paper's grid), so the working set stays in cache; the slots beyond p + 1
-// hold the rows left to the Schur complement at the end.
+// Right-looking elimination of the first `pivots` unknowns, kBlock pivots at a time. Pivot k
+// scales column k below the pivot into L and updates the rows k+1 .. k+p over columns
+// k+1 .. k+q, each row a unit-stride axpy with row k. A block's own pivot rows are updated in
+// pivot order first; then every other row the block reaches takes the block's pivots one after
+// the other while it is in cache (the pivot rows stay in cache too), so a row streams from
+// memory once a block instead of once a pivot. Each entry sees the same operations in the same
+// order as with one pivot at a time, so the factors do not depend on kBlock. Row i is filled
+// (fill(i, row): row i's entries, row[j - i + p] = a(i, j), into a cleared row) before the first
+// block that reaches it, into slot i % slots, whose last row (i - slots, before the block's
+// first pivot) has had its U row kept. Only p + kBlock rows are live at a time, so the working
+// set stays in cache on the paper's grid; the slots beyond hold the rows left to the Schur
+// complement at the end.
 template <class Fill>
 int BandLU::Part::eliminate(Fill fill, double tiny) {
   auto row_at = [&](int i) { return &window[static_cast<std::size_t>(i % slots) * w]; };  // [j - i + p] = a(i, j)
@@ -71,31 +80,35 @@ int BandLU::Part::eliminate(Fill fill, double tiny) {
     float* col = &u[static_cast<std::size_t>(i) * (q + 1) + q];  // col[d * q] = u(i, i + d)
     for (int d = 0; d <= len; ++d) col[static_cast<std::size_t>(d) * q] = static_cast<float>(row[d]);
   };
-  int filled = std::min(n, p);
-  for (int i = 0; i < filled; ++i) load(i);
-  for (int k = 0; k < pivots; ++k) {
-    const double* rk = row_at(k) + p;  // rk[d] = a(k, k + d)
-    if (!(std::isfinite(rk[0]) && std::abs(rk[0]) > tiny)) return k;
-    if (k + p < n) {
-      if (k > 0) keep(k - 1);
-      load(k + p);
-      filled = k + p + 1;
+  // Row i's update by pivot k (i in k+1 .. k+p): its multiplier into L, then the axpy.
+  auto update = [&](int i, int k) {
+    const double* rk = row_at(k) + p;      // rk[d] = a(k, k + d)
+    double* ri = row_at(i) + (k - i + p);  // ri[d] = a(i, k + d)
+    float& lik = l[static_cast<std::size_t>(k) * p + (i - k - 1)];
+    lik = 0.0f;
+    if (ri[0] == 0.0) return;
+    const double m = ri[0] / rk[0];
+    lik = static_cast<float>(m);
+    axpy_from_1(ri, rk, m, std::min(n - 1, k + q) - k);
+  };
+  int filled = 0, kept = 0;
+  for (int k0 = 0; k0 < pivots; k0 += kBlock) {
+    const int k1 = std::min(pivots, k0 + kBlock);  // this block's pivots: k0 .. k1 - 1
+    const int reach = std::min(n, k1 + p);          // and the rows they update: up to reach - 1
+    for (; kept < k0; ++kept) keep(kept);
+    for (; filled < std::max(reach, std::min(n, p)); ++filled) load(filled);
+    for (int k = k0; k < k1; ++k) {
+      const double* rk = row_at(k) + p;
+      if (!(std::isfinite(rk[0]) && std::abs(rk[0]) > tiny)) return k;
+      for (int i = k + 1; i < std::min(k1, k + p + 1); ++i) update(i, k);
     }
-    const int last = std::min(n - 1, k + p), len = std::min(n - 1, k + q) - k;
-    for (int i = k + 1; i <= last; ++i) {
-      double* ri = row_at(i) + (k - i + p);  // ri[d] = a(i, k + d)
-      float& lik = l[static_cast<std::size_t>(k) * p + (i - k - 1)];
-      lik = 0.0f;
-      if (ri[0] == 0.0) continue;
-      const double m = ri[0] / rk[0];
-      lik = static_cast<float>(m);
-      axpy_from_1(ri, rk, m, len);
-    }
+    for (int i = k1; i < reach; ++i)
+      for (int k = std::max(k0, i - p); k < k1; ++k) update(i, k);
   }
   // The U rows not kept yet, then the rest of the rows (no pivot reached them) and the Schur
   // complement: rows and columns pivots .. n - 1 (zero outside the band).
-  for (int i = std::max(0, std::min(pivots, filled - p) - 1); i < pivots; ++i) keep(i);
-  for (int i = filled; i < n; ++i) load(i);
+  for (; kept < pivots; ++kept) keep(kept);
+  for (; filled < n; ++filled) load(filled);
   const int s = n - pivots;
   for (int a = 0; a < s; ++a) {
     const int i = pivots + a;

@@ -22,22 +22,33 @@ void grow(const Bonds& B, std::vector<std::uint8_t>& mark, std::vector<std::uint
 }
 }  // namespace
 
-bool ChordPatch::build(const Model& m, Stiffness& S, const std::vector<std::uint8_t>& intact_then, int hops) {
+bool ChordPatch::build(const Model& m, Stiffness& S, const std::vector<std::uint8_t>& intact_last,
+                       const std::vector<std::uint8_t>& intact_factor, int hops) {
   clear();
-  if (hops <= 0 || intact_then.size() != m.bs.intact.size()) return true;
+  const std::size_t nb = m.bs.intact.size();
+  if (hops <= 0 || intact_last.size() != nb || intact_factor.size() != nb) return true;
   const Bonds& B = m.bonds;
   const std::size_t n = m.points();
-  std::vector<std::uint8_t> mark(n, 0);
-  std::vector<std::uint32_t> set;
-  for (std::size_t i = 0; i < n; ++i)
-    for (std::uint32_t e = B.offset[i]; e < B.offset[i + 1]; ++e)
-      if (intact_then[e] && !m.bs.intact[e])
-        for (std::uint32_t p : {static_cast<std::uint32_t>(i), B.nbr[e]})
-          if (!mark[p]) {
-            mark[p] = 1;
-            set.push_back(p);
-          }
-  if (set.empty()) return true;
+  // The ends of the bonds broken since `then` (sorted, once each).
+  auto ends_broken_since = [&](const std::vector<std::uint8_t>& then, const std::vector<std::uint8_t>* within) {
+    std::vector<std::uint8_t> mark(n, 0);
+    std::vector<std::uint32_t> set;
+    for (std::size_t i = 0; i < n; ++i)
+      for (std::uint32_t e = B.offset[i]; e < B.offset[i + 1]; ++e)
+        if (then[e] && !m.bs.intact[e] && (!within || (*within)[i]))
+          for (std::uint32_t p : {static_cast<std::uint32_t>(i), B.nbr[e]})
+            if (!mark[p]) {
+              mark[p] = 1;
+              set.push_back(p);
+            }
+    return std::make_pair(std::move(mark), std::move(set));
+  };
+  // The tips: the bonds broken since the last solve; the region around them, 2 hops more than
+  // the patch; the seeds: the bonds broken since the factor in that region.
+  auto [near, tips] = ends_broken_since(intact_last, nullptr);
+  if (tips.empty()) return true;
+  grow(B, near, tips, hops + 2);
+  auto [mark, set] = ends_broken_since(intact_factor, &near);
   grow(B, mark, set, hops);
   const std::size_t patch = set.size();
   grow(B, mark, set, 2);  // the rows that couple to the patch

@@ -2,7 +2,11 @@
 // kept factor K0 does not know. K0 is the tangent at an earlier state; since then bonds have
 // broken at the tip and the material there has moved along its most nonlinear stretch, so the
 // fixed-point map u <- u + K0^-1 f(u) contracts slowly there and only there. The patch P is the
-// free points within `hops` family hops of the bonds broken since K0 was made; its rows of the
+// free points within `hops` family hops of the bonds broken since K0 was made that lie within
+// hops + 2 hops of those broken since the last solve on K0 (the crack tips: seeded by every bond
+// broken since K0, the patch grew with the crack, and its LU with it, to ~0.4 s a solve after
+// 4 mm at 600 x 120; seeded by the last solve's alone, it took 4.1 iterations a re-solve
+// instead of 3.3); its rows of the
 // tangent K at the solve's start are assembled (Stiffness::assemble_rows_of) and K_PP is
 // factorised by a sparse LU. The preconditioner is multiplicative (two-level Schwarz, the
 // patch before and after the global factor):
@@ -25,11 +29,13 @@ namespace pdf::solver_detail {
 
 class ChordPatch {
  public:
-  // On m's state (forces evaluated): the patch of the bonds intact in `intact_then` (the
-  // factor's) and broken now, `hops` hops wide; empty when none broke or hops = 0. Returns
+  // On m's state (forces evaluated): the patch of the bonds intact in `intact_factor` (at the
+  // factorisation) and broken now near those intact in `intact_last` (after the last solve) and
+  // broken now, `hops` hops wide; empty when none broke or hops = 0. Returns
   // false (the patch empty) when a bond there has no plane-stress state or K_PP is singular;
   // chord then goes on with K0 alone.
-  bool build(const Model& m, Stiffness& S, const std::vector<std::uint8_t>& intact_then, int hops);
+  bool build(const Model& m, Stiffness& S, const std::vector<std::uint8_t>& intact_last,
+             const std::vector<std::uint8_t>& intact_factor, int hops);
   void clear() {
     pdofs_.clear();
     rdofs_.clear();

@@ -70,6 +70,9 @@ struct ChordFactor {
   ChordOrigin origin;      // the state lu was factorised at (when `carryable`), and the
                            // counts of the refactorisation rule (solve_chord)
   bool carryable = false;  // lu is a function of `origin` (no bond was fading)
+  // The intact flags after the last solve on it (at the factorisation, or the model's on a
+  // resume, which is that state): the tip patch's seeds are the bonds broken since.
+  std::vector<std::uint8_t> last_intact;
 };
 
 namespace solver_detail {

@@ -126,6 +126,7 @@ void SolverState::load(const char*& p, const char* end, const Model& m) {
   ChordOrigin o = read_origin(r, m);
   try {
     chord = rebuild_factor(m, std::move(o));
+    chord->last_intact = m.bs.intact;  // a checkpoint is written after a step's last solve
   } catch (const SolverError& e) {  // a state that solved once cannot fail now: corrupt bytes
     throw std::runtime_error(fmt::format("its chord factor cannot be rebuilt ({})", e.what()));
   }

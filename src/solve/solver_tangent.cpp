@@ -293,7 +293,9 @@ void solver_detail::factorize_chord(ChordFactor& C, const Model& m, int it, bool
   C.stale = true;
   C.carryable = false;
   std::uint32_t bad = 0;
+  const auto ta = Clock::now();
   if (!C.S.assemble(m, &bad, false)) throw SolverError(no_state_message(m, bad, it, "chord"), bad);
+  const double t_asm = seconds_since(ta);
   if (!C.analysed) {
     C.lu.analyse(C.S.rows(), band_order(m, C.S));
     C.analysed = true;
@@ -302,12 +304,13 @@ void solver_detail::factorize_chord(ChordFactor& C, const Model& m, int it, bool
     throw SolverError(fmt::format("solver (chord): the stiffness matrix is singular at iteration {} (no "
                                   "pivot at unknown {} of the band LU)", it, C.lu.pivot_row()));
   if (trace)
-    fmt::print(stderr, "  chord: factorised K ({} non-zeros) at iteration {}: bands {} + {}, {:.0f} MB\n",
-               C.S.nonzeros(), it, C.lu.lower(), C.lu.upper(), C.lu.bytes() / 1e6);
+    fmt::print(stderr, "  chord: factorised K ({} non-zeros) at iteration {}: bands {} + {}, {:.0f} MB, assembly {:.3f} s\n",
+               C.S.nonzeros(), it, C.lu.lower(), C.lu.upper(), C.lu.bytes() / 1e6, t_asm);
   C.stale = false;
   C.origin.solves = C.origin.iterations = C.origin.best = C.origin.first = 0;
   C.origin.du.clear();
   C.origin.dg.clear();
+  C.last_intact = m.bs.intact;
   if (m.fading.empty()) {
     C.origin.u = m.u;
     C.origin.z = m.bs.z;
@@ -413,7 +416,7 @@ class ChordSolve {
     hand_over_early(opt_.method == SolverMethod::automatic);
     if (!C_.stale && r_.factorizations == 0 && C_.carryable && patch_pays()) {
       const auto tp = Clock::now();
-      patch_.build(m_, C_.S, C_.origin.intact, opt_.chord_patch_hops);
+      patch_.build(m_, C_.S, C_.last_intact, C_.origin.intact, opt_.chord_patch_hops);
       t_patch_ += seconds_since(tp);
     }
     start_history();
@@ -590,6 +593,7 @@ class ChordSolve {
   // cut) is not kept beyond its solve: it is of a transitional sheet, and a checkpoint could
   // not carry it.
   void keep_history_and_rule() {
+    C_.last_intact = m_.bs.intact;
     ChordOrigin& o = C_.origin;
     o.du.assign(dU_.size(), {});
     o.dg.assign(dG_.size(), {});

@@ -14,7 +14,9 @@
 // A fourth, chord, keeps one band LU factorisation (band_lu.hpp) of that tangent over many solves (in
 // the SolverState) and iterates u <- u + K0^-1 f(u) with Anderson mixing over the last 5
 // iterates (on a kept K0, from the solves before too), halving steps that more than double
-// the residual; K0 is refactorised for the next solve when a solve needs more than 8
+// the residual; where a chord iteration costs 10 ms or more (300 x 60 and up) the points near
+// the bonds broken since K0 are solved with their current tangent in every iteration (the tip
+// patch, src/solve/chord_patch.hpp); K0 is refactorised for the next solve when a solve needs more than 8
 // iterations on it and more than a quarter of a factorisation's cost in iterations, or when its
 // solves' iterations beyond the fewest any of them took add up to what a factorisation costs
 // (chord_refactor_iterations), and within a solve that stops converging (at most 3 times; under
@@ -116,8 +118,9 @@ class SolverState {
 //          iterations and 23 factorisations over 404 re-solves, F = 29), sqrt(g F) the
 //          factorisations' share under the refactorisation rule;
 //   adr:   I_adr t_force;
-//   I_chord = 3.86 + 0.72 log2(points / 5400), I_adr = 29.2 + 1.8 log2(points / 5400) (fitted
-//   to perf/grid_cost.sh). chord is chosen when it fits and chord <= 0.75 adr.
+//   I_chord = 3.86 + 0.72 log2(points / 5400), with the tip patch (where t_it >= 10 ms)
+//   3.3 + 0.2 log2(points / 19800); I_adr = 29.2 + 1.8 log2(points / 5400) (fitted to
+//   perf/grid_cost.sh). chord is chosen when it fits and chord <= 0.75 adr.
 struct AutoCost {
   std::size_t factor_bytes = 0;  // chord's band factor (BandLU::bytes)
   double model_bytes = 0.0, memory_limit = 0.0;  // the model's, and what chord may bring it to
