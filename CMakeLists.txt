@@ -48,6 +48,7 @@ add_library(pdfcore
   src/solve/solver.cpp
   src/solve/solver_tangent.cpp
   src/solve/chord_patch.cpp
+  src/solve/auto_cost.cpp
   src/solve/solver_state.cpp
   src/solve/band_lu.cpp
   src/solve/tangent.cpp

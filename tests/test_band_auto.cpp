@@ -4,6 +4,7 @@
 
 #include <omp.h>
 
+#include <cmath>
 #include <random>
 #include <utility>
 #include <string>
@@ -83,6 +84,18 @@ TEST_CASE("band LU: finds the band of a reordered matrix, solves to single preci
     lu.analyse(s.K, s.order);
     CHECK_FALSE(lu.factorize(Z));
     CHECK(lu.pivot_row() == row);
+  }
+  // A non-finite entry is reported as a bad pivot (where it reaches one), not factorised.
+  {
+    int nan_row = 0;  // the unknown at band position 0: the first pivot
+    for (int i = 0; i < 400; ++i)
+      if (s.order[i] == 0) nan_row = i;
+    Eigen::SparseMatrix<double> N = s.K;
+    N.coeffRef(nan_row, nan_row) = std::nan("");
+    pdf::BandLU lu;
+    lu.analyse(s.K, s.order);
+    CHECK_FALSE(lu.factorize(N));
+    CHECK(lu.pivot_row() == nan_row);
   }
   // A matrix with an entry outside the analysed band is refused, not written out of bounds.
   pdf::BandLU lu;

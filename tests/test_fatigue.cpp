@@ -250,9 +250,11 @@ TEST_CASE("fatigue: a step solved by continuation breaks the same bonds, converg
   }
 }
 
-TEST_CASE("fatigue with the chord solver: identical for 1 and 2 threads, and the crack history of adr") {
-  pdf::Config c = small_fatigue();
-  const auto base = run(c);
+namespace {
+// chord on the small fatigue sheet (with `c`'s solver settings): identical on 1 and 2 threads,
+// every re-solve to the tolerance, the crack history of adr within 2 %; returns the 1-thread run.
+pdf::FatigueRun check_chord_run(pdf::Config c) {
+  const auto base = run(small_fatigue());
   c.solver.method = pdf::SolverMethod::chord;
   const auto [r1, r2, i1, i2] = run_on_1_and_2_threads(c);
   CHECK(r1.stop_reason == "target_crack_extension");
@@ -269,40 +271,35 @@ TEST_CASE("fatigue with the chord solver: identical for 1 and 2 threads, and the
   const double rel = r1.records.back().cycles / base.records.back().cycles - 1.0;
   CAPTURE(rel);
   CHECK(std::abs(rel) < 0.02);
+  return r1;
+}
+
+// Iterations per re-solve (the first solve left out).
+double iterations_per_resolve(const pdf::FatigueRun& r) {
+  long it = 0;
+  for (std::size_t k = 1; k < r.records.size(); ++k) it += r.records[k].solver_iterations;
+  return static_cast<double>(it) / static_cast<double>(r.records.size() - 1);
+}
+}  // namespace
+
+TEST_CASE("fatigue with the chord solver: identical for 1 and 2 threads, and the crack history of adr") {
+  check_chord_run(small_fatigue());
 }
 
 TEST_CASE("chord with the tip patch: identical for 1 and 2 threads, fewer iterations, the crack history of adr") {
   // The patch is used where a chord iteration costs 10 ms or more (300 x 60 and up); forced on
   // the small sheet here.
   pdf::Config c = small_fatigue();
-  const auto base = run(c);
-  c.solver.method = pdf::SolverMethod::chord;
   c.solver.chord_patch_from_s = 0.0;
-  const auto [r1, r2, i1, i2] = run_on_1_and_2_threads(c);
-  CHECK(r1.stop_reason == "target_crack_extension");
-  REQUIRE(r1.records.size() == r2.records.size());
-  CHECK(i1 == i2);
-  long patched = 0;
-  for (std::size_t k = 0; k < r1.records.size(); ++k) {
-    CAPTURE(k);
-    CHECK(r1.records[k].cycles == r2.records[k].cycles);
-    CHECK(r1.records[k].solver_iterations == r2.records[k].solver_iterations);
-    CHECK(r1.records[k].residual == r2.records[k].residual);
-    CHECK(r1.records[k].residual <= c.solver.tolerance);
-    if (k > 0) patched += r1.records[k].solver_iterations;
-  }
-  const double rel = r1.records.back().cycles / base.records.back().cycles - 1.0;
-  CAPTURE(rel);
-  CHECK(std::abs(rel) < 0.02);
+  const double patched = iterations_per_resolve(check_chord_run(c));
   // The same run without the patch takes more iterations a re-solve (2.5 against 3.1 here; at
-  // 600 x 120, 3.3 against 7.2).
+  // 600 x 120, 3.5 against 7.2).
+  c.solver.method = pdf::SolverMethod::chord;
   c.solver.chord_patch_hops = 0;
-  const auto plain = run(c);
-  long unpatched = 0;
-  for (std::size_t k = 1; k < plain.records.size(); ++k) unpatched += plain.records[k].solver_iterations;
+  const double unpatched = iterations_per_resolve(run(c));
   CAPTURE(patched);
   CAPTURE(unpatched);
-  CHECK(static_cast<double>(patched) / (r1.records.size() - 1) < 0.9 * unpatched / (plain.records.size() - 1));
+  CHECK(patched < 0.9 * unpatched);
 }
 
 namespace {

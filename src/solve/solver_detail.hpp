@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "pdfatigue/solve/band_lu.hpp"
 #include "pdfatigue/model/model.hpp"
@@ -33,6 +34,21 @@ struct Totals {
 // Squared net force on free points (NaN if the state is not finite) and the top grip's
 // reaction, from m.f (deterministic block sums).
 Totals totals(Model& m, BlockSum<4>& sum);
+
+// Seconds of the operations on 2 vCPUs (docs/decisions.md "When to refactorise"), from the
+// operation counts: a band factorisation (multiply-adds), a force evaluation per bond, a
+// chord iteration (a force evaluation and the two triangular solves). auto's cost model
+// (auto_cost.cpp) and chord's rules (solver_tangent.cpp) both count with them.
+inline double factorization_seconds(double n, double p, double q) { return 0.080e-9 * n * p * q; }
+inline double force_seconds(double bonds) { return 17e-9 * bonds; }
+inline double chord_iteration_seconds(double n, double p, double q, double bonds) {
+  return force_seconds(bonds) + 0.17e-9 * n * (p + q);
+}
+constexpr double kAdrIterationsPerResolve = 30.0;  // force evaluations of an adr re-solve (the hand-over rule)
+
+// The band ordering: free points by their grid column along the longer side of the sheet, then
+// by the coordinate across it; rank[i] is free point i's place (-1: held) (auto_cost.cpp).
+std::vector<int> band_ranks(const Model& m);
 
 // The tangent-based solvers (solver_tangent.cpp); solve_equilibrium dispatches to them.
 SolveResult solve_newton(Model& m, const SolverConfig& opt, double lambda);

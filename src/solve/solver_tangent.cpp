@@ -6,9 +6,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <memory>
-#include <tuple>
 
-#include <unistd.h>
 
 #include <fmt/format.h>
 
@@ -24,18 +22,6 @@
 #include "solve/solver_detail.hpp"
 
 namespace pdf {
-
-namespace {
-// Seconds of the operations on 2 vCPUs (docs/decisions.md "When to refactorise"), from the
-// operation counts: a band factorisation (multiply-adds), a force evaluation per bond, a
-// chord iteration (a force evaluation and the two triangular solves).
-double factorization_seconds(double n, double p, double q) { return 0.080e-9 * n * p * q; }
-double force_seconds(double bonds) { return 17e-9 * bonds; }
-double chord_iteration_seconds(double n, double p, double q, double bonds) {
-  return force_seconds(bonds) + 0.17e-9 * n * (p + q);
-}
-constexpr double kAdrIterationsPerResolve = 30.0;  // force evaluations of an adr re-solve (the hand-over rule)
-}  // namespace
 
 using namespace solver_detail;
 
@@ -145,30 +131,6 @@ SolveResult solve_newton(Model& m, const SolverConfig& opt, double lambda) {
 }  // namespace solver_detail
 
 namespace {
-// The band ordering: free points by their grid column along the longer side of the sheet, then
-// by the coordinate across it; rank[i] is free point i's place (-1: held). The stiffness's
-// bandwidth is then set by the short side: 2 * (2 delta / dx = 6 columns) * 30 + 1 = 361 on the
-// paper's grid.
-std::vector<int> band_ranks(const Model& m) {
-  Eigen::Vector2d lo = m.cloud.X[0], hi = lo;
-  for (const auto& x : m.cloud.X) {
-    lo = lo.cwiseMin(x);
-    hi = hi.cwiseMax(x);
-  }
-  const int along = (hi - lo).x() >= (hi - lo).y() ? 0 : 1;
-  std::vector<std::size_t> free;
-  for (std::size_t i = 0; i < m.points(); ++i)
-    if (m.is_free(i)) free.push_back(i);
-  auto key = [&](std::size_t i) {
-    const Eigen::Vector2d& x = m.cloud.X[i];
-    return std::make_tuple(std::llround((x[along] - lo[along]) / m.cloud.dx), x[1 - along], i);
-  };
-  std::sort(free.begin(), free.end(), [&](std::size_t a, std::size_t b) { return key(a) < key(b); });
-  std::vector<int> rank(m.points(), -1);
-  for (std::size_t k = 0; k < free.size(); ++k) rank[free[k]] = static_cast<int>(k);
-  return rank;
-}
-
 // BandLU's ordering of the stiffness's unknowns (x and y of a point stay adjacent).
 std::vector<int> band_order(const Model& m, const Stiffness& S) {
   const std::vector<int> rank = band_ranks(m);
@@ -181,113 +143,6 @@ std::vector<int> band_order(const Model& m, const Stiffness& S) {
   return order;
 }
 }  // namespace
-
-namespace {
-// chord's band on a grid scene before it is built: both bands 2 * (2 delta / dx columns) *
-// (points across) + 1 over 2 nx ny unknowns (what chord_band finds on the built model).
-BandShape grid_band(const Config& c) {
-  const auto n = static_cast<std::size_t>(2) * c.geometry.nx * c.geometry.ny;
-  const auto band = static_cast<std::size_t>(
-      2 * static_cast<long>(std::floor(2.0 * c.peridynamics.horizon_factor + 1e-9)) * std::min(c.geometry.nx, c.geometry.ny) + 1);
-  return {n, band};
-}
-
-double physical_memory() { return static_cast<double>(sysconf(_SC_PHYS_PAGES)) * sysconf(_SC_PAGE_SIZE); }
-
-// The constants of the cost model (solver.hpp, auto_cost), fitted to perf/grid_cost.sh at
-// 4c3f6b5 (docs/scaling.md): iterations a re-solve at 5,400 points (150 x 30 with its grips)
-// and their growth per doubling of the points, the factorisations' ageing, and the margin by
-// which chord must win (the model's error at the grids measured, and chord's memory and first
-// factorisation, which a per-re-solve cost does not see).
-constexpr double kPaperPoints = 5400;
-constexpr double kChordIterations = 3.86, kChordIterationsPerDoubling = 0.72;
-constexpr double kAdrIterations = 29.2, kAdrIterationsPerDoubling = 1.8;
-// With the tip patch (chord_patch.hpp, from 300 x 60): iterations at 19,800 points, and their growth.
-constexpr double kPatchPoints = 19800, kPatchIterations = 3.3, kPatchIterationsPerDoubling = 0.2;
-constexpr double kFactorAgeing = 0.095;
-constexpr double kChordMargin = 0.75;
-
-AutoCost cost_of(const BandShape& b, double points, double bonds, double model_bytes, const SolverConfig& opt) {
-  AutoCost a;
-  const double n = static_cast<double>(b.n), p = static_cast<double>(b.band);
-  a.factor_bytes = BandLU::bytes(b.n, b.band, b.band);
-  a.model_bytes = model_bytes;
-  a.memory_limit = opt.memory_fraction * physical_memory();
-  a.fits = model_bytes + static_cast<double>(a.factor_bytes) <= a.memory_limit &&
-           (opt.chord_max_mb <= 0.0 || static_cast<double>(a.factor_bytes) <= opt.chord_max_mb * 1e6);
-  const double t_it = chord_iteration_seconds(n, p, p, bonds), t_fac = factorization_seconds(n, p, p);
-  const double doublings = std::log2(std::max(points, 1.0) / kPaperPoints);
-  const bool patch = opt.chord_patch_hops > 0 && t_it >= opt.chord_patch_from_s;
-  const double i_chord = patch ? std::max(2.0, kPatchIterations + kPatchIterationsPerDoubling * std::log2(std::max(points, 1.0) / kPatchPoints))
-                               : std::max(2.0, kChordIterations + kChordIterationsPerDoubling * doublings);
-  const double i_adr = std::max(10.0, kAdrIterations + kAdrIterationsPerDoubling * doublings);
-  a.chord_s = t_it > 0.0 ? t_it * (i_chord + std::sqrt(kFactorAgeing * t_fac / t_it)) : 0.0;
-  a.adr_s = i_adr * force_seconds(bonds);
-  a.choice = a.fits && a.chord_s <= kChordMargin * a.adr_s ? SolverMethod::chord : SolverMethod::adr;
-  return a;
-}
-}  // namespace
-
-AutoCost auto_cost(const Model& m, const SolverConfig& opt) {
-  return cost_of(chord_band(m), static_cast<double>(m.points()), static_cast<double>(m.bonds.size()),
-                 estimate_model_bytes(m.cfg), opt);
-}
-
-AutoCost auto_cost(const Config& c) {
-  const double grip_rows = 2.0 * std::floor(c.peridynamics.horizon_factor + 1e-9);
-  return cost_of(grid_band(c), c.geometry.nx * (c.geometry.ny + grip_rows), estimate_bonds(c), estimate_model_bytes(c),
-                 c.solver);
-}
-
-double estimate_chord_bytes(const Config& c) {
-  const SolverMethod k = c.solver.method;
-  if (k == SolverMethod::chord) return static_cast<double>(BandLU::bytes(grid_band(c).n, grid_band(c).band, grid_band(c).band));
-  if (k == SolverMethod::automatic) {
-    const AutoCost a = auto_cost(c);
-    if (a.choice == SolverMethod::chord) return static_cast<double>(a.factor_bytes);
-  }
-  return 0.0;
-}
-
-void check_memory(const Config& c) {
-  const auto& g = c.geometry;
-  const double chord = estimate_chord_bytes(c);
-  const double need = estimate_model_bytes(c) + chord;
-  const double have = physical_memory();
-  if (need <= 0.8 * have) return;
-  throw InputError(fmt::format(
-      "{}: a {} x {} grid with horizon_factor {:g} needs about {:.1f} GiB, more than 80 % of this machine's "
-      "{:.1f} GiB; reduce geometry.nx/geometry.ny{}",
-      c.source, g.nx, g.ny, c.peridynamics.horizon_factor, need / (1 << 30), have / (1 << 30),
-      chord > 0.5 * need
-          ? fmt::format(" (most of it, {:.1f} GiB, is the band factor of solver.method = {}: use adr)", chord / (1 << 30),
-                        method_name(c.solver.method))
-          : ""));
-}
-
-BandShape chord_band(const Model& m) {
-  // The stiffness couples free points within two family hops (tangent.hpp): the widest such
-  // pair in band order sets both bandwidths, as BandLU::analyse finds them.
-  const std::vector<int> rank = band_ranks(m);
-  const Bonds& B = m.bonds;
-  int reach = 0, free = 0;
-  for (std::size_t i = 0; i < m.points(); ++i) {
-    if (rank[i] < 0) continue;
-    ++free;
-    for (std::uint32_t e = B.offset[i]; e < B.offset[i + 1]; ++e) {
-      const std::uint32_t j = B.nbr[e];
-      if (rank[j] >= 0) reach = std::max(reach, std::abs(rank[j] - rank[i]));
-      for (std::uint32_t f = B.offset[j]; f < B.offset[j + 1]; ++f)
-        if (rank[B.nbr[f]] >= 0) reach = std::max(reach, std::abs(rank[B.nbr[f]] - rank[i]));
-    }
-  }
-  return {2 * static_cast<std::size_t>(free), 2 * static_cast<std::size_t>(reach) + 1};
-}
-
-std::size_t chord_factor_bytes(const Model& m) {
-  const BandShape b = chord_band(m);
-  return BandLU::bytes(b.n, b.band, b.band);
-}
 
 void solver_detail::factorize_chord(ChordFactor& C, const Model& m, int it, bool trace) {
   C.stale = true;

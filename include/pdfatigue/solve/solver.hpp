@@ -119,7 +119,7 @@ class SolverState {
 //          factorisations' share under the refactorisation rule;
 //   adr:   I_adr t_force;
 //   I_chord = 3.86 + 0.72 log2(points / 5400), with the tip patch (where t_it >= 10 ms)
-//   3.3 + 0.2 log2(points / 19800); I_adr = 29.2 + 1.8 log2(points / 5400) (fitted to
+//   3.4 + 0.1 log2(points / 19800); I_adr = 29.2 + 1.8 log2(points / 5400) (fitted to
 //   perf/grid_cost.sh). chord is chosen when it fits and chord <= 0.75 adr.
 struct AutoCost {
   std::size_t factor_bytes = 0;  // chord's band factor (BandLU::bytes)
