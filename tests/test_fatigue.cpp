@@ -303,16 +303,21 @@ TEST_CASE("chord with the tip patch: identical for 1 and 2 threads, fewer iterat
 }
 
 namespace {
-void check_chord_resume(bool patch) {
+void check_chord_resume(bool patch, pdf::SolverMethod method = pdf::SolverMethod::chord, int fail_at = -1) {
   // The checkpoint carries chord's factor (what it was computed from, and the counts of the
   // refactorisation rule). fatigue.max_cycles stops a run with a checkpoint at an arbitrary
   // step, mid-way through a factor's life; resuming with the full budget must give the same
-  // records. With and without the tip patch (whose rule counts the first solves on a factor).
+  // records. With and without the tip patch (whose rule counts the first solves on a factor,
+  // and whose seeds are the bonds broken since the last chord solve, which the checkpoint
+  // carries: with `fail_at` that step is solved by continuation, by adr under auto, and the
+  // factor outlives a step chord did not solve; on this sheet the patch around the next tip
+  // covers that step's bonds either way, so this checks the path, not the flags' effect).
   pdf::Config c = small_fatigue();
-  c.solver.method = pdf::SolverMethod::chord;
+  c.solver.method = method;
   if (patch) c.solver.chord_patch_from_s = 0.0;
   c.output.checkpoint_every = 0;  // only the stop's own checkpoint
-  const auto full = run(c);
+  const auto full = run(c, nullptr, fail_at);
+  if (fail_at >= 0) REQUIRE(full.records[fail_at].continuation_cuts > 0);
   REQUIRE(full.stop_reason == "target_crack_extension");
   const int steps = full.records.back().step;
   REQUIRE(steps >= 8);
@@ -326,14 +331,18 @@ void check_chord_resume(bool patch) {
     pdf::Config cs = c;
     cs.fatigue.max_cycles = 0.5 * (full.records[stop - 1].cycles + full.records[stop].cycles);
     pdf::Model a = pdf::build_model(cs);
-    const auto part = pdf::run_fatigue(a, {dir});
+    pdf::FatigueOutput to_stop{dir};
+    to_stop.fail_resolve_at_step = fail_at;
+    const auto part = pdf::run_fatigue(a, to_stop);
     REQUIRE(part.stop_reason == "max_cycles");
     REQUIRE(part.records.back().step == stop);
     const auto carried = part.checkpoint_solver;
     factor_carried += carried.factor && carried.solves >= 1;  // mid-way through a factor's life
     if (carried.factor && carried.solves >= 1) CHECK(carried.history > 0);  // with an Anderson history
     pdf::Model b = pdf::build_model(c);
-    const auto resumed = pdf::run_fatigue(b, {dir, true});
+    pdf::FatigueOutput from_stop{dir, true};
+    from_stop.fail_resolve_at_step = fail_at;
+    const auto resumed = pdf::run_fatigue(b, from_stop);
     REQUIRE(resumed.records.size() == full.records.size());
     for (std::size_t k = 0; k < full.records.size(); ++k) {
       CAPTURE(k);
@@ -352,4 +361,8 @@ TEST_CASE("fatigue with chord: a run stopped at any step and resumed repeats the
 
 TEST_CASE("fatigue with chord and the tip patch: resumed at any step, the uninterrupted run bit for bit") {
   check_chord_resume(true);
+}
+
+TEST_CASE("auto with the tip patch, a step solved by continuation: resumed at any step, bit for bit") {
+  check_chord_resume(true, pdf::SolverMethod::automatic, 5);  // the stops are at steps 2, 5, 8, ...
 }

@@ -103,7 +103,7 @@ std::vector<KeySpec> schema(Config& c) {
              "(docs/performance.md: when each pays)"),
       num("solver", "chord_max_mb", &s.chord_max_mb, 0, 1e7, false, "MB",
           "auto: a cap on chord's band factor (single-precision factors, the double-precision rows "
-          "being eliminated and the separator's Schur blocks: 35 MB on the paper's grid, 245 MB at "
+          "being eliminated and the separator's Schur blocks: 36 MB on the paper's grid, 246 MB at "
           "300 x 60, growing as nx * ny^2); 0: no cap beyond solver.memory_fraction"),
       num("solver", "memory_fraction", &s.memory_fraction, 0, 0.8, true, "-",
           "auto: chord only when the model and its band factor together fit in this share of the "

@@ -55,7 +55,7 @@ BandShape grid_band(const Config& c) {
 double physical_memory() { return static_cast<double>(sysconf(_SC_PHYS_PAGES)) * sysconf(_SC_PAGE_SIZE); }
 
 // The constants of the cost model (solver.hpp, auto_cost), fitted to perf/grid_cost.sh at
-// 4c3f6b5 (docs/scaling.md): iterations a re-solve at 5,400 points (150 x 30 with its grips)
+// 4c3f6b5, those with the tip patch at 8c845e2 (docs/scaling.md): iterations a re-solve at 5,400 points (150 x 30 with its grips)
 // and their growth per doubling of the points, the factorisations' ageing, and the margin by
 // which chord must win (the model's error at the grids measured, and chord's memory and first
 // factorisation, which a per-re-solve cost does not see).

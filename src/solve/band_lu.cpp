@@ -45,7 +45,7 @@ std::size_t BandLU::Part::bytes(std::size_t n, std::size_t p, std::size_t q, std
 }
 
 void BandLU::Part::allocate() {
-  p = std::max(p, 1);  // the elimination fills row k + p at step k (an empty subdiagonal costs nothing)
+  p = std::max(p, 1);  // pivot k updates rows k + 1 .. k + p (an empty subdiagonal costs nothing)
   w = p + q + 1;
   slots = std::max(p + kBlock - 1, n - pivots) + 1;
   window.assign(static_cast<std::size_t>(slots) * w, 0.0);

@@ -6,7 +6,7 @@
 // hops + 2 hops of those broken since the last solve on K0 (the crack tips: seeded by every bond
 // broken since K0, the patch grew with the crack, and its LU with it, to ~0.4 s a solve after
 // 4 mm at 600 x 120; seeded by the last solve's alone, it took 4.1 iterations a re-solve
-// instead of 3.3); its rows of the
+// instead of 3.6 to 0.8 mm); its rows of the
 // tangent K at the solve's start are assembled (Stiffness::assemble_rows_of) and K_PP is
 // factorised by a sparse LU. The preconditioner is multiplicative (two-level Schwarz, the
 // patch before and after the global factor):

@@ -113,6 +113,9 @@ void SolverState::save(std::string& out) const {
     w.vec(o->du[j]);
     w.vec(o->dg[j]);
   }
+  // The intact flags after the last chord solve (the tip patch's seeds): under auto a step
+  // that chord failed and adr solved leaves them behind the model's.
+  w.vec(chord->last_intact);
 }
 
 void SolverState::load(const char*& p, const char* end, const Model& m) {
@@ -124,9 +127,16 @@ void SolverState::load(const char*& p, const char* end, const Model& m) {
   auto_choice = static_cast<SolverMethod>(choice);
   if (!r.pod<std::uint8_t>()) return;
   ChordOrigin o = read_origin(r, m);
+  std::vector<std::uint8_t> last;
+  r.vec(last);
+  if (last.size() != m.bonds.size())
+    throw std::runtime_error("its chord factor state has last-solve flags that do not match the model's bonds");
+  for (std::uint32_t e = 0; e < m.bonds.size(); ++e)  // broken then -> broken at the last solve -> broken now
+    if (last[e] > 1 || (!o.intact[e] && last[e]) || (!last[e] && m.bs.intact[e]))
+      throw std::runtime_error("its chord factor state has last-solve flags no run can have");
   try {
     chord = rebuild_factor(m, std::move(o));
-    chord->last_intact = m.bs.intact;  // a checkpoint is written after a step's last solve
+    chord->last_intact = std::move(last);
   } catch (const SolverError& e) {  // a state that solved once cannot fail now: corrupt bytes
     throw std::runtime_error(fmt::format("its chord factor cannot be rebuilt ({})", e.what()));
   }

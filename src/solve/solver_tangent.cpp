@@ -205,12 +205,15 @@ namespace solver_detail {
 // none or it is stale: after a solve that took more than kRefactorAfter iterations on it (and
 // more than a quarter of factor_cost_in_iterations: on large grids the cost rule decides), once
 // the solves on it have taken a factorisation's worth of iterations more than the fewest any of
-// them took (factor_cost_in_iterations), after a failed solve, or when it was made while bonds
+// them took (with the tip patch: more than the mean of the first kFirstSolves) (excess_iterations,
+// factor_cost_in_iterations), after a failed solve (under auto where a factorisation costs more
+// than kHardAdrResolves adr re-solves: after two, count_failure), or when it was made while bonds
 // fade (a continuation cut); a checkpoint carries it (carry_chord_factor). Within a solve it is rebuilt (at
 // the best state so far, with a new history) when the residual is NaN or tenfold above its best
-// value after the halvings, or has not halved in kPatience iterations; the kMaxFreshFactors-th
-// such failure (under auto the first where a factorisation costs more than kHardAdrResolves adr
-// re-solves: adr takes the solve over), or kMaxChordIterations (or solver.max_iterations), ends the solve with a
+// value after the halvings, or has not halved in kPatience iterations (with the tip patch the
+// first such failure drops the patch and starts again on K0 alone); the kMaxFreshFactors-th
+// such failure (under auto, where a factorisation costs more than kHardAdrResolves adr re-solves,
+// the first, with no fresh factorisation: adr takes the solve over), or kMaxChordIterations (or solver.max_iterations), ends the solve with a
 // SolverError. Fixed rules: divergence_factor and stall_iterations do not apply. An iteration
 // is one force evaluation and one triangular solve, plus one evaluation per halving.
 namespace {
@@ -222,10 +225,10 @@ class ChordSolve {
         C_(factor_of(st, m)), nd_(C_.S.size()) {}
 
   // Under auto, where a factorisation costs more than a hard re-solve by adr (kHardAdrResolves
-  // normal ones), a solve that fails hands over to adr at once, without a fresh factorisation,
-  // and K0 stays for the next solve: the failure counts half a factorisation's worth of
-  // iterations towards the refactorisation rule (keep_history_and_rule), so a second one
-  // refactorises.
+  // normal ones; 450 x 90 and up on the paper's sheet), a solve that fails hands over to adr at
+  // once, without a fresh factorisation, and K0 stays for the next solve: the failure counts
+  // half a factorisation's worth of iterations towards the refactorisation rule
+  // (count_failure), so a second one refactorises.
   void hand_over_early(bool automatic) {
     if (!automatic || C_.lu.size() == 0) return;
     const double n = C_.lu.size(), p = C_.lu.lower(), q = C_.lu.upper();
@@ -256,11 +259,12 @@ class ChordSolve {
 
   // The patch (chord_patch.hpp) where a chord iteration is modelled to cost at least
   // solver.chord_patch_from_s (10 ms): below, building it (~10 ms) costs more than the
-  // iterations it saves (2 to 3 a re-solve).
+  // iterations it saves (2 to 3 a re-solve). By all bonds, as auto_cost counts, so the choice
+  // does not change within a factor's life as bonds break.
   bool patch_pays() const {
     if (opt_.chord_patch_hops <= 0 || C_.lu.size() == 0) return false;
     const double n = C_.lu.size(), p = C_.lu.lower(), q = C_.lu.upper();
-    return chord_iteration_seconds(n, p, q, static_cast<double>(evaluate_.active)) >= opt_.chord_patch_from_s;
+    return chord_iteration_seconds(n, p, q, static_cast<double>(m_.bonds.size())) >= opt_.chord_patch_from_s;
   }
 
   SolveResult solve() {
@@ -443,8 +447,9 @@ class ChordSolve {
   // The history goes with the factor to the next solve. A factor lags the crack more with every
   // bond broken since it was made: the next solve starts with a new one when this one needed
   // more than kRefactorAfter iterations, or when the iterations its solves took beyond the
-  // fewest any of them took add up to what a factorisation costs (factor_cost_in_iterations):
-  // past that, refactorising is cheaper. A factor of a state with fading bonds (a continuation
+  // fewest any of them took (with the tip patch: beyond the mean of the first kFirstSolves) add
+  // up to what a factorisation costs (excess_iterations, factor_cost_in_iterations): past that,
+  // refactorising is cheaper. A factor of a state with fading bonds (a continuation
   // cut) is not kept beyond its solve: it is of a transitional sheet, and a checkpoint could
   // not carry it.
   void keep_history_and_rule() {

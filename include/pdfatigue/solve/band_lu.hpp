@@ -10,7 +10,7 @@
 // No pivoting: fine for a stiffness whose symmetric part is positive definite (a stable
 // equilibrium), where every pivot is nonzero; factorize() reports a pivot that is zero,
 // non-finite or below 1e-12 of the largest diagonal entry. The elimination runs in double
-// precision on a window of the rows it is working on (p + 1 of them, more where the rows left
+// precision on a window of the rows it is working on (p + 32 of them: 32 pivots at a time, more where the rows left
 // to the Schur complement below need it); the factors are kept in single precision, L and U
 // each by columns, which solve() uses: half the memory of double factors (bytes() gives the
 // total with the windows and the separator's Schur blocks) and half the traffic of the

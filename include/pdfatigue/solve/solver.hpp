@@ -18,9 +18,10 @@
 // the bonds broken since K0 are solved with their current tangent in every iteration (the tip
 // patch, src/solve/chord_patch.hpp); K0 is refactorised for the next solve when a solve needs more than 8
 // iterations on it and more than a quarter of a factorisation's cost in iterations, or when its
-// solves' iterations beyond the fewest any of them took add up to what a factorisation costs
-// (chord_refactor_iterations), and within a solve that stops converging (at most 3 times; under
-// auto once where a factorisation costs more than 10 adr re-solves) (solver_tangent.cpp, which
+// solves' iterations beyond the fewest any of them took (with the tip patch: beyond the mean of
+// the first 8) add up to what a factorisation costs (chord_refactor_iterations), and within a
+// solve that stops converging (at most 3 times; under auto, where a factorisation costs more
+// than 10 adr re-solves, not at all: adr takes the solve over and K0 stays) (solver_tangent.cpp, which
 // also gives its fixed failure rules: divergence_factor and stall_iterations do not apply). Same
 // convergence test, no ramp. A chord solve depends on the model's earlier solves through the
 // kept factor, deterministically (the same history gives the same numbers on any number of
