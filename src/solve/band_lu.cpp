@@ -96,7 +96,7 @@ int BandLU::Part::eliminate(Fill fill, double tiny) {
     const int k1 = std::min(pivots, k0 + kBlock);  // this block's pivots: k0 .. k1 - 1
     const int reach = std::min(n, k1 + p);          // and the rows they update: up to reach - 1
     for (; kept < k0; ++kept) keep(kept);
-    for (; filled < std::max(reach, std::min(n, p)); ++filled) load(filled);
+    for (; filled < reach; ++filled) load(filled);
     for (int k = k0; k < k1; ++k) {
       const double* rk = row_at(k) + p;
       if (!(std::isfinite(rk[0]) && std::abs(rk[0]) > tiny)) return k;
