@@ -391,7 +391,7 @@ class FatigueLoop {
     h_.bond_steps = run_.bond_steps;
     h_.factorizations = run_.factorizations;
     h_.initial_solver_iterations = run_.initial_solver_iterations;
-    write_checkpoint(ckpt_, run_sections(m_, st_, run_, h_, pvd_, cracks_, path_csv_, solver_));
+    write_checkpoint(ckpt_, run_sections(m_, st_, run_, h_, pvd_, cracks_, path_csv_, solver_), &ckpt_buffer_);
     run_.checkpoint_solver = solver_.carried();
   }
 
@@ -401,6 +401,7 @@ class FatigueLoop {
   double lambda_;  // the load now (block loading changes it)
   const bool files_, vtu_;
   const fs::path ckpt_;
+  std::string ckpt_buffer_;  // write_checkpoint's section buffer, kept between checkpoints
   const Clock::time_point t0_ = Clock::now();
   PvdSeries pvd_;
   FatigueState st_;

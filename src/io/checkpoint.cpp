@@ -31,17 +31,24 @@ std::uint64_t checksum(const std::string& s) {
 }
 }  // namespace
 
-void write_checkpoint(const fs::path& file, const std::vector<CheckpointSection>& sections) {
-  std::string b(kMagic, sizeof kMagic);
-  bytes::Writer w{b};
-  for (const auto& s : sections) {
-    std::string body;
-    s.save(body);
-    w.str(s.name);
-    w.str(body);
-    w.pod(checksum(body));
-  }
-  write_file_atomic(file, b);
+void write_checkpoint(const fs::path& file, const std::vector<CheckpointSection>& sections, std::string* scratch) {
+  std::string local;
+  std::string& body = scratch ? *scratch : local;
+  write_file_atomic(file, [&](std::ostream& out) {
+    out.write(kMagic, sizeof kMagic);
+    for (const auto& s : sections) {
+      body.clear();
+      s.save(body);
+      std::string head;  // what bytes::Writer::str writes for the name, then the body's length
+      bytes::Writer w{head};
+      w.str(s.name);
+      w.pod<std::uint64_t>(body.size());
+      const std::uint64_t sum = checksum(body);
+      out.write(head.data(), static_cast<std::streamsize>(head.size()));
+      out.write(body.data(), static_cast<std::streamsize>(body.size()));
+      out.write(reinterpret_cast<const char*>(&sum), sizeof sum);
+    }
+  });
 }
 
 void read_checkpoint(const fs::path& file, const std::vector<CheckpointSection>& sections) {

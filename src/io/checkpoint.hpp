@@ -19,8 +19,11 @@ struct CheckpointSection {
   std::function<void(const char*& p, const char* end)> load;
 };
 
-// Writes `sections` in order to `file` atomically (temporary file, then rename).
-void write_checkpoint(const std::filesystem::path& file, const std::vector<CheckpointSection>& sections);
+// Writes `sections` in order to `file` atomically (temporary file, then rename), each straight
+// to the file from one buffer: `scratch` when given (a caller that writes many checkpoints keeps
+// it, so a large state is not laid out in fresh memory, a page fault per 4 KiB, every time).
+void write_checkpoint(const std::filesystem::path& file, const std::vector<CheckpointSection>& sections,
+                      std::string* scratch = nullptr);
 // Reads `file` section by section, in the same order; throws InputError naming the file and the
 // cause if it is missing, of another format, or any section's reader refuses its bytes.
 void read_checkpoint(const std::filesystem::path& file, const std::vector<CheckpointSection>& sections);

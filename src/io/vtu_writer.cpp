@@ -37,15 +37,25 @@ fs::path temp_name(const fs::path& file) {
 }
 }  // namespace
 
-void write_file_atomic(const fs::path& file, const std::string& text) {
+void write_file_atomic(const fs::path& file, const std::function<void(std::ostream&)>& write) {
   const fs::path tmp = temp_name(file);
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    out << text;
+    try {
+      write(out);
+    } catch (...) {
+      out.close();
+      fs::remove(tmp);
+      throw;
+    }
     out.flush();
     if (!out) throw std::runtime_error(fmt::format("cannot write {}", tmp.string()));
   }
   fs::rename(tmp, file);
+}
+
+void write_file_atomic(const fs::path& file, const std::string& text) {
+  write_file_atomic(file, [&](std::ostream& out) { out << text; });
 }
 
 void prepare_output_dir(const fs::path& dir) {

@@ -5,6 +5,8 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
+#include <ostream>
 #include <map>
 #include <string>
 #include <vector>
@@ -42,6 +44,8 @@ class PvdSeries {
 
 // Writes text to `file` via a temporary and rename.
 void write_file_atomic(const std::filesystem::path& file, const std::string& text);
+// The same with the bytes written by `write` to the temporary file's stream.
+void write_file_atomic(const std::filesystem::path& file, const std::function<void(std::ostream&)>& write);
 
 // Creates `dir` if needed and checks it can be written; throws InputError naming it if not.
 void prepare_output_dir(const std::filesystem::path& dir);
