@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <iostream>
 
+#include <malloc.h>
+
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
@@ -44,6 +46,13 @@ struct Commands {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Freed memory stays with the process for the next allocation instead of going back to the
+  // system: a page of fresh memory costs a fault on first touch (~19 us a 4 KiB page measured on
+  // the 2-vCPU VM of docs/performance.md), and the solvers' per-iteration vectors (1-6 MB at
+  // 600 x 120) were returned and faulted in again every iteration. Allocations below 32 MB come
+  // from the heap and it is trimmed only past 256 MB free. Results are unchanged.
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);
+  mallopt(M_TRIM_THRESHOLD, 256 << 20);
   CLI::App app{"pdfatigue: bond-associated peridynamics of fatigue crack growth in hydrogel sheets"};
   app.set_version_flag("--version", std::string("pdfatigue ") + pdf::kVersion);
   app.require_subcommand(1);

@@ -8,6 +8,8 @@
 #include <fmt/format.h>
 #include <nanoflann.hpp>
 
+#include "model/huge_pages.hpp"
+
 namespace pdf {
 
 namespace {
@@ -54,8 +56,8 @@ void find_families(Bonds& b, const std::vector<Eigen::Vector2d>& X, double r, co
     b.max_family = std::max(b.max_family, static_cast<int>(fam[i].size()));
   }
   const std::size_t nb = b.offset[n];
-  b.nbr.resize(nb);
-  b.xi.resize(nb);
+  resize_huge(b.nbr, nb);
+  resize_huge(b.xi, nb);
   for (std::size_t i = 0; i < n; ++i)
     for (std::size_t k = 0; k < fam[i].size(); ++k) {
       b.nbr[b.offset[i] + k] = fam[i][k];
@@ -65,7 +67,7 @@ void find_families(Bonds& b, const std::vector<Eigen::Vector2d>& X, double r, co
 
 // Step 2: reverse bonds. Families are sorted, so (j -> i) is found by binary search in j's range.
 void find_reverse_bonds(Bonds& b, std::size_t n) {
-  b.rev.resize(b.offset[n]);
+  resize_huge(b.rev, b.offset[n]);
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i)
     for (std::uint32_t e = b.offset[i]; e < b.offset[i + 1]; ++e) {
@@ -108,7 +110,7 @@ void find_bond_families(Bonds& b, const std::vector<Eigen::Vector2d>& X, const s
     }
   run_offset.assign(nb + 1, 0);
   for (std::size_t e = 0; e < nb; ++e) run_offset[e + 1] = run_offset[e] + count[e];
-  runs.resize(run_offset[nb]);
+  resize_huge(runs, run_offset[nb]);
   std::vector<double> hvol(n, 0.0);
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {

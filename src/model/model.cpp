@@ -7,6 +7,7 @@
 
 #include "pdfatigue/model/weight.hpp"
 #include "model/bytes.hpp"
+#include "model/huge_pages.hpp"
 
 namespace pdf {
 
@@ -24,15 +25,15 @@ Model build_model(const Config& cfg) {
   m.mat = NeoHookean{cfg.material.shear_modulus, cfg.material.bulk_modulus};
   const std::size_t n = m.points(), nb = m.bonds.size();
   const auto& B = m.bonds;
-  m.weight.resize(nb);
-  m.bs.intact.assign(nb, 1);
-  m.bs.active.assign(nb, 0);
-  m.bs.g.resize(nb);
-  m.bs.kinv.assign(nb, Sym2{});
-  m.bs.a.assign(nb, Vec2::Zero());
-  m.bs.stiff.assign(nb, 0.0);
-  m.bs.z.assign(nb, 1.0);
-  m.bs.t.assign(nb, Vec2::Zero());
+  resize_huge(m.weight, nb);
+  assign_huge(m.bs.intact, nb, std::uint8_t{1});
+  assign_huge(m.bs.active, nb, std::uint8_t{0});
+  resize_huge(m.bs.g, nb);
+  assign_huge(m.bs.kinv, nb, Sym2{});
+  assign_huge(m.bs.a, nb, Vec2(Vec2::Zero()));
+  assign_huge(m.bs.stiff, nb, 0.0);
+  assign_huge(m.bs.z, nb, 1.0);
+  assign_huge(m.bs.t, nb, Vec2(Vec2::Zero()));
   for (std::size_t i = 0; i < n; ++i)
     for (std::uint32_t e = B.offset[i]; e < B.offset[i + 1]; ++e) {
       m.weight[e] = influence(cfg.peridynamics.weight, B.xi[e].norm(), B.delta);

@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 #include <omp.h>
 
+#include "model/huge_pages.hpp"
 #include "model/simd.hpp"
 
 namespace pdf {
@@ -48,10 +49,10 @@ void BandLU::Part::allocate() {
   p = std::max(p, 1);  // pivot k updates rows k + 1 .. k + p (an empty subdiagonal costs nothing)
   w = p + q + 1;
   slots = std::max(p + kBlock - 1, n - pivots) + 1;
-  window.assign(static_cast<std::size_t>(slots) * w, 0.0);
-  l.assign(static_cast<std::size_t>(pivots) * p, 0.0f);
-  u.assign(static_cast<std::size_t>(n) * (q + 1), 0.0f);
-  schur.assign(static_cast<std::size_t>(n - pivots) * (n - pivots), 0.0);
+  assign_huge(window, static_cast<std::size_t>(slots) * w, 0.0);
+  assign_huge(l, static_cast<std::size_t>(pivots) * p, 0.0f);
+  assign_huge(u, static_cast<std::size_t>(n) * (q + 1), 0.0f);
+  assign_huge(schur, static_cast<std::size_t>(n - pivots) * (n - pivots), 0.0);
 }
 
 // Right-looking elimination of the first `pivots` unknowns, kBlock pivots at a time. Pivot k

@@ -6,6 +6,7 @@
 #include <omp.h>
 
 #include "pdfatigue/model/kernel.hpp"
+#include "model/huge_pages.hpp"
 
 namespace pdf {
 
@@ -46,13 +47,13 @@ Stiffness::Stiffness(const Model& m) {
   }
   bptr_.assign(n + 1, 0);
   for (std::size_t i = 0; i < n; ++i) bptr_[i + 1] = bptr_[i] + static_cast<std::uint32_t>(cols[i].size());
-  bcol_.resize(bptr_[n]);
+  resize_huge(bcol_, bptr_[n]);
   for (std::size_t i = 0; i < n; ++i) std::copy(cols[i].begin(), cols[i].end(), bcol_.begin() + bptr_[i]);
   outer_.assign(nd + 1, 0);
   for (std::size_t i = 0; i < n; ++i)
     if (dof_[i] >= 0) outer_[dof_[i] + 1] = outer_[dof_[i] + 2] = static_cast<int>(2 * cols[i].size());
   for (int r = 0; r < nd; ++r) outer_[r + 1] += outer_[r];
-  inner_.resize(outer_[nd]);
+  resize_huge(inner_, outer_[nd]);
   for (std::size_t i = 0; i < n; ++i) {
     if (dof_[i] < 0) continue;
     for (int d = 0; d < 2; ++d) {
@@ -63,8 +64,8 @@ Stiffness::Stiffness(const Model& m) {
       }
     }
   }
-  val_.assign(inner_.size(), 0.0);
-  w_.resize(B.size());
+  assign_huge(val_, inner_.size(), 0.0);
+  resize_huge(w_, B.size());
 }
 
 bool Stiffness::assemble(const Model& m, std::uint32_t* bad_bond, bool column_major) {

@@ -1,0 +1,55 @@
+// Large arrays on transparent huge pages (2 MiB) where the system gives them on request
+// (/sys/kernel/mm/transparent_hugepage/enabled = madvise, Debian 12's default; with `always`
+// the advice changes nothing, with `never` it is ignored). The first touch of fresh memory costs
+// a page fault per page: ~19 us a 4 KiB page measured on the 2-vCPU VM of docs/performance.md,
+// 7.5 s for the 1.81 GB band factor at 600 x 120 and 66 s for the 13.9 GB one at 1200 x 240;
+// a huge page is one fault for 512 of them. Only where the memory comes from changes, never a
+// value.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include <sys/mman.h>
+
+namespace pdf {
+
+// Advises the whole 2 MiB pages inside [p, p + bytes) (nothing below 4 MiB); advice only, so
+// a refusal is ignored.
+inline void advise_huge_pages(const void* p, std::size_t bytes) {
+#ifdef MADV_HUGEPAGE
+  constexpr std::uintptr_t kHuge = std::uintptr_t{2} << 20;
+  if (bytes < 2 * kHuge) return;
+  const auto a = reinterpret_cast<std::uintptr_t>(p);
+  const std::uintptr_t lo = (a + kHuge - 1) & ~(kHuge - 1), hi = (a + bytes) & ~(kHuge - 1);
+  if (hi > lo) madvise(reinterpret_cast<void*>(lo), hi - lo, MADV_HUGEPAGE);
+#else
+  (void)p;
+  (void)bytes;
+#endif
+}
+
+// v.assign(n, value) (v.resize(n) without a value), with fresh storage advised before its first touch.
+template <class T, class A>
+void assign_huge(std::vector<T, A>& v, std::size_t n, const T& value) {
+  if (v.capacity() < n) {
+    std::vector<T, A>().swap(v);
+    v.reserve(n);
+    advise_huge_pages(v.data(), n * sizeof(T));
+  }
+  v.assign(n, value);
+}
+template <class T, class A>
+void resize_huge(std::vector<T, A>& v, std::size_t n) {
+  if (v.capacity() < n) {
+    std::vector<T, A> fresh;
+    fresh.reserve(n);
+    advise_huge_pages(fresh.data(), n * sizeof(T));
+    fresh.assign(v.begin(), v.end());
+    v.swap(fresh);
+  }
+  v.resize(n);
+}
+
+}  // namespace pdf
