@@ -10,6 +10,7 @@ endif()
 
 option(PDF_NATIVE "Compile with -march=native (not portable)" OFF)
 option(PDF_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(PDF_PERF_FACTORISATIONS "Build perf/factorisations.cpp (needs UMFPACK, MUMPS, METIS; perf/factorisations.sh)" OFF)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(OpenMP REQUIRED)
@@ -103,3 +104,18 @@ add_test(NAME pdftests COMMAND pdftests)
 add_test(NAME cli_smoke COMMAND ${CMAKE_SOURCE_DIR}/tests/cli_smoke.sh $<TARGET_FILE:pdfatigue> ${CMAKE_SOURCE_DIR})
 add_test(NAME layers COMMAND ${CMAKE_SOURCE_DIR}/tests/check_layers.sh ${CMAKE_SOURCE_DIR})
 add_test(NAME cli_calibrate COMMAND ${CMAKE_SOURCE_DIR}/tests/cli_calibrate.sh $<TARGET_FILE:pdfatigue> ${CMAKE_SOURCE_DIR})
+
+# A benchmark only (perf/factorisations.sh): the solver links none of these libraries.
+if(PDF_PERF_FACTORISATIONS)
+  find_library(UMFPACK_LIB umfpack REQUIRED)
+  find_library(SMUMPS_LIB smumps_seq REQUIRED)
+  find_library(MUMPS_COMMON_LIB mumps_common_seq REQUIRED)
+  find_library(MPISEQ_LIB mpiseq_seq REQUIRED)
+  find_library(PORD_LIB pord_seq REQUIRED)
+  find_library(METIS_LIB metis REQUIRED)
+  find_path(MUMPS_SEQ_MPI_H mpi.h PATHS /usr/include/mumps_seq NO_DEFAULT_PATH REQUIRED)
+  add_executable(pdf_factorisations perf/factorisations.cpp)
+  target_include_directories(pdf_factorisations PRIVATE src ${MUMPS_SEQ_MPI_H})
+  target_link_libraries(pdf_factorisations PRIVATE pdfcore ${UMFPACK_LIB} ${SMUMPS_LIB} ${MUMPS_COMMON_LIB}
+                        ${MPISEQ_LIB} ${PORD_LIB} ${METIS_LIB})
+endif()
