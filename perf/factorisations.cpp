@@ -23,6 +23,7 @@
 #include <random>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <fmt/format.h>
@@ -89,13 +90,6 @@ Row run_band(const Problem& P) {
   Row r;
   r.method = "band LU (float, this code)";
   const pdf::Model& m = *P.m;
-  const std::vector<int> rank = pdf::solver_detail::band_ranks(m);
-  std::vector<int> order(P.S->size());
-  for (std::size_t i = 0; i < m.points(); ++i)
-    if (P.S->dof(i) >= 0) {
-      order[P.S->dof(i)] = 2 * rank[i];
-      order[P.S->dof(i) + 1] = 2 * rank[i] + 1;
-    }
   const double est = pdf::chord_factor_bytes(m) / 1e6;
   if (est > P.budget_mb) {
     r.factor_mb = est;
@@ -104,9 +98,10 @@ Row run_band(const Problem& P) {
   }
   const double rss0 = status_mb("VmRSS:");
   reset_peak();
+  std::vector<int> order = pdf::solver_detail::band_order(m, *P.S);
   pdf::BandLU lu;
   auto t0 = Clock::now();
-  lu.analyse(P.S->rows(), order);
+  lu.analyse(P.S->rows(), std::move(order));
   r.analyse_s = since(t0);
   t0 = Clock::now();
   if (!lu.factorize(P.S->rows())) r.note = fmt::format("bad pivot at row {}", lu.pivot_row());

@@ -9,6 +9,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <iterator>
 #include <vector>
 
 #include <sys/mman.h>
@@ -30,25 +31,26 @@ inline void advise_huge_pages(const void* p, std::size_t bytes) {
 #endif
 }
 
-// v.assign(n, value) (v.resize(n) without a value), with fresh storage advised before its first touch.
+// Makes room for n elements in v, advising fresh storage before its first touch (the elements
+// v holds move into it); then v.assign(n, value) or v.resize(n) as usual.
+template <class T, class A>
+void reserve_huge(std::vector<T, A>& v, std::size_t n) {
+  if (v.capacity() >= n) return;
+  std::vector<T, A> fresh;
+  fresh.reserve(n);
+  advise_huge_pages(fresh.data(), n * sizeof(T));
+  fresh.assign(std::make_move_iterator(v.begin()), std::make_move_iterator(v.end()));
+  v.swap(fresh);
+}
 template <class T, class A>
 void assign_huge(std::vector<T, A>& v, std::size_t n, const T& value) {
-  if (v.capacity() < n) {
-    std::vector<T, A>().swap(v);
-    v.reserve(n);
-    advise_huge_pages(v.data(), n * sizeof(T));
-  }
+  v.clear();
+  reserve_huge(v, n);
   v.assign(n, value);
 }
 template <class T, class A>
 void resize_huge(std::vector<T, A>& v, std::size_t n) {
-  if (v.capacity() < n) {
-    std::vector<T, A> fresh;
-    fresh.reserve(n);
-    advise_huge_pages(fresh.data(), n * sizeof(T));
-    fresh.assign(v.begin(), v.end());
-    v.swap(fresh);
-  }
+  reserve_huge(v, n);
   v.resize(n);
 }
 

@@ -49,6 +49,8 @@ constexpr double kAdrIterationsPerResolve = 30.0;  // force evaluations of an ad
 // The band ordering: free points by their grid column along the longer side of the sheet, then
 // by the coordinate across it; rank[i] is free point i's place (-1: held) (auto_cost.cpp).
 std::vector<int> band_ranks(const Model& m);
+// BandLU's ordering of S's unknowns from band_ranks (x and y of a point stay adjacent).
+std::vector<int> band_order(const Model& m, const Stiffness& S);
 
 // The tangent-based solvers (solver_tangent.cpp); solve_equilibrium dispatches to them.
 SolveResult solve_newton(Model& m, const SolverConfig& opt, double lambda);

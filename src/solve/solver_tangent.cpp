@@ -130,9 +130,7 @@ SolveResult solve_newton(Model& m, const SolverConfig& opt, double lambda) {
 }
 }  // namespace solver_detail
 
-namespace {
-// BandLU's ordering of the stiffness's unknowns (x and y of a point stay adjacent).
-std::vector<int> band_order(const Model& m, const Stiffness& S) {
+std::vector<int> solver_detail::band_order(const Model& m, const Stiffness& S) {
   const std::vector<int> rank = band_ranks(m);
   std::vector<int> order(S.size());
   for (std::size_t i = 0; i < m.points(); ++i)
@@ -142,7 +140,6 @@ std::vector<int> band_order(const Model& m, const Stiffness& S) {
     }
   return order;
 }
-}  // namespace
 
 void solver_detail::factorize_chord(ChordFactor& C, const Model& m, int it, bool trace) {
   C.stale = true;

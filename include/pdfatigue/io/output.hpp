@@ -6,8 +6,8 @@
 
 #include <filesystem>
 #include <functional>
-#include <ostream>
 #include <map>
+#include <ostream>
 #include <string>
 #include <vector>
 
