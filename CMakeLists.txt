@@ -62,6 +62,7 @@ add_library(pdfcore
   src/fatigue/fatigue_fit.cpp
   src/fatigue/fatigue.cpp
   src/fatigue/fatigue_state.cpp
+  src/fatigue/run_files.cpp
   src/fatigue/crack_paths.cpp
   src/io/checkpoint.cpp
   src/cli/bench.cpp)

@@ -16,8 +16,7 @@
 #include "pdfatigue/io/output.hpp"
 #include "pdfatigue/model/paper.hpp"
 #include "pdfatigue/solve/solver.hpp"
-#include "model/bytes.hpp"
-#include "io/checkpoint.hpp"
+#include "fatigue/run_files.hpp"
 
 namespace pdf {
 
@@ -61,159 +60,20 @@ double experimental_rate(const Config& c, double lam) {
 }
 
 namespace {
-// What a checkpoint's "run" section carries besides the records and the PVD entries.
-struct RunHeader {
-  double wall_offset = 0.0, kernel_s = 0.0;
-  std::uint64_t bond_steps = 0, factorizations = 0;
-  std::int32_t initial_solver_iterations = 0;
-};
-
-// The scene a checkpoint belongs to: everything but the stopping keys and [output].
-std::string scene_identity(const Config& c) {
-  nlohmann::json j = scene_json(c);
-  j.erase("output");
-  j["fatigue"].erase("target_crack_extension");
-  j["fatigue"].erase("max_cycles");
-  j["fatigue"].erase("max_steps");
-  return j.dump();
-}
-
-void save_record(bytes::Writer& w, const FatigueRecord& x) {
-  w.pod(x.step);
-  w.pod(x.bonds_broken);
-  w.pod(x.solver_iterations);
-  w.pod(x.restarts);
-  w.pod(x.continuation_cuts);
-  w.pod(x.bonds_broken_inverted);
-  w.pod<std::uint8_t>(x.block_end);
-  for (const double v : {x.cycles, x.dN, x.da, x.mean_stretch, x.residual, x.wall_s, x.lambda_bulk}) w.pod(v);
-}
-FatigueRecord load_record(bytes::Reader& r) {
-  FatigueRecord x;
-  x.step = r.pod<int>();
-  x.bonds_broken = r.pod<int>();
-  x.solver_iterations = r.pod<int>();
-  x.restarts = r.pod<int>();
-  x.continuation_cuts = r.pod<int>();
-  x.bonds_broken_inverted = r.pod<int>();
-  x.block_end = r.pod<std::uint8_t>() != 0;
-  for (double* v : {&x.cycles, &x.dN, &x.da, &x.mean_stretch, &x.residual, &x.wall_s, &x.lambda_bulk})
-    *v = r.pod<double>();
-  return x;
-}
-
-void save_run(std::string& s, const FatigueRun& run, const RunHeader& h, const PvdSeries& pvd) {
-  bytes::Writer w{s};
-  w.pod(h.wall_offset);
-  w.pod(h.kernel_s);
-  w.pod(h.bond_steps);
-  w.pod(h.factorizations);
-  w.pod(h.initial_solver_iterations);
-  w.pod<std::uint64_t>(run.records.size());
-  for (const auto& x : run.records) save_record(w, x);
-  w.pod<std::uint64_t>(pvd.entries().size());
-  for (const auto& [time, name] : pvd.entries()) {
-    w.pod(time);
-    w.str(name);
-  }
-}
-void load_run(const char*& p, const char* end, FatigueRun& run, RunHeader& h, PvdSeries& pvd) {
-  bytes::Reader r{p, end};
-  h.wall_offset = r.pod<double>();
-  h.kernel_s = r.pod<double>();
-  h.bond_steps = r.pod<std::uint64_t>();
-  h.factorizations = r.pod<std::uint64_t>();
-  h.initial_solver_iterations = r.pod<std::int32_t>();
-  const auto n = r.pod<std::uint64_t>();
-  if (n == 0 || n > static_cast<std::uint64_t>(end - p)) throw std::runtime_error("it holds no or too many records");
-  run.records.clear();
-  for (std::uint64_t k = 0; k < n; ++k) run.records.push_back(load_record(r));
-  const auto n_entries = r.pod<std::uint64_t>();
-  if (n_entries > static_cast<std::uint64_t>(end - p)) throw std::runtime_error("checkpoint is truncated");
-  std::vector<std::pair<double, std::string>> entries(n_entries);
-  for (auto& [time, name] : entries) {
-    time = r.pod<double>();
-    name = r.str();
-  }
-  pvd.restore(std::move(entries));
-}
-
-// A fatigue run's checkpoint (checkpoint.hpp), one section per owner: the scene it belongs to,
-// the model state (model.hpp), the run's records, the fatigue state, the crack paths with the
-// rows of crack_path.csv so far, the solver state (chord's factor, rebuilt on load: after the
-// model state, whose intact bonds it needs).
-std::vector<CheckpointSection> run_sections(Model& m, FatigueState& st, FatigueRun& run, RunHeader& h, PvdSeries& pvd,
-                                            CrackPaths& cracks, std::string& path_csv, SolverState& solver) {
-  return {
-      {"scene",
-       [&m](std::string& s) {
-         bytes::Writer w{s};
-         w.str(scene_identity(m.cfg));
-         w.pod<std::uint64_t>(m.points());
-         w.pod<std::uint64_t>(m.bonds.size());
-       },
-       [&m](const char*& p, const char* end) {
-         bytes::Reader r{p, end};
-         if (r.str() != scene_identity(m.cfg))
-           throw std::runtime_error("it was written for a different scene (only fatigue.target_crack_extension, "
-                                    "max_cycles, max_steps and [output] may change on resume)");
-         if (r.pod<std::uint64_t>() != m.points() || r.pod<std::uint64_t>() != m.bonds.size())
-           throw std::runtime_error("it does not match the model's size");
-       }},
-      {"model", [&m](std::string& s) { save_model_state(m, s); },
-       [&m](const char*& p, const char* end) { load_model_state(m, p, end); }},
-      {"run", [&](std::string& s) { save_run(s, run, h, pvd); },
-       [&](const char*& p, const char* end) { load_run(p, end, run, h, pvd); }},
-      {"fatigue", [&st](std::string& s) { st.save(s); }, [&st](const char*& p, const char* end) { st.load(p, end); }},
-      {"cracks",
-       [&](std::string& s) {
-         cracks.save(s);
-         bytes::Writer{s}.str(path_csv);
-       },
-       [&](const char*& p, const char* end) {
-         cracks.load(p, end);
-         path_csv = bytes::Reader{p, end}.str();
-       }},
-      {"solver", [&solver](std::string& s) { solver.save(s); },
-       [&solver, &m](const char*& p, const char* end) { solver.load(p, end, m); }},
-  };
-}
-
-std::string csv_header() {
-  return "step,cycles,dN,da_mm,bonds_broken,mean_stretch,solver_iterations,restarts,residual,wall_s,"
-         "continuation_cuts,lambda_bulk,bonds_broken_inverted\n";
-}
-std::string csv_row(const FatigueRecord& r) {
-  return fmt::format("{},{:.10g},{:.10g},{:.10g},{},{:.8g},{},{},{:.4e},{:.4f},{},{:.6g},{}\n", r.step, r.cycles, r.dN,
-                     1e3 * r.da, r.bonds_broken, r.mean_stretch, r.solver_iterations, r.restarts, r.residual,
-                     r.wall_s, r.continuation_cuts, r.lambda_bulk, r.bonds_broken_inverted);
-}
-// crack_path.csv: a row per tip (crack_paths.hpp), positions and lengths in mm.
-std::string path_header() { return "step,cycles,crack,tip,x,y,length\n"; }
-std::string path_rows(const FatigueRecord& r, const CrackPaths& c) {
-  std::string out;
-  for (const CrackTip& t : c.tips())
-    out += fmt::format("{},{:.10g},{},{},{:.6f},{:.6f},{:.6f}\n", r.step, r.cycles, t.crack, t.tip, 1e3 * t.x.x(),
-                       1e3 * t.x.y(), 1e3 * t.length);
-  return out;
-}
-}  // namespace
-
-namespace {
 // At most this many bonds per step broken for having no plane-stress state (fatigue.break_inverted).
 constexpr int kMaxInvertedPerStep = 8;
 
-// One fatigue run (run_fatigue): its state and the named steps of the loop. Not reusable.
+// One fatigue run (run_fatigue): the order of work of the life; the files behind RunFiles.
+// Not reusable.
 class FatigueLoop {
  public:
   FatigueLoop(Model& m, const FatigueOutput& out)
-      : m_(m), out_(out), fc_(m.cfg.fatigue), lambda_(m.cfg.loading.lambda_bulk), files_(!out.dir.empty()),
-        vtu_(files_ && m.cfg.output.vtu), ckpt_(out.dir / "checkpoint.bin"), pvd_(out.dir / "damage.pvd"), st_(m),
-        cracks_(m), solver_(m.cfg.solver) {}
+      : m_(m), out_(out), fc_(m.cfg.fatigue), lambda_(m.cfg.loading.lambda_bulk), st_(m), cracks_(m),
+        solver_(m.cfg.solver), files_(m, out.dir) {}
 
   FatigueRun run() {
     run_.solver_method = method_name(resolve_method(m_, solver_, solver_.options()));
-    if (out_.resume) resume();
+    if (out_.resume) files_.resume(parts());
     else start();
     lambda_ = st_.load();
     u_eq_ = m_.u;
@@ -224,54 +84,38 @@ class FatigueLoop {
       const FatigueRecord& r = run_.records.back();
       run_.stop_reason = finished(r);
       if (step % m_.cfg.output.every == 0 || !run_.stop_reason.empty()) {
-        snapshot(r);
+        files_.snapshot(r, m_, st_, lambda_);
         last_snapshot = step;
       }
       const int ce = m_.cfg.output.checkpoint_every;
-      if (ce > 0 && step % ce == 0 && run_.stop_reason.empty()) checkpoint();
+      if (ce > 0 && step % ce == 0 && run_.stop_reason.empty()) files_.checkpoint(parts());
       if (out_.after_step) out_.after_step(r);
     }
-    if (last_snapshot != run_.records.back().step) snapshot(run_.records.back());
-    checkpoint();
-    run_.wall_s = h_.wall_offset + since(t0_);
+    if (last_snapshot != run_.records.back().step) files_.snapshot(run_.records.back(), m_, st_, lambda_);
+    files_.checkpoint(parts());
+    run_.wall_s = files_.wall_offset() + since(t0_);
     return std::move(run_);
   }
 
  private:
+  RunParts parts() { return {m_, st_, run_, cracks_, solver_}; }
+
   // The first solve, recorded as step 0.
   void start() {
     FatigueRecord r0;
     const SolveResult s = solve_initial(m_, solver_, &r0.restarts);
     r0.solver_iterations = run_.initial_solver_iterations = s.iterations;
     r0.residual = s.residual;
-    run_.kernel_s += s.kernel_s;
-    run_.bond_steps += s.bond_steps;
-    run_.factorizations += s.factorizations;
+    add_cost(s);
     r0.lambda_bulk = lambda_;
     record(r0);
-    snapshot(r0);
-  }
-
-  // The state of the checkpoint, and its records rewritten.
-  void resume() {
-    read_checkpoint(ckpt_, run_sections(m_, st_, run_, h_, pvd_, cracks_, path_csv_, solver_));
-    run_.kernel_s = h_.kernel_s;
-    run_.bond_steps = h_.bond_steps;
-    run_.factorizations = h_.factorizations;
-    run_.initial_solver_iterations = h_.initial_solver_iterations;
-    h_.wall_offset = run_.records.back().wall_s;
-    for (const auto& r : run_.records) csv_ += csv_row(r);
-    if (files_) {
-      write_file_atomic(out_.dir / "crack_growth.csv", csv_);
-      write_file_atomic(out_.dir / "crack_path.csv", path_csv_);
-    }
-    if (vtu_) pvd_.write();  // drops snapshots written after the checkpoint; they are redone
+    files_.snapshot(r0, m_, st_, lambda_);
   }
 
   // Steps 1-3 of fatigue.hpp: break, re-solve, record. False when the crack is arrested.
   bool advance(int step) {
     if (step > fc_.max_steps) {
-      checkpoint();  // so `--resume --set fatigue.max_steps=...` loses nothing
+      files_.checkpoint(parts());  // so `--resume --set fatigue.max_steps=...` loses nothing
       throw SolverError(fmt::format("fatigue: the crack grew only {:.3g} mm in fatigue.max_steps = {} steps "
                                     "(target {:.3g} mm)", 1e3 * run_.records.back().da, fc_.max_steps,
                                     1e3 * fc_.target_crack_extension));
@@ -284,15 +128,7 @@ class FatigueLoop {
     // The next block's load; the last block's own when the history has ended.
     const double next_load = st_.history_done() ? lambda_ : st_.load();
     if (r.block_end && next_load != lambda_) {
-      // The next block's load: the last equilibrium scaled as the grips are, (lambda' - 1) /
-      // (lambda - 1) (exact for a linear sheet; the grips land on their new place).
-      const double next = next_load, scale = (next - 1.0) / (lambda_ - 1.0);
-      for (std::size_t i = 0; i < m_.points(); ++i) u_eq_[i] = lambda_ > 1.0 ? Vec2(scale * u_eq_[i]) : Vec2(Vec2::Zero());
-      apply_grips(m_, next, false);
-      for (std::size_t i = 0; i < m_.points(); ++i)
-        if (m_.is_free(i)) m_.u[i] = u_eq_[i];
-      u_eq_ = m_.u;
-      lambda_ = next;
+      change_load(next_load);
     } else if (r.block_end && r.bonds_broken == 0) {
       // Nothing changed (same load, no bond broken): the last equilibrium stands.
       u_eq_ = m_.u;
@@ -308,11 +144,21 @@ class FatigueLoop {
     r.residual = s.residual;
     cracks_.add(m_, st_.last_broken());
     r.da = cracks_.extension();
-    run_.kernel_s += s.kernel_s;
-    run_.bond_steps += s.bond_steps;
-    run_.factorizations += s.factorizations;
+    add_cost(s);
     record(r);
     return true;
+  }
+
+  // A block change: the last equilibrium scaled as the grips are, (lambda' - 1) / (lambda - 1)
+  // (exact for a linear sheet; the grips land on their new place), the start of the re-solve.
+  void change_load(double next) {
+    const double scale = (next - 1.0) / (lambda_ - 1.0);
+    for (std::size_t i = 0; i < m_.points(); ++i) u_eq_[i] = lambda_ > 1.0 ? Vec2(scale * u_eq_[i]) : Vec2(Vec2::Zero());
+    apply_grips(m_, next, false);
+    for (std::size_t i = 0; i < m_.points(); ++i)
+      if (m_.is_free(i)) m_.u[i] = u_eq_[i];
+    u_eq_ = m_.u;
+    lambda_ = next;
   }
 
   // The re-solve from the last equilibrium, by continuation if it fails (solver.hpp).
@@ -360,57 +206,28 @@ class FatigueLoop {
     return "";
   }
 
+  void add_cost(const SolveResult& s) {
+    run_.kernel_s += s.kernel_s;
+    run_.bond_steps += s.bond_steps;
+    run_.factorizations += s.factorizations;
+  }
+
   void record(FatigueRecord r) {
-    r.wall_s = h_.wall_offset + since(t0_);
+    r.wall_s = files_.wall_offset() + since(t0_);
     run_.records.push_back(r);
-    csv_ += csv_row(r);
-    path_csv_ += path_rows(r, cracks_);
-    if (files_) {
-      write_file_atomic(out_.dir / "crack_growth.csv", csv_);
-      write_file_atomic(out_.dir / "crack_path.csv", path_csv_);
-    }
-  }
-
-  void snapshot(const FatigueRecord& r) {
-    if (!vtu_) return;
-    SnapshotInfo info;
-    info.time = r.cycles;
-    info.field = {{"cycles", r.cycles}, {"crack_extension_mm", 1e3 * r.da}, {"lambda_bulk", lambda_}, {"step", r.step}};
-    info.point_scalars["remaining_life"] = st_.point_remaining_life(m_);
-    info.point_scalars["bond_energy_max"] = FatigueState::point_bond_energy_max(m_);
-    const std::string name = fmt::format("damage_{:05d}.vtu", r.step);
-    write_vtu(out_.dir / name, m_, info);
-    pvd_.add(r.cycles, name);
-  }
-
-  // The checkpoint carries chord's factor (its origin), so the resumed run goes on with the
-  // same one; writing a checkpoint leaves the solver's state alone.
-  void checkpoint() {
-    if (!files_) return;
-    h_.kernel_s = run_.kernel_s;
-    h_.bond_steps = run_.bond_steps;
-    h_.factorizations = run_.factorizations;
-    h_.initial_solver_iterations = run_.initial_solver_iterations;
-    write_checkpoint(ckpt_, run_sections(m_, st_, run_, h_, pvd_, cracks_, path_csv_, solver_), &ckpt_buffer_);
-    run_.checkpoint_solver = solver_.carried();
+    files_.record(r, cracks_);
   }
 
   Model& m_;
   const FatigueOutput& out_;
   const FatigueConfig& fc_;
   double lambda_;  // the load now (block loading changes it)
-  const bool files_, vtu_;
-  const fs::path ckpt_;
-  std::string ckpt_buffer_;  // write_checkpoint's section buffer, kept between checkpoints
   const Clock::time_point t0_ = Clock::now();
-  PvdSeries pvd_;
   FatigueState st_;
   CrackPaths cracks_;
   SolverState solver_;  // the re-solves' solver, kept from step to step (chord's factor)
-  RunHeader h_;
   FatigueRun run_;
-  std::string csv_ = csv_header();
-  std::string path_csv_ = path_header();
+  RunFiles files_;
   std::vector<Vec2> u_eq_;  // the last equilibrium
 };
 }  // namespace
