@@ -63,6 +63,7 @@ add_library(pdfcore
   src/fatigue/fatigue.cpp
   src/fatigue/fatigue_state.cpp
   src/fatigue/run_files.cpp
+  src/fatigue/separation.cpp
   src/fatigue/crack_paths.cpp
   src/io/checkpoint.cpp
   src/cli/bench.cpp)
@@ -92,6 +93,7 @@ add_executable(pdftests
   tests/test_sheet.cpp
   tests/test_calibration.cpp
   tests/test_fatigue.cpp
+  tests/test_life.cpp
   tests/test_fatigue_fit.cpp
   tests/test_properties.cpp
   tests/test_stability.cpp

@@ -180,7 +180,7 @@ TEST_CASE("fatigue: phase II of a hand-built damage pattern") {
 TEST_CASE("fatigue: cycles and crack length are monotone; results identical for 1 and 2 threads") {
   pdf::Config c = small_fatigue();
   const auto [r1, r2, i1, i2] = run_on_1_and_2_threads(c);
-  CHECK(r1.stop_reason == "target_crack_extension");
+  CHECK(r1.stop == pdf::StopReason::target);
   CHECK(r1.records.back().da >= c.fatigue.target_crack_extension);
   REQUIRE(r1.records.size() == r2.records.size());
   CHECK(i1 == i2);
@@ -238,7 +238,7 @@ TEST_CASE("fatigue: a step solved by continuation breaks the same bonds, converg
   int continued = 0;
   for (const auto& r : r1.records) continued += r.continuation_cuts > 0;
   CHECK(continued == 1);
-  CHECK(r1.stop_reason == "target_crack_extension");
+  CHECK(r1.stop == pdf::StopReason::target);
   // Another path to the same broken state: the equilibrium agrees to the tolerance, so the
   // crack history stays close to the single re-solve's.
   CHECK(std::abs(r1.records.back().cycles / base.records.back().cycles - 1.0) < 0.01);
@@ -257,7 +257,7 @@ pdf::FatigueRun check_chord_run(pdf::Config c) {
   const auto base = run(small_fatigue());
   c.solver.method = pdf::SolverMethod::chord;
   const auto [r1, r2, i1, i2] = run_on_1_and_2_threads(c);
-  CHECK(r1.stop_reason == "target_crack_extension");
+  CHECK(r1.stop == pdf::StopReason::target);
   REQUIRE(r1.records.size() == r2.records.size());
   CHECK(i1 == i2);
   for (std::size_t k = 0; k < r1.records.size(); ++k) {
@@ -318,7 +318,7 @@ void check_chord_resume(bool patch, pdf::SolverMethod method = pdf::SolverMethod
   c.output.checkpoint_every = 0;  // only the stop's own checkpoint
   const auto full = run(c, nullptr, fail_at);
   if (fail_at >= 0) REQUIRE(full.records[fail_at].continuation_cuts > 0);
-  REQUIRE(full.stop_reason == "target_crack_extension");
+  REQUIRE(full.stop == pdf::StopReason::target);
   const int steps = full.records.back().step;
   REQUIRE(steps >= 8);
   const TempDir tmp("resume_chord");
@@ -334,7 +334,7 @@ void check_chord_resume(bool patch, pdf::SolverMethod method = pdf::SolverMethod
     pdf::FatigueOutput to_stop{dir};
     to_stop.fail_resolve_at_step = fail_at;
     const auto part = pdf::run_fatigue(a, to_stop);
-    REQUIRE(part.stop_reason == "max_cycles");
+    REQUIRE(part.stop == pdf::StopReason::max_cycles);
     REQUIRE(part.records.back().step == stop);
     const auto carried = part.checkpoint_solver;
     factor_carried += carried.factor && carried.solves >= 1;  // mid-way through a factor's life

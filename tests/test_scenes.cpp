@@ -66,7 +66,7 @@ TEST_CASE("crack paths: da within one dx of the crack-line crossing on a straigh
   const double tip0 = pdf::crack_tip_x(pdf::build_model(c));
   pdf::Model m = pdf::build_model(c);
   const auto r = pdf::run_fatigue(m, {});
-  REQUIRE(r.stop_reason == "target_crack_extension");
+  REQUIRE(r.stop == pdf::StopReason::target);
   CHECK(std::abs(r.records.back().da - (pdf::crack_tip_x(m) - tip0)) <= c.dx());
   // One tip, at the crack line, its length the notch plus da (within a dx).
   pdf::CrackPaths p(pdf::build_model(c));
@@ -84,7 +84,7 @@ TEST_CASE("an interior crack grows its two tips symmetrically") {
   c.fatigue.target_crack_extension = 0.005;
   pdf::Model m = pdf::build_model(c);
   const auto r = pdf::run_fatigue(m, {});
-  REQUIRE(r.stop_reason == "target_crack_extension");
+  REQUIRE(r.stop == pdf::StopReason::target);
   const pdf::CrackPaths p = final_paths(m);
   const auto& t = p.tips();
   REQUIRE(t.size() == 2);
@@ -130,7 +130,7 @@ TEST_CASE("block loading: a block below the threshold elapses without growth; th
   c.loading.repeat = 2;
   pdf::Model m = pdf::build_model(c);
   const auto r = pdf::run_fatigue(m, {});
-  CHECK(r.stop_reason == "end_of_loading");
+  CHECK(r.stop == pdf::StopReason::end_of_loading);
   for (std::size_t i = 0; i < m.points(); ++i)  // the run ends at the last block's load
     if (m.cloud.kind[i] == pdf::PointKind::grip_top)
       CHECK(m.u[i].y() == doctest::Approx(0.05 * (m.cloud.X[i].y() - 0.5 * c.geometry.height)));
@@ -143,19 +143,28 @@ TEST_CASE("block loading: a block below the threshold elapses without growth; th
     }
 }
 
-TEST_CASE("a crack that reaches a hole stops there") {
+TEST_CASE("a crack that enters a hole goes on from its far rim") {
   pdf::Config c = small_fatigue();
   c.geometry.holes = {{{0.012, c.crack_line_y()}, 0.001}};  // hole from x = 11 to 13 mm, notch tip at 8
-  c.fatigue.target_crack_extension = 0.008;
+  c.fatigue.stop = pdf::FatigueStop::separation;
   pdf::Model m = pdf::build_model(c);
   const auto r = pdf::run_fatigue(m, {});
-  CHECK(r.stop_reason == "arrested");
-  const double tip = final_paths(m).tips()[0].x.x();
-  CHECK(tip > 0.011 - 2 * c.dx());  // it reached the hole
-  CHECK(tip < 0.012);               // and nothing grew from its far side
+  CHECK(r.stop == pdf::StopReason::separated);  // not arrested at the hole
+  CHECK(r.cycles_to_failure == r.records.back().cycles);
   const auto& X = m.cloud.X;
-  for (std::uint32_t e = 0; e < m.bonds.size(); ++e)  // no broken bond beyond the hole
-    if (!m.bs.intact[e]) CHECK(std::max(X[m.bonds.nbr[e]].x(), X[m.bonds.nbr[m.bonds.rev[e]]].x()) < 0.013);
+  double far = 0.0;  // the furthest broken sheet bond beyond the hole, x
+  for (std::uint32_t e = 0; e < m.bonds.size(); ++e) {
+    const std::uint32_t i = m.bonds.nbr[e], j = m.bonds.nbr[m.bonds.rev[e]];
+    if (!m.bs.intact[e] && m.cloud.kind[i] != pdf::PointKind::fragment && m.cloud.kind[j] != pdf::PointKind::fragment)
+      far = std::max(far, std::min(X[i].x(), X[j].x()));
+  }
+  CHECK(far > 0.013 + 3 * c.dx());  // grew on from the far rim, by the same law
+  int fatigue = 0, other = 0;
+  for (const auto& x : r.records) {
+    other += x.bonds_broken_inverted + x.bonds_broken_fast;
+    fatigue += x.bonds_broken - x.bonds_broken_inverted - x.bonds_broken_fragment - x.bonds_broken_fast;
+  }
+  CHECK(other < 0.05 * fatigue);
 }
 
 TEST_CASE("crack paths do not jump onto another notch the crack has not reached") {

@@ -67,14 +67,23 @@ nlohmann::json run_fatigue_scene(Model& m, const RunOptions& opt, std::chrono::s
   res["fatigue_wall_s_all_parts"] = run.wall_s;  // a resumed run adds its earlier parts
   res["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   write_summary(opt.out, cfg, res);
+  if (run.stop == StopReason::solver_failed) throw SolverError(run.failure);
   if (!opt.quiet) {
     auto val = [&](const char* k) {
       const auto& v = res["cycles_at_da_mm"][k];
       return v.is_number() ? fmt::format("{:9.1f}", v.get<double>()) : fmt::format("{:>9}", "-");
     };
-    fmt::print("{}: fatigue at lambda_bulk {:.4g}, stopped by {} at da = {:.2f} mm, N = {:.1f}\n"
+    const std::string life = is_failure(run.stop) ? fmt::format(", cycles to failure {:.1f}", run.cycles_to_failure) : "";
+    fmt::print("{}: fatigue at lambda_bulk {:.4g}, stopped by {} at da = {:.2f} mm, N = {:.1f}{}\n"
                "  da [mm]   N (ours)   N (paper)\n", cfg.source, cfg.loading.lambda_bulk,
-               run.stop_reason, res["final_crack_extension_mm"].get<double>(), res["final_cycles"].get<double>());
+               stop_name(run.stop), res["final_crack_extension_mm"].get<double>(), res["final_cycles"].get<double>(),
+               life);
+    const auto& G = res["G_J_per_m2_range"], Gc = res["G_calibrated_J_per_m2_range"];
+    if (G[1].is_number() && Gc[1].is_number() &&
+        (G[1].get<double>() > 1.1 * Gc[1].get<double>() || G[0].get<double>() < 0.9 * Gc[0].get<double>()))
+      fmt::print("  warning: G per step ran from {:.3g} to {:.3g} J/m^2, outside the {:.3g}-{:.3g} J/m^2 the fatigue "
+                 "law was calibrated on (calibration.fit_loads): the rates there are extrapolated\n",
+                 G[0].get<double>(), G[1].get<double>(), Gc[0].get<double>(), Gc[1].get<double>());
     for (const char* k : {"5", "10", "15"})
       fmt::print("  {:>6}  {}  {:9.0f}\n", k, val(k), res["paper_cycles_at_da_mm"][k].get<double>());
     const auto& rate = res["dadN_mm_per_cycle"];

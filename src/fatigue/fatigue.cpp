@@ -11,6 +11,8 @@
 #include <fmt/format.h>
 
 #include "pdfatigue/fatigue/crack_paths.hpp"
+#include "pdfatigue/fatigue/separation.hpp"
+#include "pdfatigue/model/kernel.hpp"
 #include "pdfatigue/model/errors.hpp"
 #include "pdfatigue/model/material.hpp"
 #include "pdfatigue/io/output.hpp"
@@ -59,12 +61,31 @@ double experimental_rate(const Config& c, double lam) {
   return std::max(0.0, c.calibration.rate_slope * (G - c.calibration.fatigue_threshold));  // Eq. 4
 }
 
-namespace {
-// At most this many bonds per step broken for having no plane-stress state (fatigue.break_inverted).
-constexpr int kMaxInvertedPerStep = 8;
+const char* stop_name(StopReason r) {
+  switch (r) {
+    case StopReason::none: return "";
+    case StopReason::target: return "target_crack_extension";
+    case StopReason::max_cycles: return "max_cycles";
+    case StopReason::arrested: return "arrested";
+    case StopReason::end_of_loading: return "end_of_loading";
+    case StopReason::separated: return "separated";
+    case StopReason::fast_fracture: return "fast_fracture";
+    case StopReason::solver_failed: return "solver_failed";
+  }
+  return "";
+}
 
-// One fatigue run (run_fatigue): the order of work of the life; the files behind RunFiles.
-// Not reusable.
+namespace {
+// At most this many bonds per step torn for want of an equilibrium (fatigue.break_inverted).
+constexpr int kMaxTornPerStep = 8;
+// An avalanche at or above eps_c longer than this many horizons is fast fracture, not a pop-in.
+constexpr double kFastFractureHorizons = 2.0;
+// G is the secant of the energy over at least this many horizons of growth (a crack advances by
+// lattice periods of uneven release; over 4 delta, 12 periods, G varies by +-2 % on the main job).
+constexpr double kGWindowHorizons = 4.0;
+
+// One fatigue run (run_fatigue): the order of work of the life; the files behind RunFiles, the
+// end-of-life events in separation.hpp and FatigueState. Not reusable.
 class FatigueLoop {
  public:
   FatigueLoop(Model& m, const FatigueOutput& out)
@@ -73,47 +94,78 @@ class FatigueLoop {
 
   FatigueRun run() {
     run_.solver_method = method_name(resolve_method(m_, solver_, solver_.options()));
-    if (out_.resume) files_.resume(parts());
-    else start();
-    lambda_ = st_.load();
-    u_eq_ = m_.u;
-    int last_snapshot = run_.records.back().step;
-    run_.stop_reason = finished(run_.records.back());
-    for (int step = run_.records.back().step + 1; run_.stop_reason.empty(); ++step) {
-      if (!advance(step)) break;
-      const FatigueRecord& r = run_.records.back();
-      run_.stop_reason = finished(r);
-      if (step % m_.cfg.output.every == 0 || !run_.stop_reason.empty()) {
-        files_.snapshot(r, m_, st_, lambda_);
-        last_snapshot = step;
+    try {
+      if (out_.resume) files_.resume(parts());
+      else start();
+      lambda_ = st_.load();
+      u_eq_ = m_.u;
+      if (out_.resume) resumed();
+      int last_snapshot = run_.records.back().step;
+      if (run_.stop == StopReason::none) run_.stop = finished(run_.records.back());
+      for (int step = run_.records.back().step + 1; run_.stop == StopReason::none; ++step) {
+        advance(step);
+        const FatigueRecord& r = run_.records.back();
+        if (r.step != step) break;  // arrested: nothing recorded
+        if (run_.stop == StopReason::none) run_.stop = finished(r);
+        if (step % m_.cfg.output.every == 0 || run_.stop != StopReason::none) {
+          files_.snapshot(r, m_, st_, lambda_);
+          last_snapshot = step;
+        }
+        const int ce = m_.cfg.output.checkpoint_every;
+        if (ce > 0 && step % ce == 0 && run_.stop == StopReason::none) files_.checkpoint(parts());
+        if (out_.after_step) out_.after_step(r);
       }
-      const int ce = m_.cfg.output.checkpoint_every;
-      if (ce > 0 && step % ce == 0 && run_.stop_reason.empty()) files_.checkpoint(parts());
-      if (out_.after_step) out_.after_step(r);
+      if (last_snapshot != run_.records.back().step) files_.snapshot(run_.records.back(), m_, st_, lambda_);
+      files_.checkpoint(parts());
+    } catch (const SolverError& e) {
+      // The records so far stand (the last checkpoint too); the caller writes the summary.
+      if (run_.records.empty()) throw;
+      run_.stop = StopReason::solver_failed;
+      run_.failure = e.what();
     }
-    if (last_snapshot != run_.records.back().step) files_.snapshot(run_.records.back(), m_, st_, lambda_);
-    files_.checkpoint(parts());
     run_.wall_s = files_.wall_offset() + since(t0_);
+    if (is_failure(run_.stop)) run_.cycles_to_failure = run_.records.back().cycles;
     return std::move(run_);
   }
 
  private:
   RunParts parts() { return {m_, st_, run_, cracks_, solver_}; }
 
-  // The first solve, recorded as step 0.
+  // After a resume: a life that ended stays ended (the checkpoint carries its stop reason); any
+  // other stop is decided again by the stopping keys, which may have changed. The records at
+  // the present load start where the last block change was.
+  void resumed() {
+    if (!is_failure(run_.stop)) run_.stop = StopReason::none;
+    const auto& rec = run_.records;
+    std::size_t k = rec.size();
+    while (k > 0 && !(rec[k - 1].block_end && rec[k - 1].lambda_bulk != lambda_)) --k;
+    load_from_ = k == 0 ? 0 : k - 1;
+  }
+
+  // The first solve, recorded as step 0; fast fracture on the first loading ends the life at N = 0.
   void start() {
     FatigueRecord r0;
+    // Material the pre-notches cut free from both grips leaves the solve before the first one.
+    if (!links(r0))
+      throw InputError(fmt::format("{}: the pre-notches cut the sheet in two (no force-carrying bond joins the grips); "
+                                   "change geometry.notch_length or [[geometry.notch]]", m_.cfg.source));
     const SolveResult s = solve_initial(m_, solver_, &r0.restarts);
     r0.solver_iterations = run_.initial_solver_iterations = s.iterations;
     r0.residual = s.residual;
+    r0.reaction = s.reaction_force;
     add_cost(s);
     r0.lambda_bulk = lambda_;
+    u_eq_ = m_.u;
+    if (avalanche(0, r0)) run_.stop = StopReason::fast_fracture;
+    r0.da = cracks_.extension();
+    measure(r0);
     record(r0);
     files_.snapshot(r0, m_, st_, lambda_);
   }
 
-  // Steps 1-3 of fatigue.hpp: break, re-solve, record. False when the crack is arrested.
-  bool advance(int step) {
+  // One step of the life (fatigue.hpp): break by Eq. 18, take out what is cut free, re-solve,
+  // break what is at or above eps_c, record. Sets run_.stop when the life or the run ends here.
+  void advance(int step) {
     if (step > fc_.max_steps) {
       files_.checkpoint(parts());  // so `--resume --set fatigue.max_steps=...` loses nothing
       throw SolverError(fmt::format("fatigue: the crack grew only {:.3g} mm in fatigue.max_steps = {} steps "
@@ -122,8 +174,8 @@ class FatigueLoop {
     }
     FatigueRecord r;
     if (!st_.advance(m_, r)) {
-      run_.stop_reason = "arrested";
-      return false;
+      run_.stop = StopReason::arrested;
+      return;
     }
     // The next block's load; the last block's own when the history has ended.
     const double next_load = st_.history_done() ? lambda_ : st_.load();
@@ -131,22 +183,24 @@ class FatigueLoop {
       change_load(next_load);
     } else if (r.block_end && r.bonds_broken == 0) {
       // Nothing changed (same load, no bond broken): the last equilibrium stands.
-      u_eq_ = m_.u;
-      r.residual = run_.records.back().residual;
+      const FatigueRecord& last = run_.records.back();
+      r.residual = last.residual;
+      r.energy = last.energy;
+      r.reaction = last.reaction;
       cracks_.add(m_, {});
       r.da = cracks_.extension();
       record(r);
-      return true;
+      return;
     }
-    const SolveResult s = resolve(step, r);
-    u_eq_ = m_.u;
-    r.solver_iterations = s.iterations;
-    r.residual = s.residual;
+    if (!links(r) || !resolve(step, r)) {
+      separate(r);
+      return;
+    }
     cracks_.add(m_, st_.last_broken());
+    if (avalanche(step, r)) run_.stop = StopReason::fast_fracture;
     r.da = cracks_.extension();
-    add_cost(s);
+    measure(r);
     record(r);
-    return true;
   }
 
   // A block change: the last equilibrium scaled as the grips are, (lambda' - 1) / (lambda - 1)
@@ -159,22 +213,50 @@ class FatigueLoop {
       if (m_.is_free(i)) m_.u[i] = u_eq_[i];
     u_eq_ = m_.u;
     lambda_ = next;
+    load_from_ = run_.records.size();  // this step's record is the first at the new load
   }
 
-  // The re-solve from the last equilibrium, by continuation if it fails (solver.hpp).
-  SolveResult resolve(int step, FatigueRecord& r) {
+  // After bonds broke: the material cut free from both grips becomes fragments (separation.hpp),
+  // repeated while cutting them frees more. False when the grips are no longer joined.
+  bool links(FatigueRecord& r) {
+    for (;;) {
+      refresh_shapes(m_);
+      const GripLinks g = grip_links(m_);
+      if (!g.joined) return false;
+      if (g.cut_free.empty()) return true;
+      const std::vector<std::uint32_t> cut = make_fragments(m_, g.cut_free);
+      st_.cut(m_, cut);
+      r.bonds_broken_fragment += static_cast<int>(cut.size());
+      r.bonds_broken += static_cast<int>(cut.size());
+      solver_.chord.reset();  // the unknowns changed: chord factorises afresh
+      u_eq_ = m_.u;
+    }
+  }
+
+  // The re-solve from the last equilibrium, by continuation if it fails (solver.hpp). When no
+  // equilibrium is found, the bond to blame breaks (torn, fatigue.break_inverted) and the step
+  // is solved again. False when the torn bonds separated the sheet.
+  bool resolve(int step, FatigueRecord& r) {
     for (;;) {
       try {
-        return resolve_once(step, r);
+        const SolveResult s = resolve_once(step, r);
+        u_eq_ = m_.u;
+        r.solver_iterations += s.iterations;
+        r.residual = s.residual;
+        r.reaction = s.reaction_force;
+        add_cost(s);
+        return true;
       } catch (const SolverError& e) {
-        // A bond no equilibrium keeps in a plane-stress state (a ligament torn open, fatigue.hpp)
-        // breaks, and the step is solved again from the last equilibrium.
-        if (!fc_.break_inverted || r.bonds_broken_inverted >= kMaxInvertedPerStep || !st_.break_inverted(m_, e.bond))
-          throw;
-        ++r.bonds_broken_inverted;
-        ++r.bonds_broken;
+        // A bond no equilibrium keeps in a plane-stress state (a ligament torn open) breaks, or,
+        // with none to blame, the most stretched phase-II bond (the ligament cannot carry the
+        // load); then the step is solved again from the last equilibrium.
         m_.u = u_eq_;
         for (auto& v : m_.v) v.setZero();
+        if (!fc_.break_inverted || r.bonds_broken_inverted >= kMaxTornPerStep) throw failed(step, r, e);
+        if (!st_.break_inverted(m_, e.bond) && !st_.tear_most_stretched(m_)) throw failed(step, r, e);
+        ++r.bonds_broken_inverted;
+        ++r.bonds_broken;
+        if (!links(r)) return false;
       }
     }
   }
@@ -184,26 +266,111 @@ class FatigueLoop {
       if (step == out_.fail_resolve_at_step) throw SolverError("re-solve skipped (test hook fail_resolve_at_step)");
       return solve_with_recovery(m_, solver_, u_eq_, lambda_, 0, r.restarts);
     } catch (const SolverError& e) {
-      if (solver_.options().continuation_steps <= 0) throw;
+      // A bond without a plane-stress state tears at once (resolve): a continuation would only
+      // find the same ligament inside out, at many solves' cost.
+      if (solver_.options().continuation_steps <= 0 || (fc_.break_inverted && e.bond != SolverError::kNoBond)) throw;
       int more = 0;
       SolveResult s;
       try {
         s = solve_by_continuation(m_, solver_, u_eq_, lambda_, st_.last_broken(), more);
       } catch (const SolverError& c) {
-        throw SolverError(fmt::format("fatigue step {}: {}; then: {}", step, e.what(), c.what()),
-                          c.bond != SolverError::kNoBond ? c.bond : e.bond);
+        throw SolverError(fmt::format("{}; then: {}", e.what(), c.what()), c.bond != SolverError::kNoBond ? c.bond : e.bond);
       }
       r.restarts += more;
-      r.continuation_cuts = s.cuts;
+      r.continuation_cuts += s.cuts;
       return s;
     }
   }
 
-  const char* finished(const FatigueRecord& r) const {
-    if (r.da >= fc_.target_crack_extension) return "target_crack_extension";
-    if (r.cycles > fc_.max_cycles) return "max_cycles";
-    if (st_.history_done()) return "end_of_loading";
-    return "";
+  // The solver's failure in plain words first: what, where, at which step.
+  SolverError failed(int step, const FatigueRecord& r, const SolverError& e) const {
+    Vec2 at = Vec2::Zero();
+    const auto& b = st_.last_broken();
+    for (const std::uint32_t k : b) at += 0.5 * (m_.cloud.X[m_.bonds.nbr[k]] + m_.cloud.X[m_.bonds.nbr[m_.bonds.rev[k]]]);
+    if (!b.empty()) at /= static_cast<double>(b.size());
+    return SolverError(fmt::format("fatigue step {} (N = {:.1f}): no equilibrium after breaking {} bond pairs near "
+                                   "x = {:.2f} mm, y = {:.2f} mm ({} torn); the run's records up to step {} are in "
+                                   "summary.json\n  solver: {}",
+                                   step, r.cycles, r.bonds_broken, 1e3 * at.x(), 1e3 * at.y(), r.bonds_broken_inverted,
+                                   step - 1, e.what()),
+                       e.bond);
+  }
+
+  // The sheet is in two pieces: the pieces each hang from their grip; one bounded relaxation
+  // shows them apart (the last equilibrium stays if it does not converge). The life ends here.
+  void separate(FatigueRecord& r) {
+    const GripLinks g = grip_links(m_);
+    std::vector<std::uint32_t> loose = g.cut_free;
+    if (!loose.empty()) {
+      const auto cut = make_fragments(m_, loose);
+      st_.cut(m_, cut);
+      r.bonds_broken_fragment += static_cast<int>(cut.size());
+      r.bonds_broken += static_cast<int>(cut.size());
+    }
+    SolverConfig o = solver_.options();
+    o.max_iterations = 5000;
+    o.continuation_steps = 0;
+    SolverState fresh(o);
+    int restarts = 0;
+    try {
+      const SolveResult s = solve_with_recovery(m_, fresh, u_eq_, lambda_, 0, restarts, 0);
+      r.residual = s.residual;
+      r.reaction = s.reaction_force;
+      r.solver_iterations += s.iterations;
+      add_cost(s);
+    } catch (const SolverError&) {
+      m_.u = u_eq_;
+      r.residual = NAN;  // the pieces shown at the last equilibrium
+      r.reaction = 0.0;
+    }
+    cracks_.add(m_, st_.last_broken());
+    r.da = cracks_.extension();
+    measure(r);
+    record(r);
+    run_.stop = StopReason::separated;
+  }
+
+  // Fast fracture (fatigue.eps_c): at constant N, the pairs at or above eps_c break and the step
+  // is solved again, until none is left. True when the avalanche does not arrest: it separates
+  // the sheet or runs more than kFastFractureHorizons delta; an avalanche that arrests is a pop-in.
+  bool avalanche(int step, FatigueRecord& r) {
+    if (!(fc_.eps_c > 0.0)) return false;
+    const double len0 = cracks_.total_length();
+    bool any = false;
+    for (;;) {
+      const int n = st_.break_at_or_above(m_, fc_.eps_c);
+      if (n == 0) break;
+      any = true;
+      r.bonds_broken_fast += n;
+      r.bonds_broken += n;
+      if (!links(r) || !resolve(step, r)) {
+        cracks_.add(m_, st_.last_broken());
+        return true;
+      }
+      cracks_.add(m_, st_.last_broken());
+      if (cracks_.total_length() - len0 > kFastFractureHorizons * m_.cfg.delta()) return true;
+    }
+    if (any) ++run_.pop_ins;
+    return false;
+  }
+
+  // The equilibrium's strain energy and G = -dPi/da at fixed grips: the energy released since the
+  // last record at this load whose crack was at least kGWindowHorizons delta shorter, per unit of growth.
+  void measure(FatigueRecord& r) {
+    r.energy = sheet_strain_energy(m_);
+    const auto& rec = run_.records;
+    for (std::size_t k = rec.size(); k-- > load_from_;)
+      if (r.da - rec[k].da >= kGWindowHorizons * m_.cfg.delta()) {
+        r.G = (rec[k].energy - r.energy) / (r.da - rec[k].da);
+        break;
+      }
+  }
+
+  StopReason finished(const FatigueRecord& r) const {
+    if (fc_.stop == FatigueStop::target && r.da >= fc_.target_crack_extension) return StopReason::target;
+    if (r.cycles > fc_.max_cycles) return StopReason::max_cycles;
+    if (st_.history_done()) return StopReason::end_of_loading;
+    return StopReason::none;
   }
 
   void add_cost(const SolveResult& s) {
@@ -229,6 +396,7 @@ class FatigueLoop {
   FatigueRun run_;
   RunFiles files_;
   std::vector<Vec2> u_eq_;  // the last equilibrium
+  std::size_t load_from_ = 0;  // the first record whose equilibrium is at the present load
 };
 }  // namespace
 
@@ -255,7 +423,39 @@ nlohmann::json fatigue_results(const Model& m, const FatigueRun& run) {
   res["dadN_experiment_mm_per_cycle"] = experimental_rate(m.cfg, m.cfg.loading.lambda_bulk);
   res["final_cycles"] = r.back().cycles;
   res["final_crack_extension_mm"] = 1e3 * r.back().da;
-  res["stop_reason"] = run.stop_reason;
+  res["stop_reason"] = stop_name(run.stop);
+  res["cycles_to_failure"] = num(run.cycles_to_failure);
+  if (!run.failure.empty()) res["failure"] = run.failure;
+  res["pop_ins"] = run.pop_ins;
+  res["fragment_points"] = count_fragments(m);
+  {
+    int fat = 0, torn = 0, frag = 0, fast = 0;
+    double gmin = INFINITY, gmax = -INFINITY;
+    for (const auto& x : r) {
+      torn += x.bonds_broken_inverted;
+      frag += x.bonds_broken_fragment;
+      fast += x.bonds_broken_fast;
+      fat += x.bonds_broken - x.bonds_broken_inverted - x.bonds_broken_fragment - x.bonds_broken_fast;
+      if (std::isfinite(x.G)) {
+        gmin = std::min(gmin, x.G);
+        gmax = std::max(gmax, x.G);
+      }
+    }
+    res["bond_pairs_broken_by_cause"] = {{"fatigue", fat}, {"fast_fracture", fast}, {"torn", torn}, {"fragment", frag}};
+    res["G_J_per_m2_range"] = {num(gmin), num(gmax)};
+    // The G the fatigue law was calibrated on: Rivlin-Thomas H W(lambda) at the fit loads.
+    const auto& cal = m.cfg.calibration;
+    std::vector<double> loads;
+    for (const auto& e : cal.experiment) loads.push_back(e[0]);
+    if (loads.empty()) loads = cal.fit_loads;
+    double cmin = INFINITY, cmax = -INFINITY;
+    for (const double l : loads) {
+      const double G = m.cfg.geometry.height * 0.5 * m.cfg.material.shear_modulus * (l * l + 1.0 / (l * l) - 2.0);
+      cmin = std::min(cmin, G);
+      cmax = std::max(cmax, G);
+    }
+    res["G_calibrated_J_per_m2_range"] = {num(cmin), num(cmax)};
+  }
   res["solver_method"] = run.solver_method;
   const AutoCost ac = auto_cost(m, m.cfg.solver);  // what auto decides by (solver.hpp)
   res["auto_cost"] = {{"chord_s", ac.chord_s}, {"adr_s", ac.adr_s}, {"factor_bytes", ac.factor_bytes},
@@ -266,7 +466,7 @@ nlohmann::json fatigue_results(const Model& m, const FatigueRun& run) {
   double stretch = 0.0;
   int nst = 0;
   for (const auto& x : r) {
-    broken += x.bonds_broken;
+    broken += x.bonds_broken - x.bonds_broken_fragment;
     iters += x.solver_iterations;
     restarts += x.restarts;
     continued += x.continuation_cuts > 0;
@@ -300,7 +500,7 @@ RateCalibration calibrate_A(const Config& cfg, const FatigueRun& run) {
   if (!(c.trial > 0.0))
     throw SolverError(fmt::format("{}: the trial run gave no steady crack growth to fit (stop: {}, da = {:.3g} mm); "
                                   "raise fatigue.target_crack_extension or lower fatigue.fit_from",
-                                  cfg.source, run.stop_reason, 1e3 * run.records.back().da));
+                                  cfg.source, stop_name(run.stop), 1e3 * run.records.back().da));
   if (!(c.target > 0.0))
     throw InputError(fmt::format("{}: at loading.lambda_bulk = {:g} the energy release rate is below "
                                  "calibration.fatigue_threshold: the experiment predicts no growth to calibrate against",

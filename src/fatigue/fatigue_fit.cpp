@@ -344,11 +344,11 @@ std::vector<double> simulated_rates(const Config& c, const std::vector<double>& 
       Model m = build_model(r);
       const FatigueRun run = run_fatigue(m, out);
       const double da = run.records.back().da;
-      if (run.stop_reason == "arrested" && arrest_is_zero) {
+      if (run.stop == StopReason::arrested && arrest_is_zero) {
         rates[k] = 0.0;
         return;
       }
-      if (run.stop_reason == "arrested")
+      if (run.stop == StopReason::arrested)
         throw SolverError(fmt::format("the crack arrested at da = {:.3g} mm (no phase-II bond above fatigue.eps_inf "
                                       "= {:g} J/m^3): the load is below the model's threshold",
                                       1e3 * da, r.fatigue.eps_inf));

@@ -28,6 +28,19 @@ FatigueState::FatigueState(const Model& m)
   blocks_ = m.cfg.loading.blocks;
   history_blocks_ = blocks_.size() * static_cast<std::uint64_t>(m.cfg.loading.repeat);
   const Bonds& B = m.bonds;
+  rim_of_.assign(m.points(), -1);
+  const double dx = m.cfg.dx();
+  for (const HoleSpec& h : m.cfg.geometry.holes) {
+    rims_.emplace_back();
+    for (std::uint32_t i = 0; i < m.points(); ++i) {
+      const double d = std::hypot(m.cloud.X[i].x() - h.center[0], m.cloud.X[i].y() - h.center[1]) - h.radius;
+      if (m.is_free(i) && d <= 1.5 * dx && rim_of_[i] < 0) {
+        rims_.back().push_back(i);
+        rim_of_[i] = static_cast<std::int32_t>(rims_.size() - 1);
+      }
+    }
+  }
+  entered_.assign(rims_.size(), 0);
   for (std::size_t i = 0; i < m.points(); ++i)
     for (std::uint32_t e = B.offset[i]; e < B.offset[i + 1]; ++e) {
       const double V = m.cloud.volume[B.nbr[e]];
@@ -52,12 +65,23 @@ void FatigueState::mark_near(const Model& m, std::uint32_t p) {
   }
 }
 
-void FatigueState::update_damage(const Model& m, std::uint32_t i) {
-  if (over_[i] || family_volume_[i] <= 0.0) return;
-  if (broken_volume_[i] / family_volume_[i] < m.cfg.fatigue.D0) return;
+void FatigueState::mark_over(const Model& m, std::uint32_t i) {
+  if (over_[i]) return;
   over_[i] = 1;
   mark_near(m, i);
   for (std::uint32_t e = m.bonds.offset[i]; e < m.bonds.offset[i + 1]; ++e) mark_near(m, m.bonds.nbr[e]);
+}
+
+void FatigueState::update_damage(const Model& m, std::uint32_t i) {
+  if (over_[i] || family_volume_[i] <= 0.0) return;
+  if (broken_volume_[i] / family_volume_[i] < m.cfg.fatigue.D0) return;
+  mark_over(m, i);
+  // A crack that reaches a hole's rim has entered the hole: the rest of the rim is crack face.
+  const std::int32_t h = rim_of_[i];
+  if (h >= 0 && !entered_[static_cast<std::size_t>(h)]) {
+    entered_[static_cast<std::size_t>(h)] = 1;
+    for (const std::uint32_t p : rims_[static_cast<std::size_t>(h)]) mark_over(m, p);
+  }
 }
 
 bool FatigueState::advance(Model& m, FatigueRecord& rec) {
@@ -148,6 +172,43 @@ void FatigueState::break_pairs(Model& m, const std::vector<std::uint32_t>& pairs
   }
 }
 
+bool FatigueState::tear_most_stretched(Model& m) {
+  const Bonds& B = m.bonds;
+  double best = -1.0;
+  std::uint32_t pick = 0;
+  for (const std::uint32_t e : phase2_) {
+    const std::uint32_t j = B.nbr[e], i = B.nbr[B.rev[e]];
+    if (!m.bs.intact[e] || !m.is_free(i) || !m.is_free(j) || !(m.bs.active[e] || m.bs.active[B.rev[e]])) continue;
+    const double l = bond_stretch(m, e);
+    if (l > 1.0 && l > best) {
+      best = l;
+      pick = e;
+    }
+  }
+  if (best < 0.0) return false;
+  break_pairs(m, {pick});
+  broken_.push_back(pick);
+  return true;
+}
+
+int FatigueState::break_at_or_above(Model& m, double eps_c) {
+  const Bonds& B = m.bonds;
+  broken_.clear();
+  for (std::uint32_t i = 0; i < m.points(); ++i) {
+    if (!m.is_free(i)) continue;
+    for (std::uint32_t e = B.offset[i]; e < B.offset[i + 1]; ++e) {
+      const std::uint32_t j = B.nbr[e];
+      if (j < i || !m.bs.intact[e] || !m.is_free(j) || !(m.bs.active[e] || m.bs.active[B.rev[e]])) continue;
+      const double l = bond_stretch(m, e);
+      if (l > 1.0 && bond_energy_density(m.mat.mu, l) >= eps_c) broken_.push_back(pair_of(B, e));
+    }
+  }
+  std::sort(broken_.begin(), broken_.end());
+  broken_.erase(std::unique(broken_.begin(), broken_.end()), broken_.end());
+  break_pairs(m, broken_);
+  return static_cast<int>(broken_.size());
+}
+
 bool FatigueState::break_inverted(Model& m, std::uint32_t b) {
   const Bonds& B = m.bonds;
   if (b >= B.size() || !m.bs.intact[b] || !m.is_free(B.nbr[b]) || !m.is_free(B.nbr[B.rev[b]])) return false;
@@ -171,6 +232,7 @@ void FatigueState::save(std::string& out) const {
   w.vec(broken_volume_);
   w.vec(near_);
   w.vec(over_);
+  w.vec(entered_);
   w.pod(cycles_);
   w.pod(step_);
   w.pod(block_);
@@ -187,6 +249,9 @@ void FatigueState::load(const char*& p, const char* end) {
   r.vec(broken_volume_);
   r.vec(near_);
   r.vec(over_);
+  const std::size_t nh = entered_.size();
+  r.vec(entered_);
+  if (entered_.size() != nh) throw std::runtime_error("its holes do not match the scene's");
   cycles_ = r.pod<double>();
   step_ = r.pod<int>();
   block_ = r.pod<std::uint64_t>();

@@ -4,6 +4,9 @@
 
 #include <fmt/format.h>
 
+#include <cmath>
+
+#include "pdfatigue/fatigue/separation.hpp"
 #include "io/checkpoint.hpp"
 #include "model/bytes.hpp"
 
@@ -27,8 +30,12 @@ void save_record(bytes::Writer& w, const FatigueRecord& x) {
   w.pod(x.restarts);
   w.pod(x.continuation_cuts);
   w.pod(x.bonds_broken_inverted);
+  w.pod(x.bonds_broken_fragment);
+  w.pod(x.bonds_broken_fast);
   w.pod<std::uint8_t>(x.block_end);
-  for (const double v : {x.cycles, x.dN, x.da, x.mean_stretch, x.residual, x.wall_s, x.lambda_bulk}) w.pod(v);
+  for (const double v : {x.cycles, x.dN, x.da, x.mean_stretch, x.residual, x.wall_s, x.lambda_bulk, x.energy, x.G,
+                         x.reaction})
+    w.pod(v);
 }
 FatigueRecord load_record(bytes::Reader& r) {
   FatigueRecord x;
@@ -38,20 +45,26 @@ FatigueRecord load_record(bytes::Reader& r) {
   x.restarts = r.pod<int>();
   x.continuation_cuts = r.pod<int>();
   x.bonds_broken_inverted = r.pod<int>();
+  x.bonds_broken_fragment = r.pod<int>();
+  x.bonds_broken_fast = r.pod<int>();
   x.block_end = r.pod<std::uint8_t>() != 0;
-  for (double* v : {&x.cycles, &x.dN, &x.da, &x.mean_stretch, &x.residual, &x.wall_s, &x.lambda_bulk})
+  for (double* v : {&x.cycles, &x.dN, &x.da, &x.mean_stretch, &x.residual, &x.wall_s, &x.lambda_bulk, &x.energy,
+                    &x.G, &x.reaction})
     *v = r.pod<double>();
   return x;
 }
 
 std::string csv_header() {
   return "step,cycles,dN,da_mm,bonds_broken,mean_stretch,solver_iterations,restarts,residual,wall_s,"
-         "continuation_cuts,lambda_bulk,bonds_broken_inverted\n";
+         "continuation_cuts,lambda_bulk,bonds_broken_inverted,G_J_per_m2,reaction_N_per_m,bonds_broken_fragment,"
+         "bonds_broken_fast\n";
 }
 std::string csv_row(const FatigueRecord& r) {
-  return fmt::format("{},{:.10g},{:.10g},{:.10g},{},{:.8g},{},{},{:.4e},{:.4f},{},{:.6g},{}\n", r.step, r.cycles, r.dN,
-                     1e3 * r.da, r.bonds_broken, r.mean_stretch, r.solver_iterations, r.restarts, r.residual,
-                     r.wall_s, r.continuation_cuts, r.lambda_bulk, r.bonds_broken_inverted);
+  const std::string G = std::isfinite(r.G) ? fmt::format("{:.6g}", r.G) : std::string();
+  return fmt::format("{},{:.10g},{:.10g},{:.10g},{},{:.8g},{},{},{:.4e},{:.4f},{},{:.6g},{},{},{:.6g},{},{}\n", r.step,
+                     r.cycles, r.dN, 1e3 * r.da, r.bonds_broken, r.mean_stretch, r.solver_iterations, r.restarts,
+                     r.residual, r.wall_s, r.continuation_cuts, r.lambda_bulk, r.bonds_broken_inverted, G, r.reaction,
+                     r.bonds_broken_fragment, r.bonds_broken_fast);
 }
 // crack_path.csv: a row per tip (crack_paths.hpp), positions and lengths in mm.
 std::string path_header() { return "step,cycles,crack,tip,x,y,length\n"; }
@@ -71,6 +84,8 @@ void save_run(std::string& s, const FatigueRun& run, double wall_offset, const P
   w.pod<std::uint64_t>(run.bond_steps);
   w.pod<std::uint64_t>(run.factorizations);
   w.pod<std::int32_t>(run.initial_solver_iterations);
+  w.pod<std::uint8_t>(static_cast<std::uint8_t>(run.stop));
+  w.pod<std::int32_t>(run.pop_ins);
   w.pod<std::uint64_t>(run.records.size());
   for (const auto& x : run.records) save_record(w, x);
   w.pod<std::uint64_t>(pvd.entries().size());
@@ -86,6 +101,10 @@ void load_run(const char*& p, const char* end, FatigueRun& run, PvdSeries& pvd) 
   run.bond_steps = r.pod<std::uint64_t>();
   run.factorizations = r.pod<std::uint64_t>();
   run.initial_solver_iterations = r.pod<std::int32_t>();
+  const auto stop = r.pod<std::uint8_t>();
+  if (stop > static_cast<std::uint8_t>(StopReason::solver_failed)) throw std::runtime_error("its stop reason is out of range");
+  run.stop = static_cast<StopReason>(stop);
+  run.pop_ins = r.pod<std::int32_t>();
   const auto n = r.pod<std::uint64_t>();
   if (n == 0 || n > static_cast<std::uint64_t>(end - p)) throw std::runtime_error("it holds no or too many records");
   run.records.clear();
@@ -124,7 +143,12 @@ std::vector<CheckpointSection> run_sections(const RunParts& s, double& wall_offs
            throw std::runtime_error("it does not match the model's size");
        }},
       {"model", [&m](std::string& out) { save_model_state(m, out); },
-       [&m](const char*& p, const char* end) { load_model_state(m, p, end); }},
+       [&m](const char*& p, const char* end) {
+         load_model_state(m, p, end);
+         // The fragments: the points no force-carrying bond joins to a grip (their cut bonds are
+         // broken in the state just read), out of the solve as when the checkpoint was written.
+         make_fragments(m, grip_links(m).cut_free);
+       }},
       {"run", [&s, &wall_offset, &pvd](std::string& out) { save_run(out, s.run, wall_offset, pvd); },
        [&s, &pvd](const char*& p, const char* end) { load_run(p, end, s.run, pvd); }},
       {"fatigue", [&s](std::string& out) { s.st.save(out); },

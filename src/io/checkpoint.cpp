@@ -16,12 +16,13 @@ namespace pdf {
 namespace fs = std::filesystem;
 
 namespace {
-// Format 10: format 9 plus the chord factor's first-solves count (the refactorisation rule with
+// Format 11: format 10 plus the end-of-life fields (stop reason, pop-ins, per record the bonds
+// broken by cause, energy, G and reaction) and the holes a crack entered. Format 10: format 9 plus the chord factor's first-solves count (the refactorisation rule with
 // the tip patch). Format 9: format 8 plus auto's choice in the solver section. Format 8: format 7 plus the
 // crack paths and the block position (format 7: named sections,
 // each owner writing its own, each with a checksum; format 6 had
 // none; format 5: one block of raw structs).
-constexpr char kMagic[8] = {'P', 'D', 'F', 'C', 'K', 'P', 'T', 'A'};
+constexpr char kMagic[8] = {'P', 'D', 'F', 'C', 'K', 'P', 'T', 'B'};
 
 // FNV-1a, 64 bits: a changed byte of a section is refused rather than resumed from.
 std::uint64_t checksum(const std::string& s) {

@@ -185,6 +185,30 @@ std::pair<std::string, toml::table> parse_override(const std::string& ov) {
 
 // Notches and holes lie in the sheet: [0, length] x [0, height], whose top and bottom are the
 // grips' faces.
+// The crack extension the pre-notches can reach by straight growth: for every crack tip (a notch
+// end off the boundary), the distance from it along its notch's direction to the sheet's
+// rectangle, summed (geometry.notch_length alone: length - notch_length).
+double notch_ligament(const Config& c) {
+  const double L = c.geometry.length, H = c.geometry.height;
+  double sum = 0.0;
+  auto ahead = [&](const std::array<double, 2>& from, const std::array<double, 2>& tip) {
+    const double dx = tip[0] - from[0], dy = tip[1] - from[1], n = std::hypot(dx, dy);
+    if (!(n > 0.0)) return 0.0;
+    const double ux = dx / n, uy = dy / n;
+    double t = std::numeric_limits<double>::infinity();
+    if (ux > 0) t = std::min(t, (L - tip[0]) / ux);
+    if (ux < 0) t = std::min(t, -tip[0] / ux);
+    if (uy > 0) t = std::min(t, (H - tip[1]) / uy);
+    if (uy < 0) t = std::min(t, -tip[1] / uy);
+    return std::isfinite(t) ? std::max(t, 0.0) : 0.0;
+  };
+  for (const NotchSegment& s : c.notch_segments()) {
+    if (!c.on_boundary(s.end)) sum += ahead(s.start, s.end);
+    if (!c.on_boundary(s.start)) sum += ahead(s.end, s.start);
+  }
+  return sum;
+}
+
 void check_geometry(const Config& c, const std::string& where) {
   const auto& g = c.geometry;
   const double dx = c.dx();
@@ -264,11 +288,16 @@ void check_consistency(const Config& c, const std::string& where) {
         "solver.method = {} does not take; accepted with {}: 0 (start from the affine field)",
         where, c.loading.ramp_iterations, method_name(c.solver.method), method_name(c.solver.method)));
   const auto& f = c.fatigue;
-  if (f.enabled && f.target_crack_extension > g.length - g.notch_length)
+  const double lig = notch_ligament(c);
+  if (f.enabled && f.stop == FatigueStop::target && f.target_crack_extension > lig)
     throw InputError(fmt::format(
-        "{}: key fatigue.target_crack_extension = {:g} m is longer than the ligament; accepted: "
-        "(0, {:g}] (geometry.length - geometry.notch_length)", where, f.target_crack_extension,
-        g.length - g.notch_length));
+        "{}: key fatigue.target_crack_extension = {:g} m is longer than the ligament the notches leave; "
+        "accepted: (0, {:g}] (each crack tip's straight run ahead to the sheet's edge, summed; "
+        "fatigue.stop = \"separation\" runs until the sheet fails instead)", where, f.target_crack_extension, lig));
+  if (f.enabled && f.eps_c > 0.0 && f.eps_c <= f.eps_inf)
+    throw InputError(fmt::format(
+        "{}: key fatigue.eps_c = {:g} J/m^3 is not above fatigue.eps_inf = {:g}; accepted: 0 (off) or "
+        "(fatigue.eps_inf, 1e12]", where, f.eps_c, f.eps_inf));
   if (f.enabled && f.fit_from >= f.target_crack_extension)
     throw InputError(fmt::format(
         "{}: key fatigue.fit_from = {:g} m leaves nothing to fit; accepted: [0, {:g}) "

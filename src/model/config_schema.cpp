@@ -192,9 +192,16 @@ std::vector<KeySpec> schema(Config& c) {
       num("fatigue", "fit_from", &fa.fit_from, 0, 10, false, "m",
           "da/dN is the least-squares slope of da against N over da >= fit_from"),
       flag("fatigue", "break_inverted", &fa.break_inverted,
-           "when a re-solve fails, even by continuation, at a bond whose F has det F <= 0 (a thin "
-           "ligament torn open), that bond pair breaks and the step is solved again (at most 8 per "
-           "step); false: the run stops with the solver's error"),
+           "when a re-solve finds no equilibrium, even by continuation, the bond to blame tears: the "
+           "one whose F has det F <= 0 (a thin ligament turned inside out), else the most stretched "
+           "phase-II bond (the ligament cannot carry the load); the step is solved again (at most 8 "
+           "per step, counted as torn); false: the run stops with the solver's error"),
+      choice("fatigue", "stop", &fa.stop, {{FatigueStop::target, "target"}, {FatigueStop::separation, "separation"}},
+             "target: stop at target_crack_extension; separation: run the whole life, until the sheet "
+             "separates or breaks by fast fracture (target_crack_extension is then no stop)"),
+      num("fatigue", "eps_c", &fa.eps_c, 0, 1e12, false, "J/m^3",
+          "fast fracture: after every equilibrium, bond pairs at a bond energy >= eps_c break at once "
+          "and the step is solved again at the same N (an avalanche); 0 = off. Must exceed eps_inf"),
   };
 }
 

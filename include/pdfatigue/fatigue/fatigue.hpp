@@ -26,12 +26,29 @@
 // above eps_inf elapses with no growth; only a whole pass of the history without one is an
 // arrest. The run ends when the history does ("end_of_loading"), at the last block's load. Constant loading is one block without end: bit for bit the
 // same steps.
-// Torn ligaments (fatigue.break_inverted): when a re-solve fails, even by continuation, because
-// a bond's bond-associated F has det F <= 0 (no plane-stress state: a thin ligament between a
-// crack and a free surface, another crack or a hole, turned inside out), that bond pair breaks
-// as part of the step and the step is solved again from the last equilibrium, up to 8 pairs
-// per step. A run that needs none of it is unchanged. Without it such a run stops with the
-// solver's error.
+// Torn ligaments (fatigue.break_inverted): see "The end of a life" below; a run that needs none
+// of it is unchanged, and without it such a run stops with the solver's error.
+// The end of a life (separation.hpp): after every step's breaking (and every torn bond) the bonds
+// that carry force are checked for a path joining the two grips. Material joined to neither grip
+// becomes a fragment (out of the solve, its last ties cut: bonds_broken_fragment). When no path
+// is left the sheet is in two pieces: one bounded relaxation lets the pieces hang from their
+// grips, the step is recorded and the run ends "separated" with cycles_to_failure = N. A re-solve
+// that finds no equilibrium, even by continuation, tears the bond to blame (the one with
+// det F <= 0, without a continuation; else the most stretched phase-II pair) and solves again,
+// at most 8 per step; only then does the run end "solver_failed", its records still returned.
+// Fast fracture (fatigue.eps_c > 0): after every equilibrium (the first loading included; during a
+// cycle jump the energies are frozen, so only a re-solve can pass it) every pair at a bond energy
+// >= eps_c breaks at once and the step is solved again, at the same N, until none is left. An
+// avalanche that separates the sheet or grows the cracks by more than 2 delta is fast fracture
+// ("fast_fracture", at N = 0 if on the first loading); one that arrests is a pop-in and the life
+// goes on. Eq. 14 does not speed up as a bond's energy approaches eps_c, so lives close to the
+// toughness are not conservative.
+// Holes: a crack that reaches a hole's rim (a rim point at D >= D0) has entered it: the whole rim
+// is then crack face (phase II around it) and the crack goes on from the far side by the same law.
+// G per step: the sheet's strain energy Pi at each equilibrium (sheet_strain_energy); G is the
+// energy released per unit of growth, (Pi_k - Pi) / (da - da_k), against the latest record at the
+// same load at least 4 delta of growth earlier (NaN before).
+// fatigue.stop = "separation" runs until the life ends (target_crack_extension is then no stop).
 // Phase II (Sec. 4): a pair is in phase II when one of its end points, or a member of one end
 // point's family, has damage D >= D0. Damage only grows, so the phase-II set only grows; it is
 // kept incrementally from the points whose damage crossed D0.
@@ -44,6 +61,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -72,8 +90,30 @@ struct FatigueRecord {
   double lambda_bulk = 0.0;  // the load this step's cycles were spent at (its re-solve is at the
                              // next block's load when the step ends a block)
   bool block_end = false;    // the step ends a block (its jump is the rest of the block)
-  int bonds_broken_inverted = 0;  // of bonds_broken: pairs broken for having no plane-stress state
+  int bonds_broken_inverted = 0;  // of bonds_broken: pairs torn (no plane-stress state, or no
+                                  // equilibrium at all: fatigue.break_inverted)
+  int bonds_broken_fragment = 0;  // of bonds_broken: pairs cut to take a fragment out of the solve
+  int bonds_broken_fast = 0;      // of bonds_broken: pairs at or above fatigue.eps_c (fast fracture)
+  double energy = 0.0;            // strain energy of the sheet at the re-solve's equilibrium [J/m]
+  double G = NAN;                 // energy release rate -dPi/da at fixed grips [J/m^2] (fatigue.hpp)
+  double reaction = 0.0;          // grip reaction at that equilibrium [N/m]
 };
+
+// Why a fatigue run ended; one meaning each (summary.json "stop_reason", as named by stop_name).
+enum class StopReason {
+  none,            // running
+  target,          // "target_crack_extension": the cracks grew fatigue.target_crack_extension
+  max_cycles,      // "max_cycles": N passed fatigue.max_cycles (run-out)
+  arrested,        // "arrested": no bond in phase II above eps_inf (below the threshold): the crack stopped
+  end_of_loading,  // "end_of_loading": the block history ended
+  separated,       // "separated": no force-carrying path joins the grips; the sheet is in two pieces
+  fast_fracture,   // "fast_fracture": an avalanche of bonds at or above eps_c at constant N that
+                   // separated the sheet or ran more than 2 delta (a shorter one is a pop-in)
+  solver_failed,   // "solver_failed": no equilibrium found (the run stops with exit 3)
+};
+const char* stop_name(StopReason r);
+// The stop reasons that end a specimen's life: separated and fast_fracture.
+inline bool is_failure(StopReason r) { return r == StopReason::separated || r == StopReason::fast_fracture; }
 
 class FatigueState {
  public:
@@ -90,6 +130,19 @@ class FatigueState {
   // equilibrium the solver could reach (fatigue.break_inverted), and adds it to last_broken().
   // False (nothing changed) if b is not an intact bond between two sheet points.
   bool break_inverted(Model& m, std::uint32_t b);
+
+  // Breaks the pair carrying force with the largest bond energy among the phase-II pairs (at the
+  // model's current state: the last equilibrium), when a re-solve finds no equilibrium and no
+  // bond without a plane-stress state to blame (fatigue.break_inverted): the ligament cannot
+  // carry the load. Adds it to last_broken(); false if there is none.
+  bool tear_most_stretched(Model& m);
+  // Fast fracture: breaks every pair between two sheet points that carries force, is stretched
+  // and has a bond energy >= eps_c at the model's current state; they become last_broken().
+  // Returns how many.
+  int break_at_or_above(Model& m, double eps_c);
+  // Breaks `pairs` (lower bond index each, ascending) with the damage and phase-II bookkeeping,
+  // without counting them as the step's broken bonds (a fragment's cut, separation.hpp).
+  void cut(Model& m, const std::vector<std::uint32_t>& pairs) { break_pairs(m, pairs); }
 
   // Block loading (loading.blocks): the load now (lambda_bulk at constant loading), and whether
   // the history has ended (never at constant loading).
@@ -116,6 +169,7 @@ class FatigueState {
 
  private:
   void mark_near(const Model& m, std::uint32_t i);
+  void mark_over(const Model& m, std::uint32_t i);
   void update_damage(const Model& m, std::uint32_t i);
   // Lives 0, bonds broken, damage and phase II updated (in the order given; sorted by the caller).
   void break_pairs(Model& m, const std::vector<std::uint32_t>& pairs);
@@ -125,7 +179,13 @@ class FatigueState {
   std::vector<std::uint32_t> phase2_;      // pairs (lower bond index) in phase II
   std::vector<double> broken_volume_, family_volume_;
   std::vector<std::uint8_t> near_;         // point has D >= D0 or a family member has
-  std::vector<std::uint8_t> over_;         // point has D >= D0
+  std::vector<std::uint8_t> over_;         // point has D >= D0 (or is on the rim of a hole the crack entered)
+  // Holes (geometry.hole): the free points on each one's rim (within 1.5 dx of its circle), and
+  // whether a crack has entered it (a rim point reached D >= D0): its whole rim is then part of
+  // the crack, in phase II like a crack face.
+  std::vector<std::vector<std::uint32_t>> rims_;
+  std::vector<std::int32_t> rim_of_;       // per point: the hole whose rim it is on, or -1
+  std::vector<std::uint8_t> entered_;
   double A_ = 1.0;       // fatigue.A: N = cycles_ / A_
   double lambda0_ = 1.0; // loading.lambda_bulk
   double cycles_ = 0.0;  // N times A
@@ -147,7 +207,10 @@ class FatigueState {
 
 struct FatigueRun {
   std::vector<FatigueRecord> records;
-  std::string stop_reason;  // "target_crack_extension", "max_cycles", "arrested" or "end_of_loading"
+  StopReason stop = StopReason::none;
+  std::string failure;      // solver_failed: what failed, where and at which step (one line first)
+  double cycles_to_failure = NAN;  // N at separation or fast fracture (NaN otherwise)
+  int pop_ins = 0;                 // avalanches at or above eps_c that arrested
   std::string solver_method;  // the method the re-solves use (solver.method, auto resolved)
   int initial_solver_iterations = 0;
   double wall_s = 0.0, kernel_s = 0.0;

@@ -114,6 +114,11 @@ struct CalibrationConfig {
                                      // matched within, this share
 };
 
+// What ends a fatigue run besides failure, arrest, max_cycles and the end of a block history:
+// target = fatigue.target_crack_extension reached; separation = only the end of the life
+// (separation or fast fracture; target_crack_extension is then not a stop).
+enum class FatigueStop { target, separation };
+
 struct FatigueConfig {
   bool enabled = false;               // `run` does the fatigue loop (else one equilibrium)
   double A = 1.74e-6;                 // Eq. 14 [(J/m^3)^-B per cycle]; the paper's 1.74e-3
@@ -127,6 +132,8 @@ struct FatigueConfig {
   int max_steps = 100000;             // fatigue steps before giving up (an error)
   double fit_from = 0.002;            // da/dN is fitted over da >= fit_from [m]
   bool break_inverted = true;         // a bond no equilibrium keeps in a plane-stress state breaks
+  FatigueStop stop = FatigueStop::target;
+  double eps_c = 0.0;                 // fast fracture: bonds at eps >= eps_c break at once [J/m^3]; 0 = off
 };
 
 struct Config {

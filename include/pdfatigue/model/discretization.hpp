@@ -19,7 +19,8 @@
 
 namespace pdf {
 
-enum class PointKind : std::uint8_t { free = 0, grip_bottom = 1, grip_top = 2 };
+// fragment: material cut free from the grips during a fatigue run (separation.hpp), out of the solve.
+enum class PointKind : std::uint8_t { free = 0, grip_bottom = 1, grip_top = 2, fragment = 3 };
 
 struct Cloud {
   std::vector<Eigen::Vector2d> X;  // reference positions [m]

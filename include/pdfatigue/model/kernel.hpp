@@ -43,6 +43,12 @@ Mat2 bond_deformation_gradient(const Model& m, std::uint32_t b);
 // owner's current bond vectors once. F must hold offset[i+1] - offset[i] entries.
 void point_deformation_gradients(const Model& m, std::size_t i, Mat2* F);
 
+// Strain energy of the sheet per unit thickness [J/m]: sum over free points of V_i times the mean
+// of W(F_xi) over their active bonds (the strain_energy_density of point_stress_fields). The
+// fatigue loop's energy release rate G = -dPi/da at fixed grips (fatigue.hpp) reads it after
+// every re-solve; one pass over the bonds, the same on any number of threads.
+double sheet_strain_energy(const Model& m);
+
 // Point fields for output: the bond-averaged P (over active bonds) and the average of the
 // bonds' W(F_xi) [J/m^3]. Slow path (allocates); not for the step loop.
 void point_stress_fields(const Model& m, std::vector<Mat2>& P, std::vector<double>& W);

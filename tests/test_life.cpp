@@ -1,0 +1,150 @@
+// The end of a fatigue life (fatigue.hpp, separation.hpp): separation, fragments, fast fracture,
+// G per step and the summary of a run the solver could not finish.
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "pdfatigue/fatigue/fatigue.hpp"
+#include "pdfatigue/fatigue/separation.hpp"
+#include "pdfatigue/model/config.hpp"
+#include "pdfatigue/model/kernel.hpp"
+#include "pdfatigue/solve/solver.hpp"
+#include "small_sheet.hpp"
+
+namespace {
+// Whether a force-carrying bond pair crosses the crack line (the only cut of the sheet).
+bool active_across(const pdf::Model& m) {
+  const double y0 = m.cfg.crack_line_y();
+  for (std::uint32_t e = 0; e < m.bonds.size(); ++e) {
+    const std::uint32_t i = m.bonds.nbr[m.bonds.rev[e]], j = m.bonds.nbr[e];
+    if ((m.cloud.X[i].y() - y0) * (m.cloud.X[j].y() - y0) < 0 && m.bs.intact[e] && m.bs.active[e]) return true;
+  }
+  return false;
+}
+}  // namespace
+
+TEST_CASE("separation is found on the break of the last force-carrying bond that joins the grips") {
+  pdf::Model m = pdf::build_model(small_notched_sheet());
+  int restarts = 0;
+  const double r0 = pdf::solve_with_recovery(m, m.u, m.cfg.loading.lambda_bulk, 0, restarts).reaction_force;
+  REQUIRE(r0 > 0.0);
+  // Every pair across the crack line, by the x of its midpoint: the notch extended bond by bond.
+  const double y0 = m.cfg.crack_line_y();
+  std::vector<std::pair<double, std::uint32_t>> across;
+  for (std::uint32_t e = 0; e < m.bonds.size(); ++e) {
+    const std::uint32_t i = m.bonds.nbr[m.bonds.rev[e]], j = m.bonds.nbr[e];
+    if (e < m.bonds.rev[e] && m.bs.intact[e] && (m.cloud.X[i].y() - y0) * (m.cloud.X[j].y() - y0) < 0)
+      across.push_back({0.5 * (m.cloud.X[i].x() + m.cloud.X[j].x()), e});
+  }
+  std::sort(across.begin(), across.end());
+  REQUIRE(across.size() > 100);
+  std::size_t separated_at = across.size();
+  for (std::size_t k = 0; k < across.size(); ++k) {
+    pdf::break_bond(m, across[k].second);
+    pdf::refresh_shapes(m);
+    const bool joined = pdf::grip_links(m).joined;
+    CHECK(joined == active_across(m));
+    if (!joined) {
+      separated_at = k;
+      break;
+    }
+  }
+  REQUIRE(separated_at < across.size());
+  CHECK(separated_at > across.size() / 2);  // not before the crack has crossed most of the sheet
+  // The reaction is gone once the pieces hang from their grips (below 1 % of the intact sheet's).
+  const double r1 = pdf::solve_with_recovery(m, m.u, m.cfg.loading.lambda_bulk, 0, restarts).reaction_force;
+  CHECK(std::abs(r1) < 0.01 * r0);
+}
+
+TEST_CASE("material cut free by notches leaves the solve and the solve converges") {
+  pdf::Config c = small_fatigue();
+  c.solver.method = pdf::SolverMethod::chord;  // a floating piece would make its tangent singular
+  c.geometry.notch_length = 0.0;
+  // A box of four notches around x = 12-16 mm, y = 1-3 mm, and an edge notch that grows.
+  // Each side runs half a spacing past the corners, so no bond slips between two sides.
+  const double a = 0.012, b = 0.016, lo = 0.001, hi = 0.003, o = 0.5 * c.dx();
+  c.geometry.notches = {{{a - o, lo}, {b + o, lo}}, {{b, lo - o}, {b, hi + o}}, {{b + o, hi}, {a - o, hi}},
+                        {{a, hi + o}, {a, lo - o}},
+                        {{0.0, c.crack_line_y()}, {0.006, c.crack_line_y()}}};
+  c.fatigue.target_crack_extension = 0.0005;
+  pdf::Model m = pdf::build_model(c);
+  const auto r = pdf::run_fatigue(m, {});
+  CHECK(r.stop == pdf::StopReason::target);
+  REQUIRE(pdf::count_fragments(m) > 0);
+  for (std::uint32_t i = 0; i < m.points(); ++i) {
+    const auto& X = m.cloud.X[i];
+    const bool inside = X.x() > a && X.x() < b && X.y() > lo && X.y() < hi;
+    CHECK((m.cloud.kind[i] == pdf::PointKind::fragment) == inside);
+  }
+  for (std::uint32_t i = 0; i < m.points(); ++i)  // no intact bond ties a fragment to the sheet
+    if (m.cloud.kind[i] == pdf::PointKind::fragment)
+      for (std::uint32_t e = m.bonds.offset[i]; e < m.bonds.offset[i + 1]; ++e)
+        if (m.bs.intact[e]) CHECK(m.cloud.kind[m.bonds.nbr[e]] == pdf::PointKind::fragment);
+  for (const auto& x : r.records) CHECK(x.residual <= c.solver.tolerance);
+}
+
+TEST_CASE("a sheet run to separation: the life ends separated with the cycles to failure") {
+  pdf::Config c = small_fatigue();
+  c.fatigue.stop = pdf::FatigueStop::separation;
+  pdf::Model m = pdf::build_model(c);
+  const auto r = pdf::run_fatigue(m, {});
+  REQUIRE(r.stop == pdf::StopReason::separated);
+  CHECK(r.cycles_to_failure == r.records.back().cycles);
+  CHECK(r.cycles_to_failure > r.records[r.records.size() / 2].cycles);
+  CHECK(std::abs(r.records.back().reaction) < 0.01 * r.records[0].reaction);
+  CHECK(!pdf::grip_links(m).joined);
+  for (std::size_t k = 0; k + 1 < r.records.size(); ++k) CHECK(r.records[k].reaction > 0.0);
+}
+
+TEST_CASE("fast fracture: bonds above eps_c on the first loading run away, ending the life at N = 0") {
+  pdf::Config c = small_fatigue();
+  c.fatigue.eps_c = 1.2 * c.fatigue.eps_inf;
+  pdf::Model m = pdf::build_model(c);
+  const auto r = pdf::run_fatigue(m, {});
+  CHECK(r.stop == pdf::StopReason::fast_fracture);
+  CHECK(r.cycles_to_failure == 0.0);
+  CHECK(r.records.size() == 1);
+  CHECK(r.records[0].bonds_broken_fast > 0);
+  // Without it the same sheet grows its crack by fatigue.
+  pdf::Config off = small_fatigue();
+  pdf::Model m2 = pdf::build_model(off);
+  CHECK(pdf::run_fatigue(m2, {}).stop == pdf::StopReason::target);
+}
+
+TEST_CASE("G per step of a straight crack in pure shear: Rivlin-Thomas H W(lambda)") {
+  const std::string src = PDF_SOURCE_DIR;
+  const pdf::Config c = pdf::load_scene(src + "/input/fatigue_paper.toml",
+                                        {"fatigue.target_crack_extension=0.006", "fatigue.fit_from=0", "output.vtu=false"});
+  pdf::Model m = pdf::build_model(c);
+  const auto r = pdf::run_fatigue(m, {});
+  const double lam = c.loading.lambda_bulk;
+  const double HW = c.geometry.height * 0.5 * c.material.shear_modulus * (lam * lam + 1.0 / (lam * lam) - 2.0);
+  int n = 0;
+  double sum = 0.0;
+  for (const auto& x : r.records)
+    if (std::isfinite(x.G)) {
+      CAPTURE(x.step);
+      CHECK(x.G == doctest::Approx(HW).epsilon(0.05));  // each step (a secant over 4 delta)
+      sum += x.G;
+      ++n;
+    }
+  REQUIRE(n > 40);
+  CHECK(sum / n == doctest::Approx(HW).epsilon(0.02));  // their mean
+  CHECK(std::isnan(r.records[5].G));  // no G before the crack has grown 4 delta
+}
+
+TEST_CASE("a re-solve that finds no equilibrium ends the run as solver_failed with the records so far") {
+  pdf::Config c = small_fatigue();
+  c.solver.continuation_steps = 0;
+  c.fatigue.break_inverted = false;
+  pdf::Model m = pdf::build_model(c);
+  pdf::FatigueOutput out;
+  out.fail_resolve_at_step = 3;
+  const auto r = pdf::run_fatigue(m, out);
+  CHECK(r.stop == pdf::StopReason::solver_failed);
+  CHECK(r.records.size() == 3);  // steps 0-2
+  CHECK(r.failure.rfind("fatigue step 3 ", 0) == 0);
+  CHECK(std::isnan(r.cycles_to_failure));
+}
