@@ -65,6 +65,7 @@ add_library(pdfcore
   src/fatigue/run_files.cpp
   src/fatigue/separation.cpp
   src/fatigue/crack_paths.cpp
+  src/fatigue/ramp.cpp
   src/io/checkpoint.cpp
   src/cli/bench.cpp)
 target_include_directories(pdfcore PUBLIC include ${CMAKE_BINARY_DIR}/generated PRIVATE src)
@@ -94,6 +95,7 @@ add_executable(pdftests
   tests/test_calibration.cpp
   tests/test_fatigue.cpp
   tests/test_life.cpp
+  tests/test_toughness.cpp
   tests/test_fatigue_fit.cpp
   tests/test_properties.cpp
   tests/test_stability.cpp

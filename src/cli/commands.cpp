@@ -9,6 +9,7 @@
 #include "pdfatigue/fatigue/calibration.hpp"
 #include "pdfatigue/fatigue/fatigue.hpp"
 #include "pdfatigue/fatigue/fatigue_fit.hpp"
+#include "pdfatigue/fatigue/ramp.hpp"
 #include "pdfatigue/io/output.hpp"
 #include "pdfatigue/model/errors.hpp"
 #include "pdfatigue/model/paper.hpp"
@@ -23,6 +24,48 @@ Config load_command_scene(const SceneCommand& opt) {
   Config cfg = load_scene(opt.scene, opt.overrides);
   check_memory(cfg);
   return cfg;
+}
+
+namespace {
+nlohmann::json critical_energy_json(const CriticalEnergy& ce) {
+  nlohmann::json pts = nlohmann::json::array();
+  for (const auto& p : ce.studies)
+    pts.push_back({{"lambda_bulk", p.lambda_bulk}, {"G_J_per_m2", p.G},
+                   {"trough_energy_J_per_m3", std::isfinite(p.trough) ? nlohmann::json(p.trough) : nlohmann::json(nullptr)},
+                   {"steady_periods", p.periods}, {"stopped_early", p.stopped}});
+  return {{"fracture_energy_J_per_m2", ce.fracture_energy}, {"lambda_c", ce.lambda_c}, {"eps_c", ce.eps_c},
+          {"extrapolated", ce.extrapolated}, {"how", ce.how}, {"studies", pts}, {"wall_s", ce.wall_s}};
+}
+}  // namespace
+
+nlohmann::json fill_eps_c(Config& cfg, bool quiet) {
+  const double gamma = cfg.material.fracture_energy;
+  if (!(gamma > 0.0) || cfg.fatigue.eps_c > 0.0) return nullptr;
+  // The study runs on the paper's pure-shear sheet at the scene's dx (150 x 30 points, notch 2/5 of
+  // the length at mid-height), whatever the scene's own shape: eps_c is the material's on this grid.
+  Config study = cfg;
+  const double dx = cfg.dx();
+  study.geometry = GeometryConfig{};
+  study.geometry.nx = 150;
+  study.geometry.ny = 30;
+  study.geometry.length = 150 * dx;
+  study.geometry.height = 30 * dx;
+  study.geometry.notch_length = 60 * dx;
+  study.loading.blocks.clear();
+  if (!quiet)
+    fmt::print(stderr, "  fatigue.eps_c from material.fracture_energy = {:g} J/m^2: crack-tip study on the 150 x 30 "
+                       "pure-shear sheet of dx = {:.4g} mm at lambda_bulk {:.4f} (set fatigue.eps_c to skip it)\n", gamma,
+               1e3 * dx, threshold_stretch(cfg.material.shear_modulus, study.geometry.height, gamma));
+  const CriticalEnergy ce = critical_energy(study, gamma);
+  if (!quiet)
+    fmt::print(stderr, "  fatigue.eps_c = {:.5g} J/m^3{} ({}; {:.1f} s)\n", ce.eps_c,
+               ce.extrapolated ? ", extrapolated" : "", ce.how, ce.wall_s);
+  if (cfg.fatigue.enabled && !(ce.eps_c > cfg.fatigue.eps_inf))
+    throw InputError(fmt::format("{}: key material.fracture_energy = {:g} J/m^2 gives eps_c = {:g} J/m^3, not above "
+                                 "fatigue.eps_inf = {:g}; raise material.fracture_energy or set fatigue.eps_c",
+                                 cfg.source, gamma, ce.eps_c, cfg.fatigue.eps_inf));
+  cfg.fatigue.eps_c = ce.eps_c;
+  return critical_energy_json(ce);
 }
 
 namespace {
@@ -112,11 +155,18 @@ nlohmann::json calibrate(const SceneCommand& opt) {
   }
   const Table1Text text = table1_text(t);
   write_file_atomic(opt.out / "table1.csv", text.csv);
+  // Fast fracture: eps_c of material.fracture_energy by the same study at lambda_c.
+  Config with_c = cfg;
+  with_c.fatigue.enabled = false;
+  const nlohmann::json ce = fill_eps_c(with_c, opt.quiet);
   write_file_atomic(opt.out / "calibration.toml",
                     fmt::format("# Written by pdfatigue calibrate from {} (threshold load {:.4f}).\n"
-                                "[fatigue]\neps_inf = {:.10g}  # J/m^3\nB = {:.10g}\n",
-                                cfg.source, t.rows[0].lambda_bulk, t.eps_inf, t.B));
+                                "[fatigue]\neps_inf = {:.10g}  # J/m^3\nB = {:.10g}\n{}",
+                                cfg.source, t.rows[0].lambda_bulk, t.eps_inf, t.B,
+                                ce.is_null() ? "" : fmt::format("eps_c = {:.10g}  # J/m^3, material.fracture_energy = {:g} J/m^2\n",
+                                                                with_c.fatigue.eps_c, cfg.material.fracture_energy)));
   nlohmann::json res;
+  if (!ce.is_null()) res["eps_c_from_fracture_energy"] = ce;
   res["threshold_load"] = t.rows[0].lambda_bulk;
   res["eps_inf"] = t.eps_inf;
   res["eps_inf_paper"] = paper::kEpsInf;
@@ -289,10 +339,80 @@ nlohmann::json calibrate_all(const SceneCommand& opt) {
     fmt::print(stderr, "  threshold: lambda_bulk {:.4f}, tip stretch {:.4f}, eps_inf {:.4g} J/m^3 ({:.1f} s)\n",
                th.lambda_bulk, th.pm.mean, th.eps_inf, th.study.wall_s);
   nlohmann::json extra;
+  if (const nlohmann::json ce = fill_eps_c(cfg, opt.quiet); !ce.is_null()) extra["eps_c_from_fracture_energy"] = ce;
   extra["threshold"] = {{"lambda_bulk", th.lambda_bulk}, {"lambda_tip", th.pm.mean},
                         {"lambda_tip_spread", th.pm.spread}, {"iterations", th.study.records.size()},
                         {"eps_inf", th.eps_inf}, {"wall_s", th.study.wall_s}};
   return fit_command(cfg, opt, "calibrate-all", t0, extra);
+}
+
+nlohmann::json ramp(const RampCommand& opt) {
+  const auto t0 = Clock::now();
+  Config cfg = load_command_scene(opt);
+  if (!(opt.from >= 1.0 && opt.to > opt.from && opt.step > 0.0 && opt.step <= opt.to - opt.from))
+    throw InputError(fmt::format("ramp: --from {:g} --to {:g} --step {:g}; accepted: 1 <= from < to, 0 < step <= to - from",
+                                 opt.from, opt.to, opt.step));
+  if (!(cfg.fatigue.eps_c > 0.0) && !(cfg.material.fracture_energy > 0.0))
+    throw InputError(fmt::format("{}: ramp needs fatigue.eps_c or material.fracture_energy; both are 0 (off)", cfg.source));
+  const bool fatigue = cfg.fatigue.enabled;
+  cfg.fatigue.enabled = false;  // no eps_inf check: the ramp has no fatigue
+  const nlohmann::json ce = fill_eps_c(cfg, opt.quiet);
+  cfg.fatigue.enabled = fatigue;
+  prepare_output_dir(opt.out);
+  Model m = build_model(cfg);
+  RampOptions ro;
+  ro.from = opt.from;
+  ro.to = opt.to;
+  ro.step = opt.step;
+  ro.eps_c = cfg.fatigue.eps_c;
+  std::function<void(const RampLevel&)> progress;
+  if (!opt.quiet)
+    progress = [](const RampLevel& l) {
+      if (l.pairs_broken + l.pairs_torn > 0)
+        fmt::print(stderr, "  lambda_bulk {:.4f} (H W = {:.4g} J/m^2): {} pairs at or above eps_c, {} torn, da {:.2f} mm\n",
+                   l.lambda_bulk, l.G_rivlin_thomas, l.pairs_broken, l.pairs_torn, 1e3 * l.crack_extension);
+    };
+  const RampResult r = toughness_ramp(m, ro, progress);
+  std::string csv = "lambda_bulk,G_rivlin_thomas_J_per_m2,crack_extension_mm,reaction_N_per_m,pairs_broken,pairs_torn,"
+                    "pairs_fragment,solver_iterations\n";
+  for (const auto& l : r.levels)
+    csv += fmt::format("{:.6g},{:.8g},{:.8g},{:.8g},{},{},{},{}\n", l.lambda_bulk, l.G_rivlin_thomas,
+                       1e3 * l.crack_extension, l.reaction, l.pairs_broken, l.pairs_torn, l.pairs_fragment,
+                       l.solver_iterations);
+  write_file_atomic(opt.out / "ramp.csv", csv);
+  if (cfg.output.vtu) {
+    SnapshotInfo info;
+    info.field = {{"lambda_bulk", r.levels.back().lambda_bulk}};
+    write_vtu(opt.out / "ramp_end.vtu", m, info);
+  }
+  const RampLevel& end = r.levels.back();
+  const double gamma = cfg.material.fracture_energy;
+  nlohmann::json res;
+  res["eps_c"] = cfg.fatigue.eps_c;
+  if (!ce.is_null()) res["eps_c_from_fracture_energy"] = ce;
+  res["ran_away"] = r.ran_away;
+  res["separated"] = r.separated;
+  res["lambda_run"] = r.ran_away ? nlohmann::json(end.lambda_bulk) : nlohmann::json(nullptr);
+  res["G_rivlin_thomas_run_J_per_m2"] = r.ran_away ? nlohmann::json(end.G_rivlin_thomas) : nlohmann::json(nullptr);
+  res["fracture_energy_J_per_m2"] = gamma > 0.0 ? nlohmann::json(gamma) : nlohmann::json(nullptr);
+  res["G_run_over_fracture_energy"] =
+      r.ran_away && gamma > 0.0 ? nlohmann::json(end.G_rivlin_thomas / gamma) : nlohmann::json(nullptr);
+  res["pop_ins"] = r.pop_ins;
+  res["loads"] = r.levels.size();
+  res["ramp_wall_s"] = r.wall_s;
+  res["wall_s"] = since(t0);
+  write_summary(opt.out, cfg, res);
+  if (!opt.quiet) {
+    if (r.ran_away)
+      fmt::print("{}: ran away at lambda_bulk {:.4f} (H W = {:.4g} J/m^2{}){}, after {} pop-ins; wall {:.1f} s -> {}\n",
+                 cfg.source, end.lambda_bulk, end.G_rivlin_thomas,
+                 gamma > 0.0 ? fmt::format(", {:.3f} x material.fracture_energy", end.G_rivlin_thomas / gamma) : "",
+                 r.separated ? ", separated" : "", r.pop_ins, res["wall_s"].get<double>(), opt.out.string());
+    else
+      fmt::print("{}: no runaway up to lambda_bulk {:.4f} (H W = {:.4g} J/m^2), {} pop-ins; wall {:.1f} s -> {}\n",
+                 cfg.source, end.lambda_bulk, end.G_rivlin_thomas, r.pop_ins, res["wall_s"].get<double>(), opt.out.string());
+  }
+  return res;
 }
 
 }  // namespace pdf

@@ -84,6 +84,13 @@ int main(int argc, char** argv) {
   c.scene("calibrate-all", "the whole calibration at the scene's grid: eps_inf from the crack-tip study at the threshold load, then calibrate-fatigue; writes DIR/calibrated.toml",
           calall, "fatigue scene file (TOML) with a notch", "_calibrated", quiet_table, [&] { pdf::calibrate_all(calall); });
 
+  pdf::RampCommand rmp;
+  auto* cmd_ramp = c.scene("ramp", "toughness test: raise lambda_bulk step by step, breaking the bonds at or above fatigue.eps_c (or the eps_c of material.fracture_energy) at each load, until the crack runs away; writes DIR/ramp.csv",
+                           rmp, "scene file (TOML)", "_ramp", "no result line on stdout", [&] { pdf::ramp(rmp); });
+  cmd_ramp->add_option("--from", rmp.from, "first lambda_bulk (default 1)");
+  cmd_ramp->add_option("--to", rmp.to, "last lambda_bulk (default 4)");
+  cmd_ramp->add_option("--step", rmp.step, "load step (default 0.01)");
+
   pdf::BenchOptions ben;
   auto* cmd_bench = c.scene("bench", "time the explicit step (F, P, forces, update) on a scene; writes DIR/bench.json",
                             ben, "scene file (TOML)", "_bench", "no result line on stdout", [&] { pdf::bench(ben); });

@@ -46,7 +46,8 @@ nlohmann::json equilibrium_results(const Model& m, const SolveResult& s) {
 }
 
 namespace {
-nlohmann::json run_fatigue_scene(Model& m, const RunOptions& opt, std::chrono::steady_clock::time_point t0) {
+nlohmann::json run_fatigue_scene(Model& m, const RunOptions& opt, std::chrono::steady_clock::time_point t0,
+                                 const nlohmann::json& eps_c) {
   const Config& cfg = m.cfg;
   FatigueOutput out{opt.out, opt.resume};
   // On a terminal, a progress line on stderr: step, da, N and the time left.
@@ -64,6 +65,7 @@ nlohmann::json run_fatigue_scene(Model& m, const RunOptions& opt, std::chrono::s
   const FatigueRun run = run_fatigue(m, out);
   if (tty) fmt::print(stderr, "\n");
   nlohmann::json res = fatigue_results(m, run);
+  if (!eps_c.is_null()) res["eps_c_from_fracture_energy"] = eps_c;
   res["fatigue_wall_s_all_parts"] = run.wall_s;  // a resumed run adds its earlier parts
   res["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   write_summary(opt.out, cfg, res);
@@ -100,15 +102,16 @@ nlohmann::json run_fatigue_scene(Model& m, const RunOptions& opt, std::chrono::s
 
 nlohmann::json run_scene(const RunOptions& opt) {
   const auto t0 = std::chrono::steady_clock::now();
-  const Config cfg = load_command_scene(opt);
+  Config cfg = load_command_scene(opt);
   if (opt.resume && !std::filesystem::exists(opt.out / "checkpoint.bin"))
     throw InputError(fmt::format("--resume: no checkpoint {} (fatigue runs write one every "
                                  "output.checkpoint_every steps and at the end)", (opt.out / "checkpoint.bin").string()));
   prepare_output_dir(opt.out);
   if (opt.resume && !cfg.fatigue.enabled)
     throw InputError(fmt::format("{}: --resume continues fatigue runs only (fatigue.enabled = false)", cfg.source));
+  const nlohmann::json eps_c = cfg.fatigue.enabled ? fill_eps_c(cfg, opt.quiet) : nullptr;
   Model m = build_model(cfg);
-  if (cfg.fatigue.enabled) return run_fatigue_scene(m, opt, t0);
+  if (cfg.fatigue.enabled) return run_fatigue_scene(m, opt, t0, eps_c);
   int restarts = 0;
   const SolveResult s = solve_initial(m, &restarts);
   nlohmann::json res = equilibrium_results(m, s);

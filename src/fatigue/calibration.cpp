@@ -25,7 +25,7 @@ using Clock = std::chrono::steady_clock;
 }  // namespace
 
 StudyResult tip_stretch_study(Model& m, const CalibrationConfig& opt,
-                              const std::function<void(const TipRecord&)>& progress) {
+                              const std::function<void(const TipRecord&)>& progress, bool keep_partial) {
   const auto t0 = Clock::now();
   StudyResult out;
   const double lambda = m.cfg.loading.lambda_bulk;
@@ -63,7 +63,15 @@ StudyResult tip_stretch_study(Model& m, const CalibrationConfig& opt,
     }
     rec.bonds_broken = static_cast<int>(n);
     rec.tip_x = crack_tip_x(m);
-    const SolveResult s = solve_with_recovery(m, solver, u_eq, lambda, 0, rec.retries);
+    SolveResult s;
+    try {
+      s = solve_with_recovery(m, solver, u_eq, lambda, 0, rec.retries);
+    } catch (const SolverError& e) {
+      if (!keep_partial) throw;
+      out.stopped = fmt::format("iteration {}, tip at {:.2f} mm: {}", it, 1e3 * rec.tip_x, e.what());
+      m.u = u_eq;
+      break;
+    }
     rec.solver_iterations = s.iterations;
     out.bond_steps += s.bond_steps;
     out.kernel_s += s.kernel_s;
@@ -75,10 +83,14 @@ StudyResult tip_stretch_study(Model& m, const CalibrationConfig& opt,
       return out;
     }
   }
-  throw SolverError(fmt::format(
+  const std::string why = fmt::format(
       "crack-tip study at lambda_bulk {:g}: the tip advanced only {:.3g} mm in "
       "calibration.max_iterations = {} iterations (target {:.3g} mm)", lambda,
-      1e3 * (crack_tip_x(m) - tip0), opt.max_iterations, 1e3 * opt.target_advance));
+      1e3 * (crack_tip_x(m) - tip0), opt.max_iterations, 1e3 * opt.target_advance);
+  if (!keep_partial) throw SolverError(why);
+  if (out.stopped.empty()) out.stopped = why;
+  out.wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
+  return out;
 }
 
 int lattice_period(const std::vector<TipRecord>& r, double dx) {
@@ -151,11 +163,12 @@ double threshold_load(const Config& c) {
                                   : threshold_stretch(c.material.shear_modulus, c.geometry.height, cal.fatigue_threshold);
 }
 
-StudyResult tip_stretch_at(const Config& cfg, double lambda_bulk, const std::function<void(const TipRecord&)>& progress) {
+StudyResult tip_stretch_at(const Config& cfg, double lambda_bulk, const std::function<void(const TipRecord&)>& progress,
+                           bool keep_partial) {
   Config c = cfg;
   c.loading.lambda_bulk = lambda_bulk;
   Model m = build_model(c);
-  return tip_stretch_study(m, c.calibration, progress);
+  return tip_stretch_study(m, c.calibration, progress, keep_partial);
 }
 
 double tip_energy(const Config& c, const StudyResult& s, PeriodicMean* pm) {
@@ -164,6 +177,84 @@ double tip_energy(const Config& c, const StudyResult& s, PeriodicMean* pm) {
   const PeriodicMean p = periodic_mean(series, lattice_period(s.records, c.dx()));
   if (pm) *pm = p;
   return bond_energy_density(c.material.shear_modulus, p.mean);
+}
+
+double trough_energy(const Config& c, const StudyResult& s, int* periods) {
+  PeriodicMean pm;
+  tip_energy(c, s, &pm);
+  if (periods) *periods = pm.periods;
+  double low = INFINITY;
+  for (std::size_t k = static_cast<std::size_t>(pm.transient_end); k < s.records.size(); ++k)
+    low = std::min(low, s.records[k].max_stretch);
+  return std::isfinite(low) ? bond_energy_density(c.material.shear_modulus, low) : NAN;
+}
+
+namespace {
+constexpr int kMinPeriods = 3;
+
+CriticalEnergy::Point critical_point(const Config& cfg, double lam,
+                                     const std::function<void(double, const TipRecord&)>& progress) {
+  const double mu = cfg.material.shear_modulus, H = cfg.geometry.height;
+  const StudyResult s = tip_stretch_at(cfg, lam, [&](const TipRecord& r) { if (progress) progress(lam, r); }, true);
+  CriticalEnergy::Point p{lam, 0.5 * mu * (lam * lam + 1.0 / (lam * lam) - 2.0) * H, NAN, 0, s.stopped};
+  p.trough = trough_energy(cfg, s, &p.periods);
+  // The solver's detail stays out of the one-line account: what stopped it and where.
+  if (const auto k = p.stopped.find(" ("); k != std::string::npos) p.stopped.resize(k);
+  return p;
+}
+}  // namespace
+
+CriticalEnergy critical_energy_extrapolated(const Config& cfg, double gamma,
+                                            const std::function<void(double, const TipRecord&)>& progress) {
+  const auto t0 = Clock::now();
+  const double mu = cfg.material.shear_modulus, H = cfg.geometry.height;
+  CriticalEnergy ce;
+  ce.fracture_energy = gamma;
+  ce.lambda_c = threshold_stretch(mu, H, gamma);
+  ce.extrapolated = true;
+  const std::vector<double> frac = {0.75, 0.5, 0.3};
+  ce.studies.resize(frac.size());
+  run_side_by_side(static_cast<int>(frac.size()), [&](int k) {
+    ce.studies[k] = critical_point(cfg, threshold_stretch(mu, H, frac[k] * gamma), progress);
+  });
+  std::vector<const CriticalEnergy::Point*> use;
+  for (const auto& p : ce.studies)
+    if (p.periods >= kMinPeriods && use.size() < 2) use.push_back(&p);
+  if (use.size() < 2)
+    throw SolverError(fmt::format(
+        "material.fracture_energy = {:g} J/m^2: the crack-tip study holds {} steady lattice periods at two "
+        "of 0.75, 0.5, 0.3 Gamma, so eps_c cannot be extrapolated on this grid; set fatigue.eps_c",
+        gamma, use.size() < 2 ? "fewer than 3" : "3 or more"));
+  const auto& a = *use[0];
+  const auto& b = *use[1];
+  ce.eps_c = a.trough + (gamma - a.G) * (a.trough - b.trough) / (a.G - b.G);
+  ce.how = fmt::format("extrapolated linearly in G from the crack-tip studies at G = {:.4g} and {:.4g} J/m^2 "
+                       "(lambda_bulk {:.4f}, {:.4f})", a.G, b.G, a.lambda_bulk, b.lambda_bulk);
+  ce.wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
+  return ce;
+}
+
+CriticalEnergy critical_energy(const Config& cfg, double gamma,
+                               const std::function<void(double, const TipRecord&)>& progress) {
+  const auto t0 = Clock::now();
+  const double lam_c = threshold_stretch(cfg.material.shear_modulus, cfg.geometry.height, gamma);
+  const CriticalEnergy::Point direct = critical_point(cfg, lam_c, progress);
+  CriticalEnergy ce;
+  if (direct.periods >= kMinPeriods) {
+    ce.fracture_energy = gamma;
+    ce.lambda_c = lam_c;
+    ce.eps_c = direct.trough;
+    ce.studies = {direct};
+    ce.how = fmt::format("crack-tip study at lambda_bulk {:.4f} (H W = {:g} J/m^2), trough of {} lattice periods{}",
+                         lam_c, gamma, direct.periods, direct.stopped.empty() ? "" : "; it stopped early: " + direct.stopped);
+  } else {
+    ce = critical_energy_extrapolated(cfg, gamma, progress);
+    ce.how += fmt::format(": the study at lambda_c = {:.4f} held {} steady periods ({})", lam_c, direct.periods,
+                          direct.stopped.empty() ? "too short" : direct.stopped);
+    ce.studies.insert(ce.studies.begin(), direct);
+  }
+  ce.wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
+  return ce;
 }
 
 void write_tip_csv(const std::string& file, const StudyResult& s) {

@@ -338,7 +338,7 @@ class FatigueLoop {
     const double len0 = cracks_.total_length();
     bool any = false;
     for (;;) {
-      const int n = st_.break_at_or_above(m_, fc_.eps_c);
+      const int n = st_.break_at_or_above(m_, fc_.eps_c, m_.cfg.calibration.bonds_per_iteration);
       if (n == 0) break;
       any = true;
       r.bonds_broken_fast += n;

@@ -191,20 +191,31 @@ bool FatigueState::tear_most_stretched(Model& m) {
   return true;
 }
 
-int FatigueState::break_at_or_above(Model& m, double eps_c) {
+int FatigueState::break_at_or_above(Model& m, double eps_c, int max_pairs) {
   const Bonds& B = m.bonds;
-  broken_.clear();
+  std::vector<std::pair<double, std::uint32_t>> over;
   for (std::uint32_t i = 0; i < m.points(); ++i) {
     if (!m.is_free(i)) continue;
     for (std::uint32_t e = B.offset[i]; e < B.offset[i + 1]; ++e) {
       const std::uint32_t j = B.nbr[e];
       if (j < i || !m.bs.intact[e] || !m.is_free(j) || !(m.bs.active[e] || m.bs.active[B.rev[e]])) continue;
       const double l = bond_stretch(m, e);
-      if (l > 1.0 && bond_energy_density(m.mat.mu, l) >= eps_c) broken_.push_back(pair_of(B, e));
+      if (l > 1.0 && bond_energy_density(m.mat.mu, l) >= eps_c) over.emplace_back(l, pair_of(B, e));
     }
   }
+  // One entry per pair (the larger stretch of its two directions), most stretched first.
+  std::sort(over.begin(), over.end(), [](const auto& a, const auto& b) {
+    return a.second < b.second || (a.second == b.second && a.first > b.first);
+  });
+  over.erase(std::unique(over.begin(), over.end(), [](const auto& a, const auto& b) { return a.second == b.second; }),
+             over.end());
+  std::sort(over.begin(), over.end(), [](const auto& a, const auto& b) {
+    return a.first > b.first || (a.first == b.first && a.second < b.second);
+  });
+  if (max_pairs > 0 && over.size() > static_cast<std::size_t>(max_pairs)) over.resize(static_cast<std::size_t>(max_pairs));
+  broken_.clear();
+  for (const auto& p : over) broken_.push_back(p.second);
   std::sort(broken_.begin(), broken_.end());
-  broken_.erase(std::unique(broken_.begin(), broken_.end()), broken_.end());
   break_pairs(m, broken_);
   return static_cast<int>(broken_.size());
 }

@@ -298,6 +298,12 @@ void check_consistency(const Config& c, const std::string& where) {
     throw InputError(fmt::format(
         "{}: key fatigue.eps_c = {:g} J/m^3 is not above fatigue.eps_inf = {:g}; accepted: 0 (off) or "
         "(fatigue.eps_inf, 1e12]", where, f.eps_c, f.eps_inf));
+  const double gamma = c.material.fracture_energy, g0 = c.calibration.fatigue_threshold;
+  if (gamma > 0.0 && gamma <= g0)
+    throw InputError(fmt::format(
+        "{}: key material.fracture_energy = {:g} J/m^2 is not above calibration.fatigue_threshold = {:g} J/m^2 "
+        "(a crack below its fatigue threshold cannot break by fast fracture); accepted: 0 (off) or ({:g}, 1e6]",
+        where, gamma, g0, g0));
   if (f.enabled && f.fit_from >= f.target_crack_extension)
     throw InputError(fmt::format(
         "{}: key fatigue.fit_from = {:g} m leaves nothing to fit; accepted: [0, {:g}) "

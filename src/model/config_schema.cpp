@@ -65,6 +65,10 @@ std::vector<KeySpec> schema(Config& c) {
       num("material", "density", &m.density, 0, 1e5, true, "kg/m^3",
           "physical mass density; recorded only: the quasi-static solvers use a fictitious "
           "density, and equilibrium does not depend on either"),
+      num("material", "fracture_energy", &m.fracture_energy, 0, 1e6, false, "J/m^2",
+          "toughness Gamma: fast fracture where G >= Gamma; 0 = off. `run`, `ramp` and `calibrate` turn it "
+          "into fatigue.eps_c (unless that is set) by the crack-tip study on the 150 x 30 pure-shear sheet "
+          "of the scene's dx at the load where H W(lambda) = Gamma (calibration.hpp, critical_energy)"),
       num("peridynamics", "horizon_factor", &p.horizon_factor, 1.0, 8.0, true, "-",
           "delta/dx"),
       choice("peridynamics", "weight", &p.weight,
@@ -200,8 +204,9 @@ std::vector<KeySpec> schema(Config& c) {
              "target: stop at target_crack_extension; separation: run the whole life, until the sheet "
              "separates or breaks by fast fracture (target_crack_extension is then no stop)"),
       num("fatigue", "eps_c", &fa.eps_c, 0, 1e12, false, "J/m^3",
-          "fast fracture: after every equilibrium, bond pairs at a bond energy >= eps_c break at once "
-          "and the step is solved again at the same N (an avalanche); 0 = off. Must exceed eps_inf"),
+          "fast fracture: after every equilibrium, the bond pairs at a bond energy >= eps_c break at the "
+          "same N, the most stretched calibration.bonds_per_iteration at a time with a re-solve between "
+          "(an avalanche); 0 = off, or from material.fracture_energy. Must exceed eps_inf"),
   };
 }
 

@@ -31,4 +31,13 @@ nlohmann::json calibrate_A(const SceneCommand& opt);
 nlohmann::json calibrate_fatigue(const SceneCommand& opt);
 nlohmann::json calibrate_all(const SceneCommand& opt);
 
+// `ramp`: the toughness test (fatigue/ramp.hpp) with fatigue.eps_c, or with the eps_c of
+// material.fracture_energy (fill_eps_c). Writes DIR/ramp.csv (one row per load), DIR/summary.json
+// (the load it ran away at, H W there against the fracture energy) and, with output.vtu, the
+// damage at the end in DIR/ramp_end.vtu. Exit as `run`: 3 when a load has no equilibrium.
+struct RampCommand : SceneCommand {
+  double from = 1.0, to = 4.0, step = 0.01;
+};
+nlohmann::json ramp(const RampCommand& opt);
+
 }  // namespace pdf

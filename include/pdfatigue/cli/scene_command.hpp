@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "pdfatigue/model/config.hpp"
 
 namespace pdf {
@@ -20,5 +22,11 @@ struct SceneCommand {
 // The command's scene: load_scene with the overrides, then check_memory (solver.hpp), so a grid
 // this machine cannot hold is refused before anything is allocated or written.
 Config load_command_scene(const SceneCommand& opt);
+
+// Fast fracture from the toughness: when material.fracture_energy is set and fatigue.eps_c is
+// not, sets fatigue.eps_c from the crack-tip study (calibration.hpp, critical_energy), says how
+// on stderr unless quiet, and returns that record as JSON for summary.json (null otherwise).
+// InputError when the eps_c found is not above fatigue.eps_inf of a fatigue scene.
+nlohmann::json fill_eps_c(Config& cfg, bool quiet);
 
 }  // namespace pdf

@@ -35,10 +35,13 @@ struct StudyResult {
   double wall_s = 0.0;
   std::size_t bond_steps = 0;
   double kernel_s = 0.0;
+  std::string stopped;  // with keep_partial: why the study ended before its target (else empty)
 };
 
+// keep_partial: a solve that fails or an iteration limit ends the study with the records so far
+// and the reason in `stopped`, instead of throwing.
 StudyResult tip_stretch_study(Model& m, const CalibrationConfig& opt,
-                              const std::function<void(const TipRecord&)>& progress = {});
+                              const std::function<void(const TipRecord&)>& progress = {}, bool keep_partial = false);
 
 // Mean over whole periods after the initial transient.
 //  period:    from the tip positions - the number of iterations per dx of crack advance over
@@ -66,11 +69,45 @@ double threshold_load(const Config& c);
 
 // The study on a fresh model of the scene at `lambda_bulk`.
 StudyResult tip_stretch_at(const Config& c, double lambda_bulk,
-                           const std::function<void(const TipRecord&)>& progress = {});
+                           const std::function<void(const TipRecord&)>& progress = {}, bool keep_partial = false);
 
 // The crack-tip energy eps(lambda_tip) (Sec. 5.2) of a study: the periodic mean of its tip
 // stretches (returned in *pm if given) put into mu/2 (l^2 + 2/l - 3) [J/m^3].
 double tip_energy(const Config& c, const StudyResult& s, PeriodicMean* pm = nullptr);
+
+// Fast fracture: the bond energy at which a crack at this study's load can no longer arrest -
+// the smallest, over the steady iterations (from the tip stretch's transient end, periodic_mean),
+// of the largest bond energy at the tip (TipRecord::max_stretch) [J/m^3]. A crack at a load whose
+// trough is at or above eps_c finds a bond at or above it in every configuration of its lattice
+// period and runs; below, it arrests in the coolest one. `periods` (if given) returns how many
+// whole lattice periods the steady part holds (fewer than 3: not a measurement).
+double trough_energy(const Config& c, const StudyResult& s, int* periods = nullptr);
+
+// material.fracture_energy Gamma as fatigue.eps_c: the trough energy of the crack-tip study at
+// the load lambda_c where H W(lambda_c) = Gamma (Eq. 2-3), as the paper turns G0 into eps_inf
+// at the threshold load. Where that study does not hold 3 steady lattice periods on the grid
+// (its solves fail at such loads), eps_c is extrapolated linearly in G from the two highest of
+// the studies at G = 0.75, 0.5 and 0.3 Gamma that do (run side by side); `how` says which.
+// Throws SolverError if fewer than two do.
+struct CriticalEnergy {
+  double fracture_energy = 0.0;  // Gamma [J/m^2]
+  double lambda_c = 0.0;         // H W(lambda_c) = Gamma
+  double eps_c = 0.0;            // [J/m^3]
+  bool extrapolated = false;
+  struct Point {
+    double lambda_bulk, G, trough;  // G = H W(lambda_bulk) [J/m^2], trough_energy [J/m^3]
+    int periods;
+    std::string stopped;
+  };
+  std::vector<Point> studies;  // every study run (lambda_c's first, when it was run)
+  std::string how;             // one line: how eps_c was found
+  double wall_s = 0.0;
+};
+CriticalEnergy critical_energy(const Config& c, double fracture_energy,
+                               const std::function<void(double, const TipRecord&)>& progress = {});
+// The extrapolation alone (what critical_energy falls back on), for comparing the two.
+CriticalEnergy critical_energy_extrapolated(const Config& c, double fracture_energy,
+                                            const std::function<void(double, const TipRecord&)>& progress = {});
 
 // Writes tip_stretch.csv for one study.
 void write_tip_csv(const std::string& file, const StudyResult& s);

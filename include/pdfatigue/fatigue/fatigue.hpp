@@ -37,8 +37,10 @@
 // det F <= 0, without a continuation; else the most stretched phase-II pair) and solves again,
 // at most 8 per step; only then does the run end "solver_failed", its records still returned.
 // Fast fracture (fatigue.eps_c > 0): after every equilibrium (the first loading included; during a
-// cycle jump the energies are frozen, so only a re-solve can pass it) every pair at a bond energy
-// >= eps_c breaks at once and the step is solved again, at the same N, until none is left. An
+// cycle jump the energies are frozen, so only a re-solve can pass it) the pairs at a bond energy
+// >= eps_c break, the most stretched calibration.bonds_per_iteration at a time, and the step is
+// solved again, at the same N, until none is left (eps_c from material.fracture_energy:
+// calibration.hpp critical_energy; a monotonic ramp of the load: ramp.hpp). An
 // avalanche that separates the sheet or grows the cracks by more than 2 delta is fast fracture
 // ("fast_fracture", at N = 0 if on the first loading); one that arrests is a pop-in and the life
 // goes on. Eq. 14 does not speed up as a bond's energy approaches eps_c, so lives close to the
@@ -136,10 +138,12 @@ class FatigueState {
   // bond without a plane-stress state to blame (fatigue.break_inverted): the ligament cannot
   // carry the load. Adds it to last_broken(); false if there is none.
   bool tear_most_stretched(Model& m);
-  // Fast fracture: breaks every pair between two sheet points that carries force, is stretched
-  // and has a bond energy >= eps_c at the model's current state; they become last_broken().
-  // Returns how many.
-  int break_at_or_above(Model& m, double eps_c);
+  // Fast fracture: of the pairs between two sheet points that carry force, are stretched and
+  // have a bond energy >= eps_c at the model's current state, breaks the max_pairs most
+  // stretched (ties: lower index; max_pairs <= 0: all); they become last_broken(). Returns how
+  // many. An avalanche breaks calibration.bonds_per_iteration at a time, as the crack-tip study
+  // that measured eps_c does, and solves again between them.
+  int break_at_or_above(Model& m, double eps_c, int max_pairs);
   // Breaks `pairs` (lower bond index each, ascending) with the damage and phase-II bookkeeping,
   // without counting them as the step's broken bonds (a fragment's cut, separation.hpp).
   void cut(Model& m, const std::vector<std::uint32_t>& pairs) { break_pairs(m, pairs); }

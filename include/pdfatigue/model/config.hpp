@@ -53,6 +53,7 @@ struct MaterialConfig {
   double shear_modulus = 3060.0;   // mu [Pa]
   double bulk_modulus = 153000.0;  // K [Pa] (50 mu)
   double density = 1000.0;         // physical mass density [kg/m^3]
+  double fracture_energy = 0.0;    // Gamma [J/m^2]: fast fracture where G >= Gamma; 0 = off
 };
 
 struct PeridynamicsConfig {
