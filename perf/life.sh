@@ -5,7 +5,8 @@
 # without one, holes above, below and on the crack line, and every scene in input/ with a
 # fatigue law. Per run: stop reason, cycles to failure, steps, bond pairs by cause, wall, the
 # worst step's wall against the median step's, the hard steps' share of the run.
-# About 30-60 minutes on 2 cores. Env: PDFATIGUE, LIFE_GAMMA, LIFE_QUICK=1 (the life curve only).
+# About 30-60 minutes on 2 cores. Env: PDFATIGUE, LIFE_GAMMA, LIFE_QUICK=1 (the life curve only),
+# LIFE_TIMEOUT (s per run, default 900; a run stopped by it reads "exit 124").
 # Writes perf/results/life.md and perf/results/life_curve.csv.
 set -u
 . "$(dirname "$0")/lib.sh"
@@ -44,7 +45,7 @@ hdr='| run | stop (exit) | cycles to failure | steps | pairs fatigue / fast / to
 |---|---|---|---|---|---|---|---|'
 run() {
   label=$1; shift
-  $NICE "$exe" run "$@" --out "$out/$label" --quiet --set output.vtu=false --set fatigue.stop='"separation"' \
+  $NICE timeout "${LIFE_TIMEOUT:-900}" "$exe" run "$@" --out "$out/$label" --quiet --set output.vtu=false --set fatigue.stop='"separation"' \
     2>"$out/$label.err"
   rc=$?
   row "$label" "$out/$label" "$rc" >> "$md"
@@ -53,7 +54,7 @@ run() {
 {
   echo "# Whole lives (perf/life.sh at $PERF_COMMIT)"
   echo
-  echo "Paper's sheet, fatigue.stop = separation, VTU off, 2 threads; fracture energy $gamma J/m^2 where named."
+  echo "Paper's sheet, fatigue.stop = separation, VTU off, OMP_NUM_THREADS=${OMP_NUM_THREADS:-all}; fracture energy $gamma J/m^2 where named."
   echo
   echo "$hdr"
 } > "$md"

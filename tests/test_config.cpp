@@ -1,6 +1,7 @@
 // Scene parsing: defaults, overrides, and the messages bad input gets.
 #include <doctest/doctest.h>
 
+#include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <string>
@@ -108,4 +109,15 @@ TEST_CASE("bad input: sizes, moduli, horizon, fatigue keys") {
   CHECK(has(error_of("[material]\nshear_modulus = 10000000000000000\n"), "out of range"));
   CHECK(has(error_of("[calibration]\nloads = [1.5, 9007199254740993]\n"), "calibration.loads"));
   CHECK(pdf::load_scene_from_string("[fatigue]\nmax_cycles = 10000000000000000\n", "s.toml").fatigue.max_cycles == 1e16);
+}
+
+TEST_CASE("every scene in input/ loads and passes the scene checks") {
+  int n = 0;
+  for (const auto& f : std::filesystem::directory_iterator(std::string(PDF_SOURCE_DIR) + "/input")) {
+    if (f.path().extension() != ".toml") continue;
+    CAPTURE(f.path().string());
+    CHECK_NOTHROW(pdf::load_scene(f.path().string(), {}));
+    ++n;
+  }
+  CHECK(n >= 15);
 }

@@ -199,7 +199,7 @@ CriticalEnergy::Point critical_point(const Config& cfg, double lam,
   CriticalEnergy::Point p{lam, 0.5 * mu * (lam * lam + 1.0 / (lam * lam) - 2.0) * H, NAN, 0, s.stopped};
   p.trough = trough_energy(cfg, s, &p.periods);
   // The solver's detail stays out of the one-line account: what stopped it and where.
-  if (const auto k = p.stopped.find(" ("); k != std::string::npos) p.stopped.resize(k);
+  if (const auto k = p.stopped.find(" mm: "); k != std::string::npos) p.stopped.replace(k, std::string::npos, " mm: no equilibrium");
   return p;
 }
 }  // namespace

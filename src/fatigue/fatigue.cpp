@@ -77,7 +77,7 @@ const char* stop_name(StopReason r) {
 
 namespace {
 // At most this many bonds per step torn for want of an equilibrium (fatigue.break_inverted).
-constexpr int kMaxTornPerStep = 8;
+constexpr int kMaxTornPerStep = 64;
 // An avalanche at or above eps_c longer than this many horizons is fast fracture, not a pop-in.
 constexpr double kFastFractureHorizons = 2.0;
 // G is the secant of the energy over at least this many horizons of growth (a crack advances by
@@ -443,14 +443,18 @@ nlohmann::json fatigue_results(const Model& m, const FatigueRun& run) {
     }
     res["bond_pairs_broken_by_cause"] = {{"fatigue", fat}, {"fast_fracture", fast}, {"torn", torn}, {"fragment", frag}};
     res["G_J_per_m2_range"] = {num(gmin), num(gmax)};
-    // The G the fatigue law was calibrated on: Rivlin-Thomas H W(lambda) at the fit loads.
+    // The G the fatigue law was calibrated on: Rivlin-Thomas H W(lambda) at the fit loads, with
+    // H the scene's own height if it is a pure-shear sheet (at least twice as long as high), else
+    // that of the 150 x 30 sheet of its dx (the calibration sheet, as for eps_c).
     const auto& cal = m.cfg.calibration;
+    const auto& geo = m.cfg.geometry;
+    const double H_cal = geo.length >= 2.0 * geo.height ? geo.height : 30.0 * m.cfg.dx();
     std::vector<double> loads;
     for (const auto& e : cal.experiment) loads.push_back(e[0]);
     if (loads.empty()) loads = cal.fit_loads;
     double cmin = INFINITY, cmax = -INFINITY;
     for (const double l : loads) {
-      const double G = m.cfg.geometry.height * 0.5 * m.cfg.material.shear_modulus * (l * l + 1.0 / (l * l) - 2.0);
+      const double G = H_cal * 0.5 * m.cfg.material.shear_modulus * (l * l + 1.0 / (l * l) - 2.0);
       cmin = std::min(cmin, G);
       cmax = std::max(cmax, G);
     }

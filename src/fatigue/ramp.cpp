@@ -13,7 +13,7 @@
 namespace pdf {
 
 namespace {
-constexpr int kMaxTornPerLoad = 8;
+constexpr int kMaxTornPerLoad = 64;
 
 class Ramp {
  public:

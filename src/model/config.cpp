@@ -191,16 +191,27 @@ std::pair<std::string, toml::table> parse_override(const std::string& ov) {
 double notch_ligament(const Config& c) {
   const double L = c.geometry.length, H = c.geometry.height;
   double sum = 0.0;
-  auto ahead = [&](const std::array<double, 2>& from, const std::array<double, 2>& tip) {
-    const double dx = tip[0] - from[0], dy = tip[1] - from[1], n = std::hypot(dx, dy);
-    if (!(n > 0.0)) return 0.0;
-    const double ux = dx / n, uy = dy / n;
+  // The straight run from the tip to the sheet's edge along the unit direction (ux, uy).
+  auto run = [&](const std::array<double, 2>& tip, double ux, double uy) {
     double t = std::numeric_limits<double>::infinity();
     if (ux > 0) t = std::min(t, (L - tip[0]) / ux);
     if (ux < 0) t = std::min(t, -tip[0] / ux);
     if (uy > 0) t = std::min(t, (H - tip[1]) / uy);
     if (uy < 0) t = std::min(t, -tip[1] / uy);
     return std::isfinite(t) ? std::max(t, 0.0) : 0.0;
+  };
+  // The longest straight run ahead of a tip: to the farthest point of the sheet within 90 degrees
+  // of the notch's direction (a corner, or where the perpendicular through the tip meets the edge),
+  // so a crack that turns (an inclined notch turning to mode I) is not refused a reachable target.
+  auto ahead = [&](const std::array<double, 2>& from, const std::array<double, 2>& tip) {
+    const double dx = tip[0] - from[0], dy = tip[1] - from[1], n = std::hypot(dx, dy);
+    if (!(n > 0.0)) return 0.0;
+    const double ux = dx / n, uy = dy / n;
+    double best = std::max(run(tip, -uy, ux), run(tip, uy, -ux));
+    for (const double cx : {0.0, L})
+      for (const double cy : {0.0, H})
+        if ((cx - tip[0]) * ux + (cy - tip[1]) * uy >= 0.0) best = std::max(best, std::hypot(cx - tip[0], cy - tip[1]));
+    return best;
   };
   for (const NotchSegment& s : c.notch_segments()) {
     if (!c.on_boundary(s.end)) sum += ahead(s.start, s.end);
@@ -292,7 +303,8 @@ void check_consistency(const Config& c, const std::string& where) {
   if (f.enabled && f.stop == FatigueStop::target && f.target_crack_extension > lig)
     throw InputError(fmt::format(
         "{}: key fatigue.target_crack_extension = {:g} m is longer than the ligament the notches leave; "
-        "accepted: (0, {:g}] (each crack tip's straight run ahead to the sheet's edge, summed; "
+        "accepted: (0, {:g}] (each crack tip's longest straight run to the sheet's edge within 90 degrees of its "
+        "notch's direction, summed; "
         "fatigue.stop = \"separation\" runs until the sheet fails instead)", where, f.target_crack_extension, lig));
   if (f.enabled && f.eps_c > 0.0 && f.eps_c <= f.eps_inf)
     throw InputError(fmt::format(

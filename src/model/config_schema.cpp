@@ -198,7 +198,7 @@ std::vector<KeySpec> schema(Config& c) {
       flag("fatigue", "break_inverted", &fa.break_inverted,
            "when a re-solve finds no equilibrium, even by continuation, the bond to blame tears: the "
            "one whose F has det F <= 0 (a thin ligament turned inside out), else the most stretched "
-           "phase-II bond (the ligament cannot carry the load); the step is solved again (at most 8 "
+           "phase-II bond (the ligament cannot carry the load); the step is solved again (at most 64 "
            "per step, counted as torn); false: the run stops with the solver's error"),
       choice("fatigue", "stop", &fa.stop, {{FatigueStop::target, "target"}, {FatigueStop::separation, "separation"}},
              "target: stop at target_crack_extension; separation: run the whole life, until the sheet "

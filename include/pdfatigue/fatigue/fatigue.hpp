@@ -35,7 +35,7 @@
 // grips, the step is recorded and the run ends "separated" with cycles_to_failure = N. A re-solve
 // that finds no equilibrium, even by continuation, tears the bond to blame (the one with
 // det F <= 0, without a continuation; else the most stretched phase-II pair) and solves again,
-// at most 8 per step; only then does the run end "solver_failed", its records still returned.
+// at most 64 per step; only then does the run end "solver_failed", its records still returned.
 // Fast fracture (fatigue.eps_c > 0): after every equilibrium (the first loading included; during a
 // cycle jump the energies are frozen, so only a re-solve can pass it) the pairs at a bond energy
 // >= eps_c break, the most stretched calibration.bonds_per_iteration at a time, and the step is

@@ -6,7 +6,7 @@
 // left; material cut free becomes fragments (separation.hpp). The ramp runs away at the first
 // load whose avalanche separates the sheet or grows the crack by more than run_horizons delta;
 // an avalanche that arrests is a pop-in and the ramp goes on. A re-solve with no equilibrium
-// tears the bond to blame, as fatigue.break_inverted does (at most 8 per load, counted). No
+// tears the bond to blame, as fatigue.break_inverted does (at most 64 per load, counted). No
 // fatigue: N stays 0. Deterministic for any thread count. Not thread safe on one Model.
 #pragma once
 
