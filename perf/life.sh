@@ -6,6 +6,8 @@
 # fatigue law. Per run: stop reason, cycles to failure, steps, bond pairs by cause, wall, the
 # worst step's wall against the median step's, the hard steps' share of the run.
 # About 30-60 minutes on 2 cores. Env: PDFATIGUE, LIFE_GAMMA, LIFE_QUICK=1 (the life curve only),
+# LIFE_LOADS (the life curve's loads, default "1.0 1.25 ... 3.0"; rows are appended to life.md
+# when LIFE_APPEND=1, so a sweep can be run in parts),
 # LIFE_TIMEOUT (s per run, default 900; a run stopped by it reads "exit 124").
 # Writes perf/results/life.md and perf/results/life_curve.csv.
 set -u
@@ -51,7 +53,7 @@ run() {
   row "$label" "$out/$label" "$rc" >> "$md"
   tail -1 "$md" >&2
 }
-{
+[ "${LIFE_APPEND:-0}" = 1 ] && [ -f "$md" ] || {
   echo "# Whole lives (perf/life.sh at $PERF_COMMIT)"
   echo
   echo "Paper's sheet, fatigue.stop = separation, VTU off, OMP_NUM_THREADS=${OMP_NUM_THREADS:-all}; fracture energy $gamma J/m^2 where named."
@@ -64,7 +66,7 @@ $NICE "$exe" ramp input/fatigue_paper.toml --out "$out/ramp" --quiet --from 1.5 
 epsc=$($PY -c "import json,sys; print(json.load(open(sys.argv[1]))['results']['eps_c'])" "$out/ramp/summary.json")
 lrun=$($PY -c "import json,sys; print(json.load(open(sys.argv[1]))['results']['lambda_run'])" "$out/ramp/summary.json")
 echo "fracture energy $gamma J/m^2: eps_c = $epsc J/m^3; the ramp ran away at lambda_bulk $lrun" >&2
-for lam in 1.0 1.25 1.5 1.75 2.0 2.25 2.5 2.75 3.0; do
+for lam in ${LIFE_LOADS:-1.0 1.25 1.5 1.75 2.0 2.25 2.5 2.75 3.0}; do
   run "lambda_$lam" input/fatigue_paper.toml --set loading.lambda_bulk=$lam --set material.fracture_energy="$gamma" \
     --set fatigue.eps_c="$epsc"
 done
@@ -73,7 +75,9 @@ import json, sys
 out, curve = sys.argv[1], sys.argv[2]
 with open(curve, "w") as f:
     f.write("lambda_bulk,G_rivlin_thomas_J_per_m2,stop_reason,cycles_to_failure,final_cycles\n")
-    for lam in ["1.0", "1.25", "1.5", "1.75", "2.0", "2.25", "2.5", "2.75", "3.0"]:
+    import os
+    runs = [d[len("lambda_"):] for d in os.listdir(out) if d.startswith("lambda_") and os.path.isdir(f"{out}/{d}")]
+    for lam in sorted((l for l in runs if l.replace(".", "").isdigit()), key=float):
         try:
             r = json.load(open(f"{out}/lambda_{lam}/summary.json"))["results"]
         except Exception:

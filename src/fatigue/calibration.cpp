@@ -30,7 +30,15 @@ StudyResult tip_stretch_study(Model& m, const CalibrationConfig& opt,
   StudyResult out;
   const double lambda = m.cfg.loading.lambda_bulk;
   SolverState solver(m.cfg.solver);  // kept from one re-solve to the next (chord's factor)
-  SolveResult s0 = solve_initial(m, solver);
+  SolveResult s0;
+  try {
+    s0 = solve_initial(m, solver);
+  } catch (const SolverError& e) {
+    if (!keep_partial) throw;
+    out.stopped = fmt::format("the first equilibrium at lambda_bulk {:g}: no equilibrium", lambda);
+    out.wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
+    return out;
+  }
   out.initial_solver_iterations = s0.iterations;
   out.bond_steps += s0.bond_steps;
   out.kernel_s += s0.kernel_s;
@@ -221,10 +229,11 @@ CriticalEnergy critical_energy_extrapolated(const Config& cfg, double gamma,
   for (const auto& p : ce.studies)
     if (p.periods >= kMinPeriods && use.size() < 2) use.push_back(&p);
   if (use.size() < 2)
-    throw SolverError(fmt::format(
-        "material.fracture_energy = {:g} J/m^2: the crack-tip study holds {} steady lattice periods at two "
-        "of 0.75, 0.5, 0.3 Gamma, so eps_c cannot be extrapolated on this grid; set fatigue.eps_c",
-        gamma, use.size() < 2 ? "fewer than 3" : "3 or more"));
+    throw InputError(fmt::format(
+        "{}: key material.fracture_energy = {:g} J/m^2 is beyond what the crack-tip study reaches on this grid "
+        "(fewer than 3 steady lattice periods at Gamma and at two of 0.75, 0.5, 0.3 Gamma, lambda_bulk {:.3f} to "
+        "{:.3f}); accepted: a lower toughness, or set fatigue.eps_c directly", cfg.source, gamma,
+        ce.studies.back().lambda_bulk, ce.studies.front().lambda_bulk));
   const auto& a = *use[0];
   const auto& b = *use[1];
   ce.eps_c = a.trough + (gamma - a.G) * (a.trough - b.trough) / (a.G - b.G);
@@ -237,7 +246,12 @@ CriticalEnergy critical_energy_extrapolated(const Config& cfg, double gamma,
 CriticalEnergy critical_energy(const Config& cfg, double gamma,
                                const std::function<void(double, const TipRecord&)>& progress) {
   const auto t0 = Clock::now();
-  const double lam_c = threshold_stretch(cfg.material.shear_modulus, cfg.geometry.height, gamma);
+  const double mu = cfg.material.shear_modulus, H = cfg.geometry.height;
+  if (0.5 * mu * (100.0 + 0.01 - 2.0) * H < gamma)
+    throw InputError(fmt::format("{}: key material.fracture_energy = {:g} J/m^2 needs lambda_bulk > 10 on the "
+                                 "calibration sheet (H W(10) = {:.4g} J/m^2); accepted: (fatigue threshold, {:.4g}]",
+                                 cfg.source, gamma, 0.5 * mu * 98.01 * H, 0.5 * mu * 98.01 * H));
+  const double lam_c = threshold_stretch(mu, H, gamma);
   const CriticalEnergy::Point direct = critical_point(cfg, lam_c, progress);
   CriticalEnergy ce;
   if (direct.periods >= kMinPeriods) {

@@ -402,10 +402,55 @@ class FatigueLoop {
 
 FatigueRun run_fatigue(Model& m, const FatigueOutput& out) { return FatigueLoop(m, out).run(); }
 
+namespace {
+nlohmann::json finite_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+
+// Bond pairs broken over the run, by cause.
+nlohmann::json broken_by_cause(const std::vector<FatigueRecord>& r) {
+  int fat = 0, torn = 0, frag = 0, fast = 0;
+  for (const auto& x : r) {
+    torn += x.bonds_broken_inverted;
+    frag += x.bonds_broken_fragment;
+    fast += x.bonds_broken_fast;
+    fat += x.bonds_broken - x.bonds_broken_inverted - x.bonds_broken_fragment - x.bonds_broken_fast;
+  }
+  return {{"fatigue", fat}, {"fast_fracture", fast}, {"torn", torn}, {"fragment", frag}};
+}
+
+// [min, max] of G per step over the records that have one (nulls without).
+nlohmann::json g_range(const std::vector<FatigueRecord>& r) {
+  double lo = INFINITY, hi = -INFINITY;
+  for (const auto& x : r)
+    if (std::isfinite(x.G)) {
+      lo = std::min(lo, x.G);
+      hi = std::max(hi, x.G);
+    }
+  return {finite_or_null(lo), finite_or_null(hi)};
+}
+
+// The G the fatigue law was calibrated on: Rivlin-Thomas H W(lambda) at the fit loads, with H
+// the scene's own height if it is a pure-shear sheet (at least twice as long as high), else that
+// of the 150 x 30 sheet of its dx (the calibration sheet, as for eps_c).
+nlohmann::json calibrated_g_range(const Config& c) {
+  const auto& geo = c.geometry;
+  const double H = geo.length >= 2.0 * geo.height ? geo.height : 30.0 * c.dx();
+  std::vector<double> loads;
+  for (const auto& e : c.calibration.experiment) loads.push_back(e[0]);
+  if (loads.empty()) loads = c.calibration.fit_loads;
+  double lo = INFINITY, hi = -INFINITY;
+  for (const double l : loads) {
+    const double G = H * 0.5 * c.material.shear_modulus * (l * l + 1.0 / (l * l) - 2.0);
+    lo = std::min(lo, G);
+    hi = std::max(hi, G);
+  }
+  return {finite_or_null(lo), finite_or_null(hi)};
+}
+}  // namespace
+
 nlohmann::json fatigue_results(const Model& m, const FatigueRun& run) {
   const FatigueConfig& fc = m.cfg.fatigue;
   const auto& r = run.records;
-  auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
+  const auto num = finite_or_null;
   nlohmann::json res;
   nlohmann::json at = nlohmann::json::object(), paper = nlohmann::json::object(), rel = nlohmann::json::object();
   for (int k = 0; k < 3; ++k) {
@@ -428,38 +473,9 @@ nlohmann::json fatigue_results(const Model& m, const FatigueRun& run) {
   if (!run.failure.empty()) res["failure"] = run.failure;
   res["pop_ins"] = run.pop_ins;
   res["fragment_points"] = count_fragments(m);
-  {
-    int fat = 0, torn = 0, frag = 0, fast = 0;
-    double gmin = INFINITY, gmax = -INFINITY;
-    for (const auto& x : r) {
-      torn += x.bonds_broken_inverted;
-      frag += x.bonds_broken_fragment;
-      fast += x.bonds_broken_fast;
-      fat += x.bonds_broken - x.bonds_broken_inverted - x.bonds_broken_fragment - x.bonds_broken_fast;
-      if (std::isfinite(x.G)) {
-        gmin = std::min(gmin, x.G);
-        gmax = std::max(gmax, x.G);
-      }
-    }
-    res["bond_pairs_broken_by_cause"] = {{"fatigue", fat}, {"fast_fracture", fast}, {"torn", torn}, {"fragment", frag}};
-    res["G_J_per_m2_range"] = {num(gmin), num(gmax)};
-    // The G the fatigue law was calibrated on: Rivlin-Thomas H W(lambda) at the fit loads, with
-    // H the scene's own height if it is a pure-shear sheet (at least twice as long as high), else
-    // that of the 150 x 30 sheet of its dx (the calibration sheet, as for eps_c).
-    const auto& cal = m.cfg.calibration;
-    const auto& geo = m.cfg.geometry;
-    const double H_cal = geo.length >= 2.0 * geo.height ? geo.height : 30.0 * m.cfg.dx();
-    std::vector<double> loads;
-    for (const auto& e : cal.experiment) loads.push_back(e[0]);
-    if (loads.empty()) loads = cal.fit_loads;
-    double cmin = INFINITY, cmax = -INFINITY;
-    for (const double l : loads) {
-      const double G = H_cal * 0.5 * m.cfg.material.shear_modulus * (l * l + 1.0 / (l * l) - 2.0);
-      cmin = std::min(cmin, G);
-      cmax = std::max(cmax, G);
-    }
-    res["G_calibrated_J_per_m2_range"] = {num(cmin), num(cmax)};
-  }
+  res["bond_pairs_broken_by_cause"] = broken_by_cause(r);
+  res["G_J_per_m2_range"] = g_range(r);
+  res["G_calibrated_J_per_m2_range"] = calibrated_g_range(m.cfg);
   res["solver_method"] = run.solver_method;
   const AutoCost ac = auto_cost(m, m.cfg.solver);  // what auto decides by (solver.hpp)
   res["auto_cost"] = {{"chord_s", ac.chord_s}, {"adr_s", ac.adr_s}, {"factor_bytes", ac.factor_bytes},

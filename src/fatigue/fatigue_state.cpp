@@ -203,12 +203,7 @@ int FatigueState::break_at_or_above(Model& m, double eps_c, int max_pairs) {
       if (l > 1.0 && bond_energy_density(m.mat.mu, l) >= eps_c) over.emplace_back(l, pair_of(B, e));
     }
   }
-  // One entry per pair (the larger stretch of its two directions), most stretched first.
-  std::sort(over.begin(), over.end(), [](const auto& a, const auto& b) {
-    return a.second < b.second || (a.second == b.second && a.first > b.first);
-  });
-  over.erase(std::unique(over.begin(), over.end(), [](const auto& a, const auto& b) { return a.second == b.second; }),
-             over.end());
+  // Each pair once (from its lower point), most stretched first.
   std::sort(over.begin(), over.end(), [](const auto& a, const auto& b) {
     return a.first > b.first || (a.first == b.first && a.second < b.second);
   });

@@ -23,9 +23,8 @@ class Ramp {
     const auto t0 = std::chrono::steady_clock::now();
     if (!links(nullptr)) throw InputError(fmt::format("{}: the pre-notches cut the sheet in two", m_.cfg.source));
     const double H = m_.cfg.geometry.height, mu = m_.mat.mu;
-    double lam = m_.cfg.loading.lambda_bulk;
     apply_grips(m_, o_.from, true);
-    lam = o_.from;
+    double lam = o_.from;
     u_eq_ = m_.u;
     const int n = static_cast<int>(std::floor((o_.to - o_.from) / o_.step + 1e-9));
     for (int k = 0; k <= n && !res_.ran_away; ++k) {

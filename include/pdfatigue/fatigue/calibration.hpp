@@ -88,7 +88,7 @@ double trough_energy(const Config& c, const StudyResult& s, int* periods = nullp
 // at the threshold load. Where that study does not hold 3 steady lattice periods on the grid
 // (its solves fail at such loads), eps_c is extrapolated linearly in G from the two highest of
 // the studies at G = 0.75, 0.5 and 0.3 Gamma that do (run side by side); `how` says which.
-// Throws SolverError if fewer than two do.
+// Throws InputError (the toughness is beyond this grid: set fatigue.eps_c) if fewer than two do.
 struct CriticalEnergy {
   double fracture_energy = 0.0;  // Gamma [J/m^2]
   double lambda_c = 0.0;         // H W(lambda_c) = Gamma
