@@ -76,7 +76,8 @@ class Ramp {
     for (;;) {
       try {
         int restarts = 0;
-        const SolveResult s = solve_with_recovery(m_, solver_, u_eq_, lam, 0, restarts);
+        const bool tearing = l.pairs_torn > 0;  // as the fatigue loop: adr, no restarts, once tearing
+        const SolveResult s = solve_with_recovery(m_, solver_, u_eq_, lam, 0, restarts, tearing ? 0 : 3, tearing);
         u_eq_ = m_.u;
         l.solver_iterations += s.iterations;
         l.reaction = s.reaction_force;
