@@ -159,6 +159,9 @@ TEST_CASE("a crack that enters a hole goes on from its far rim") {
       far = std::max(far, std::min(X[i].x(), X[j].x()));
   }
   CHECK(far > 0.013 + 3 * c.dx());  // grew on from the far rim, by the same law
+  // ... and da counts it: the path runs across the hole, so da reaches the furthest broken bond.
+  MESSAGE("da at the end ", r.records.back().da, " m, furthest broken bond beyond the notch tip ", far - 0.008, " m");
+  CHECK(r.records.back().da >= far - 0.008 - 2 * c.dx());
   int fatigue = 0, other = 0;
   for (const auto& x : r.records) {
     other += x.bonds_broken_inverted + x.bonds_broken_fast;

@@ -22,6 +22,8 @@ CrackPaths::CrackPaths(const Model& m) {
   gx_ = static_cast<int>(std::ceil((c.geometry.length + 2 * link_) / link_)) + 1;
   gy_ = static_cast<int>(std::ceil((c.geometry.height + 2 * link_) / link_)) + 1;
   cells_.assign(static_cast<std::size_t>(gx_) * gy_, {});
+  rim_band_ = 2.0 * link_;
+  for (const HoleSpec& h : c.geometry.holes) holes_.push_back({Vec2(h.center[0], h.center[1]), h.radius, {}});
   int crack = 0;
   for (const NotchSegment& s : c.notch_segments()) {
     ++crack;
@@ -99,6 +101,18 @@ void CrackPaths::for_neighbours(const Vec2& x, F&& f) const {
         const double r = (pos_[q] - x).norm();
         if (r <= link_) f(q, r);
       }
+  for (const Hole& h : holes_) {
+    if (std::abs((x - h.c).norm() - h.r) > rim_band_) continue;
+    for (const std::uint32_t q : h.rim) {
+      const double r = (pos_[q] - x).norm();
+      if (r > link_) f(q, r);  // the nearer ones came from the grid
+    }
+  }
+}
+
+void CrackPaths::add_to_rims(std::uint32_t q) {
+  for (Hole& h : holes_)
+    if (std::abs((pos_[q] - h.c).norm() - h.r) <= rim_band_) h.rim.push_back(q);
 }
 
 void CrackPaths::insert(const std::vector<Vec2>& fresh, const std::vector<int>& owner) {
@@ -107,6 +121,7 @@ void CrackPaths::insert(const std::vector<Vec2>& fresh, const std::vector<int>& 
     const Vec2& x = fresh[k];
     cells_[cell_of(x)].push_back(static_cast<std::uint32_t>(pos_.size()));
     pos_.push_back(x);
+    add_to_rims(static_cast<std::uint32_t>(pos_.size() - 1));
     owner_.push_back(owner[k]);
     for (Field* f : {&seeds_, &origins_}) {
       f->d.push_back(kInf);
@@ -209,8 +224,10 @@ void CrackPaths::load(const char*& p, const char* end) {
 
 void CrackPaths::rebuild_grid() {
   for (auto& c : cells_) c.clear();
+  for (Hole& h : holes_) h.rim.clear();
   for (std::size_t q = 0; q < pos_.size(); ++q) {
     cells_[cell_of(pos_[q])].push_back(static_cast<std::uint32_t>(q));
+    add_to_rims(static_cast<std::uint32_t>(q));
   }
 }
 

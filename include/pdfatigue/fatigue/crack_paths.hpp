@@ -18,6 +18,8 @@
 //   - a tip is the sample of its own that lies furthest from the origin along the samples (ties:
 //     the lower x, then y); its length is that distance. The total crack length is the sum over the tips, and the crack
 //     extension da (crack_growth.csv) is its growth since the start.
+// Two samples within 3 dx of the same hole's circle are linked too, at their straight distance
+// across the hole, so growth from the far rim of a hole the crack has entered counts.
 // Samples no seed reaches (a crack born apart from every notch) belong to no tip. Distances
 // only shrink as samples are added, so each update propagates from the new samples alone
 // (incremental Dijkstra): about 8 us per step on the main job (1,800 samples at its end), 6 ms
@@ -92,6 +94,17 @@ class CrackPaths {
   Field seeds_, origins_;
   std::vector<CrackTip> tips_;
   double length0_ = 0.0;  // total length at the start
+  // Holes (geometry.hole): centre and radius, and the samples within rim_band_ of each one's
+  // circle. Two samples on the same hole's rim are linked at their straight distance, across the
+  // hole: a crack that enters a hole goes on from its far rim as the same crack.
+  struct Hole {
+    Vec2 c;
+    double r;
+    std::vector<std::uint32_t> rim;
+  };
+  std::vector<Hole> holes_;
+  double rim_band_ = 0.0;
+  void add_to_rims(std::uint32_t q);
 };
 
 }  // namespace pdf
