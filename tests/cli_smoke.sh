@@ -52,6 +52,30 @@ last=$(ls "$tmp/full"/damage_*.vtu | tail -1); last=${last##*/}
 for f in damage_00007.vtu "$last"; do  # step 7 was redone after the resume (checkpoint at 6)
   cmp -s "$tmp/full/$f" "$tmp/res/$f" || fail "VTU $f of a redone step differs"
 done
+# Ctrl-C (SIGINT after step 5): exit 130, the step finished and checkpointed, crack_path.csv as
+# far as crack_growth.csv, stop_reason "interrupted"; the resumed run repeats the full one.
+"$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/int" $fres --quiet --test-interrupt-at-step 5 2>"$tmp/err"
+[ $? -eq 130 ] && grep -q "resume" "$tmp/err" || fail "SIGINT: exit 130 with a resume hint"
+grep -q '"stop_reason": "interrupted"' "$tmp/int/summary.json" || fail "SIGINT: stop_reason interrupted"
+[ "$(tail -1 "$tmp/int/crack_growth.csv" | cut -d, -f1)" = 5 ] && [ "$(tail -1 "$tmp/int/crack_path.csv" | cut -d, -f1)" = 5 ] \
+  || fail "SIGINT: the records end at step 5 in both CSVs"
+"$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/int" $fres --quiet --resume || fail "resume after SIGINT"
+cut -d, -f1-9,11- "$tmp/int/crack_growth.csv" > "$tmp/b.csv"
+cmp -s "$tmp/a.csv" "$tmp/b.csv" || fail "run resumed after SIGINT differs from the uninterrupted one"
+# fatigue.max_steps is a run limit: exit 0, stop_reason max_steps. Command-line errors: exit 2.
+"$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/ms" $fres --quiet --set fatigue.max_steps=3 || fail "max_steps exit"
+grep -q '"stop_reason": "max_steps"' "$tmp/ms/summary.json" || fail "max_steps stop reason"
+"$exe" bench "$src/input/fatigue_paper.toml" --steps 0 2>/dev/null; [ $? -eq 2 ] || fail "bad option value: exit 2"
+"$exe" run 2>/dev/null; [ $? -eq 2 ] || fail "missing scene: exit 2"
+"$exe" run "$src/input/fatigue_paper.toml" --no-such-flag 2>/dev/null; [ $? -eq 2 ] || fail "unknown flag: exit 2"
+# A second run into a folder another run is writing is refused (exit 2, naming the lock).
+"$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/lock" --quiet --set output.vtu=false &
+first=$!
+i=0; while [ ! -s "$tmp/lock/crack_growth.csv" ] && [ $i -lt 300 ]; do sleep 0.1; i=$((i + 1)); done
+"$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/lock" --quiet 2>"$tmp/err"
+rc=$?
+kill -TERM $first; wait $first
+[ $rc -eq 2 ] && grep -q "being written by another pdfatigue run" "$tmp/err" || fail "second run into a busy folder"
 # The same with chord named (auto chose it above) and no VTU: the checkpoint carries what chord's
 # factor was computed from, the resumed run rebuilds it and repeats the uninterrupted run exactly.
 fch="$fres --set solver.method=chord --set output.vtu=false"

@@ -1,9 +1,12 @@
 // pdfatigue command line: parses arguments, calls the library, maps errors to exit codes
-// (1 internal, 2 bad input, 3 solver failure).
+// (1 internal, 2 bad input or usage, 3 solver failure, 4 the machine failed: disk full, no memory,
+// 130 / 143 interrupted after a checkpoint).
 #include <csignal>
+#include <filesystem>
 #include <functional>
 #include <cstdio>
 #include <iostream>
+#include <new>
 
 #include <malloc.h>
 
@@ -34,7 +37,10 @@ struct Commands {
     auto* cmd = app.add_subcommand(name, help);
     cmd->add_option("scene", o.scene, scene_help)->required();
     cmd->add_option("--out", o.out, "output directory (default out/<scene name>" + suffix + ")");
-    cmd->add_option("--set", o.overrides, "override a key: section.key=value")->take_all();
+    cmd->add_option("--set", o.overrides, "override a key: section.key=value (one per --set)")
+        ->expected(1)
+        ->allow_extra_args(false)
+        ->take_all();
     cmd->add_flag("--quiet", o.quiet, quiet_help);
     actions.emplace_back(cmd, [&o, suffix, run] {
       default_out(o, suffix);
@@ -60,19 +66,21 @@ int main(int argc, char** argv) {
   const char* quiet_table = "no table on stdout, no progress on stderr";
 
   pdf::RunOptions run;
-  // Test hook (hidden from --help): SIGKILL right after fatigue step N is recorded, as a crash
-  // would, so that tests can check --resume (tests/cli_smoke.sh).
-  int kill_at_step = -1;
+  // Test hooks (hidden from --help): SIGKILL right after fatigue step N is recorded, as a crash
+  // would, or SIGINT, as Ctrl-C would, so that tests can check --resume (tests/cli_smoke.sh).
+  int kill_at_step = -1, interrupt_at_step = -1;
   auto* cmd_run = c.scene("run", "solve a scene: equilibrium at loading.lambda_bulk, or the fatigue loop if fatigue.enabled",
                           run, "scene file (TOML)", "", "no summary line on stdout", [&] {
-                            if (kill_at_step >= 0)
-                              run.after_step = [kill_at_step](const pdf::FatigueRecord& r) {
+                            if (kill_at_step >= 0 || interrupt_at_step >= 0)
+                              run.after_step = [kill_at_step, interrupt_at_step](const pdf::FatigueRecord& r) {
                                 if (r.step == kill_at_step) std::raise(SIGKILL);
+                                if (r.step == interrupt_at_step) std::raise(SIGINT);
                               };
                             pdf::run_scene(run);
                           });
   cmd_run->add_flag("--resume", run.resume, "fatigue scenes: continue from DIR/checkpoint.bin (same scene; the stopping keys may change)");
   cmd_run->add_option("--test-kill-at-step", kill_at_step, "")->group("");
+  cmd_run->add_option("--test-interrupt-at-step", interrupt_at_step, "")->group("");
 
   pdf::SceneCommand cal, cala, calf, calall;
   c.scene("calibrate", "crack-tip stretch study at the threshold load and calibration.loads: Table 1, eps_inf, B",
@@ -98,7 +106,14 @@ int main(int argc, char** argv) {
 
   auto* cmd_keys = app.add_subcommand("keys", "print every scene key as a Markdown table");
 
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    // --help and --version end with code 0; every other command-line error is bad usage: exit 2.
+    if (e.get_exit_code() == 0) return app.exit(e);
+    fmt::print(stderr, "error: {} (see {} --help)\n", e.what(), argv[0]);
+    return 2;
+  }
   try {
     if (*cmd_keys) {
       std::cout << pdf::schema_markdown();
@@ -112,6 +127,19 @@ int main(int argc, char** argv) {
   } catch (const pdf::SolverError& e) {
     fmt::print(stderr, "error: {}\n", e.what());
     return 3;
+  } catch (const pdf::Interrupted& e) {
+    fmt::print(stderr, "{}\n", e.what());
+    return 128 + e.signal;
+  } catch (const pdf::MachineError& e) {
+    fmt::print(stderr, "error: {}\n", e.what());
+    return 4;
+  } catch (const std::bad_alloc&) {
+    fmt::print(stderr, "error: out of memory (a limit such as ulimit -v below what the scene needs, or the machine's "
+                       "memory): use a coarser grid or free memory\n");
+    return 4;
+  } catch (const std::filesystem::filesystem_error& e) {
+    fmt::print(stderr, "error: {}\n", e.what());
+    return 4;
   } catch (const std::exception& e) {
     fmt::print(stderr, "error: {}\n", e.what());
     return 1;

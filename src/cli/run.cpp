@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <csignal>
 #include <cstdio>
 #include <cmath>
 
@@ -46,6 +47,25 @@ nlohmann::json equilibrium_results(const Model& m, const SolveResult& s) {
 }
 
 namespace {
+// SIGINT / SIGTERM during a fatigue run: the loop ends after the step in progress (FatigueOutput::
+// interrupt); a second signal ends the process at once (the handler restores the default).
+volatile std::sig_atomic_t g_interrupt = 0;
+extern "C" void on_interrupt(int sig) {
+  g_interrupt = sig;
+  std::signal(sig, SIG_DFL);
+}
+struct InterruptWatch {
+  InterruptWatch() {
+    g_interrupt = 0;
+    std::signal(SIGINT, on_interrupt);
+    std::signal(SIGTERM, on_interrupt);
+  }
+  ~InterruptWatch() {
+    std::signal(SIGINT, SIG_DFL);
+    std::signal(SIGTERM, SIG_DFL);
+  }
+};
+
 nlohmann::json run_fatigue_scene(Model& m, const RunOptions& opt, std::chrono::steady_clock::time_point t0,
                                  const nlohmann::json& eps_c) {
   const Config& cfg = m.cfg;
@@ -62,6 +82,8 @@ nlohmann::json run_fatigue_scene(Model& m, const RunOptions& opt, std::chrono::s
     }
     if (opt.after_step) opt.after_step(r);
   };
+  const InterruptWatch watch;
+  out.interrupt = &g_interrupt;
   const FatigueRun run = run_fatigue(m, out);
   if (tty) fmt::print(stderr, "\n");
   nlohmann::json res = fatigue_results(m, run);
@@ -70,6 +92,12 @@ nlohmann::json run_fatigue_scene(Model& m, const RunOptions& opt, std::chrono::s
   res["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   write_summary(opt.out, cfg, res);
   if (run.stop == StopReason::solver_failed) throw SolverError(run.failure);
+  if (run.stop == StopReason::interrupted)
+    throw Interrupted(fmt::format("{}: stopped by signal {} after fatigue step {} (N = {:.1f}); checkpoint and summary "
+                                  "written; continue with `run {} --out {} --resume`",
+                                  cfg.source, static_cast<int>(g_interrupt), run.records.back().step,
+                                  run.records.back().cycles, cfg.source, opt.out.string()),
+                      static_cast<int>(g_interrupt));
   if (!opt.quiet) {
     auto val = [&](const char* k) {
       const auto& v = res["cycles_at_da_mm"][k];

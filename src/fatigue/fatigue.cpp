@@ -71,6 +71,8 @@ const char* stop_name(StopReason r) {
     case StopReason::separated: return "separated";
     case StopReason::fast_fracture: return "fast_fracture";
     case StopReason::solver_failed: return "solver_failed";
+    case StopReason::max_steps: return "max_steps";
+    case StopReason::interrupted: return "interrupted";
   }
   return "";
 }
@@ -114,6 +116,7 @@ class FatigueLoop {
         const int ce = m_.cfg.output.checkpoint_every;
         if (ce > 0 && step % ce == 0 && run_.stop == StopReason::none) files_.checkpoint(parts());
         if (out_.after_step) out_.after_step(r);
+        if (out_.interrupt && *out_.interrupt && run_.stop == StopReason::none) run_.stop = StopReason::interrupted;
       }
       if (last_snapshot != run_.records.back().step) files_.snapshot(run_.records.back(), m_, st_, lambda_);
       files_.checkpoint(parts());
@@ -166,12 +169,6 @@ class FatigueLoop {
   // One step of the life (fatigue.hpp): break by Eq. 18, take out what is cut free, re-solve,
   // break what is at or above eps_c, record. Sets run_.stop when the life or the run ends here.
   void advance(int step) {
-    if (step > fc_.max_steps) {
-      files_.checkpoint(parts());  // so `--resume --set fatigue.max_steps=...` loses nothing
-      throw SolverError(fmt::format("fatigue: the crack grew only {:.3g} mm in fatigue.max_steps = {} steps "
-                                    "(target {:.3g} mm)", 1e3 * run_.records.back().da, fc_.max_steps,
-                                    1e3 * fc_.target_crack_extension));
-    }
     FatigueRecord r;
     if (!st_.advance(m_, r)) {
       run_.stop = StopReason::arrested;
@@ -372,6 +369,7 @@ class FatigueLoop {
   StopReason finished(const FatigueRecord& r) const {
     if (fc_.stop == FatigueStop::target && r.da >= fc_.target_crack_extension) return StopReason::target;
     if (r.cycles > fc_.max_cycles) return StopReason::max_cycles;
+    if (r.step >= fc_.max_steps) return StopReason::max_steps;
     if (st_.history_done()) return StopReason::end_of_loading;
     return StopReason::none;
   }

@@ -102,7 +102,7 @@ void load_run(const char*& p, const char* end, FatigueRun& run, PvdSeries& pvd) 
   run.factorizations = r.pod<std::uint64_t>();
   run.initial_solver_iterations = r.pod<std::int32_t>();
   const auto stop = r.pod<std::uint8_t>();
-  if (stop > static_cast<std::uint8_t>(StopReason::solver_failed)) throw std::runtime_error("its stop reason is out of range");
+  if (stop > static_cast<std::uint8_t>(StopReason::interrupted)) throw std::runtime_error("its stop reason is out of range");
   run.stop = static_cast<StopReason>(stop);
   run.pop_ins = r.pod<std::int32_t>();
   const auto n = r.pod<std::uint64_t>();

@@ -3,8 +3,15 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <set>
 #include <unordered_map>
+#include <cerrno>
+#include <cstring>
 #include <fstream>
+
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
 
 #include <fmt/format.h>
 #include <vtkCellType.h>
@@ -32,26 +39,38 @@ vtkNew<vtkDoubleArray> make_array(const char* name, int comps, vtkIdType n) {
   a->SetNumberOfTuples(n);
   return a;
 }
+// A temporary name beside `file`, unique to this process (two runs into one folder do not share one).
 fs::path temp_name(const fs::path& file) {
-  return file.parent_path() / ("." + file.filename().string() + ".tmp");
+  return file.parent_path() / fmt::format(".{}.{}.tmp", file.filename().string(), static_cast<long>(getpid()));
 }
 }  // namespace
 
 void write_file_atomic(const fs::path& file, const std::function<void(std::ostream&)>& write) {
   const fs::path tmp = temp_name(file);
+  std::error_code ec;
+  auto failed = [&](int err) {
+    fs::remove(tmp, ec);
+    return MachineError(fmt::format("cannot write {}: {}; the previous {} (if any) is kept", file.string(),
+                                    err ? std::strerror(err) : "write failed", file.filename().string()));
+  };
   {
+    errno = 0;
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw failed(errno);
     try {
       write(out);
     } catch (...) {
       out.close();
-      fs::remove(tmp);
+      fs::remove(tmp, ec);
       throw;
     }
     out.flush();
-    if (!out) throw std::runtime_error(fmt::format("cannot write {}", tmp.string()));
+    if (!out) throw failed(errno);
+    out.close();
+    if (!out) throw failed(errno);
   }
-  fs::rename(tmp, file);
+  fs::rename(tmp, file, ec);
+  if (ec) throw failed(ec.value());
 }
 
 void write_file_atomic(const fs::path& file, const std::string& text) {
@@ -67,6 +86,20 @@ void prepare_output_dir(const fs::path& dir) {
     throw InputError(fmt::format("output directory {} cannot be created or written", dir.string()));
   out.close();
   fs::remove(probe, ec);
+  // One writer per folder: an exclusive lock on DIR/.pdfatigue.lock, held until the process ends
+  // (a folder this process has locked already is its own).
+  static std::set<fs::path> held;
+  const fs::path canon = fs::weakly_canonical(dir, ec);
+  if (held.count(canon)) return;
+  const fs::path lock = dir / ".pdfatigue.lock";
+  const int fd = ::open(lock.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd < 0) throw InputError(fmt::format("output directory {} cannot be created or written", dir.string()));
+  if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    ::close(fd);
+    throw InputError(fmt::format("output directory {} is being written by another pdfatigue run (it holds {}); "
+                                 "wait for it to end or choose another --out", dir.string(), lock.string()));
+  }
+  held.insert(canon);  // fd stays open: the lock lasts as long as the process
 }
 
 namespace {
@@ -169,15 +202,17 @@ void write_vtu(const fs::path& file, const Model& m, const SnapshotInfo& info) {
     grid->GetFieldData()->AddArray(a);
   }
 
-  const fs::path tmp = temp_name(file);
+  // VTK writes into memory and write_file_atomic writes the file: VTK's own file-error path
+  // (a full disk) aborted the process, and this one reports and cleans up.
   vtkNew<vtkXMLUnstructuredGridWriter> w;
-  w->SetFileName(tmp.string().c_str());
+  w->WriteToOutputStringOn();
   w->SetInputData(grid);
   w->SetDataModeToBinary();
   w->SetCompressorTypeToZLib();
   w->SetCompressionLevel(1);  // fastest zlib level
-  if (w->Write() != 1) throw std::runtime_error(fmt::format("VTK could not write {}", tmp.string()));
-  fs::rename(tmp, file);
+  if (w->Write() != 1) throw std::runtime_error(fmt::format("VTK could not build {}", file.string()));
+  const std::string xml = w->GetOutputString();
+  write_file_atomic(file, [&](std::ostream& out) { out.write(xml.data(), static_cast<std::streamsize>(xml.size())); });
 }
 
 void PvdSeries::add(double time, const std::string& vtu_name) {

@@ -192,7 +192,7 @@ std::vector<KeySpec> schema(Config& c) {
       num("fatigue", "max_cycles", &fa.max_cycles, 0, 1e300, true, "cycles",
           "stop (run-out) once N exceeds this"),
       inum("fatigue", "max_steps", &fa.max_steps, 1, 100000000,
-           "fatigue steps before giving up (an error)"),
+           "fatigue steps after which the run stops (stop_reason max_steps, exit 0; --resume with a larger value goes on)"),
       num("fatigue", "fit_from", &fa.fit_from, 0, 10, false, "m",
           "da/dN is the least-squares slope of da against N over da >= fit_from"),
       flag("fatigue", "break_inverted", &fa.break_inverted,

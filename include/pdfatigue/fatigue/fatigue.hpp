@@ -66,6 +66,7 @@
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
+#include <csignal>
 #include <functional>
 #include <string>
 #include <vector>
@@ -112,6 +113,8 @@ enum class StopReason {
   fast_fracture,   // "fast_fracture": an avalanche of bonds at or above eps_c at constant N that
                    // separated the sheet or ran more than 2 delta (a shorter one is a pop-in)
   solver_failed,   // "solver_failed": no equilibrium found (the run stops with exit 3)
+  max_steps,       // "max_steps": fatigue.max_steps steps were run (a run limit; --resume goes on)
+  interrupted,     // "interrupted": SIGINT or SIGTERM; the checkpoint is written (--resume goes on)
 };
 const char* stop_name(StopReason r);
 // The stop reasons that end a specimen's life: separated and fast_fracture.
@@ -240,6 +243,9 @@ struct FatigueOutput {
   // Test hook: the re-solve of this step is treated as failed, so the continuation fallback
   // solves it (tests of the continuation). -1: off.
   int fail_resolve_at_step = -1;
+  // Set (to the signal number) by a signal handler: the loop ends after the step in progress
+  // with StopReason::interrupted, its VTU and checkpoint written. Null: not watched.
+  const volatile std::sig_atomic_t* interrupt = nullptr;
 };
 
 // The whole loop of a scene with fatigue.enabled: initial solve, steps until

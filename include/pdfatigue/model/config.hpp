@@ -130,7 +130,7 @@ struct FatigueConfig {
   int bonds_per_step = 2;             // k: the cycle jump is the k-th smallest remaining life
   double target_crack_extension = 0.015;  // stop at this da [m]
   double max_cycles = 1e9;            // stop (run-out) beyond this many cycles
-  int max_steps = 100000;             // fatigue steps before giving up (an error)
+  int max_steps = 100000;             // fatigue steps before the run stops ("max_steps")
   double fit_from = 0.002;            // da/dN is fitted over da >= fit_from [m]
   bool break_inverted = true;         // a bond no equilibrium keeps in a plane-stress state breaks
   FatigueStop stop = FatigueStop::target;

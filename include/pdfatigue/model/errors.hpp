@@ -23,4 +23,17 @@ struct SolverError : std::runtime_error {
   std::uint32_t bond = kNoBond;
 };
 
+// The machine failed the run: an output file could not be written (disk full, quota, I/O error)
+// or memory ran out. main() exits with 4.
+struct MachineError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+// A run stopped by SIGINT or SIGTERM after writing its checkpoint and summary; main() exits
+// with 128 + signal (130, 143).
+struct Interrupted : std::runtime_error {
+  Interrupted(const std::string& what, int sig) : std::runtime_error(what), signal(sig) {}
+  int signal;
+};
+
 }  // namespace pdf
