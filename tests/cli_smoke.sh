@@ -68,6 +68,12 @@ grep -q '"stop_reason": "max_steps"' "$tmp/ms/summary.json" || fail "max_steps s
 "$exe" bench "$src/input/fatigue_paper.toml" --steps 0 2>/dev/null; [ $? -eq 2 ] || fail "bad option value: exit 2"
 "$exe" run 2>/dev/null; [ $? -eq 2 ] || fail "missing scene: exit 2"
 "$exe" run "$src/input/fatigue_paper.toml" --no-such-flag 2>/dev/null; [ $? -eq 2 ] || fail "unknown flag: exit 2"
+# Scenes that would compute nothing are refused before any output: a horizon too small for a
+# shape tensor (no bond carries force) and a notch along the top grip face (the sheet cut free).
+"$exe" run "$src/input/pure_shear_notched.toml" --out "$tmp/nil" $small --set peridynamics.horizon_factor=1.2 2>"$tmp/err"
+[ $? -eq 2 ] && grep -q "no bond carries force" "$tmp/err" && [ ! -e "$tmp/nil" ] || fail "a sheet with no active bond"
+"$exe" run "$src/input/pure_shear_notched.toml" --out "$tmp/nil" $small --set 'geometry.notch=[{start=[0.0,0.004],end=[0.02,0.004]}]' 2>"$tmp/err"
+[ $? -eq 2 ] && grep -q "joins the bottom grip to the top" "$tmp/err" && [ ! -e "$tmp/nil" ] || fail "a notch along the grip face"
 # A second run into a folder another run is writing is refused (exit 2, naming the lock).
 "$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/lock" --quiet --set output.vtu=false &
 first=$!

@@ -10,6 +10,7 @@
 #include "pdfatigue/fatigue/fatigue.hpp"
 #include "pdfatigue/fatigue/fatigue_fit.hpp"
 #include "pdfatigue/fatigue/ramp.hpp"
+#include "pdfatigue/fatigue/separation.hpp"
 #include "pdfatigue/io/output.hpp"
 #include "pdfatigue/model/errors.hpp"
 #include "pdfatigue/model/paper.hpp"
@@ -24,6 +25,25 @@ Config load_command_scene(const SceneCommand& opt) {
   Config cfg = load_scene(opt.scene, opt.overrides);
   check_memory(cfg);
   return cfg;
+}
+
+void check_carries_load(Model& m) {
+  refresh_shapes(m);
+  if (grip_links(m).joined) return;
+  std::size_t active = 0;
+  for (const std::uint8_t a : m.bs.active) active += a;
+  const auto& p = m.cfg.peridynamics;
+  if (active == 0)
+    throw InputError(fmt::format(
+        "{}: no bond carries force (every family's shape tensor is singular or too small), so the sheet computes "
+        "nothing; keys peridynamics.horizon_factor = {:g}, peridynamics.min_shape_rcond = {:g}, "
+        "peridynamics.min_family_fraction = {:g}: accepted: a horizon of at least ~2 dx (the paper's 3.015)",
+        m.cfg.source, p.horizon_factor, p.min_shape_rcond, p.min_family_fraction));
+  throw InputError(fmt::format(
+      "{}: no force-carrying bond path joins the bottom grip to the top one ({} of {} bonds carry force): the "
+      "notches (geometry.notch_length, [[geometry.notch]]) cut the sheet from a grip or in two, or the horizon keys "
+      "leave too few bonds active; the sheet would carry no load",
+      m.cfg.source, active, m.bonds.size()));
 }
 
 namespace {
@@ -358,8 +378,9 @@ nlohmann::json ramp(const RampCommand& opt) {
   cfg.fatigue.enabled = false;  // no eps_inf check: the ramp has no fatigue
   const nlohmann::json ce = fill_eps_c(cfg, opt.quiet);
   cfg.fatigue.enabled = fatigue;
-  prepare_output_dir(opt.out);
   Model m = build_model(cfg);
+  check_carries_load(m);
+  prepare_output_dir(opt.out);
   RampOptions ro;
   ro.from = opt.from;
   ro.to = opt.to;

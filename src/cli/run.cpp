@@ -134,11 +134,12 @@ nlohmann::json run_scene(const RunOptions& opt) {
   if (opt.resume && !std::filesystem::exists(opt.out / "checkpoint.bin"))
     throw InputError(fmt::format("--resume: no checkpoint {} (fatigue runs write one every "
                                  "output.checkpoint_every steps and at the end)", (opt.out / "checkpoint.bin").string()));
-  prepare_output_dir(opt.out);
   if (opt.resume && !cfg.fatigue.enabled)
     throw InputError(fmt::format("{}: --resume continues fatigue runs only (fatigue.enabled = false)", cfg.source));
   const nlohmann::json eps_c = cfg.fatigue.enabled ? fill_eps_c(cfg, opt.quiet) : nullptr;
   Model m = build_model(cfg);
+  check_carries_load(m);
+  prepare_output_dir(opt.out);
   if (cfg.fatigue.enabled) return run_fatigue_scene(m, opt, t0, eps_c);
   int restarts = 0;
   const SolveResult s = solve_initial(m, &restarts);

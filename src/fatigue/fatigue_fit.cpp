@@ -74,6 +74,17 @@ void check_fit_input(const Config& c) {
           "{}: key {}: the rate at the load {:g} is {:g} mm/cycle; accepted: rates > 0{}", src, data_key, d.lambda_bulk,
           d.dadN, table ? "" : " (Eq. 4 gives none at or below the threshold: raise the load or lower calibration.fatigue_threshold)"));
   }
+  // The law (Eq. 14) makes the rate rise with the load (the tip energy does): data that fall
+  // contradict it, and no A, B can fit them.
+  std::vector<RatePoint> by_load = data;
+  std::sort(by_load.begin(), by_load.end(), [](const RatePoint& a, const RatePoint& b) { return a.lambda_bulk < b.lambda_bulk; });
+  for (std::size_t k = 1; k < by_load.size(); ++k)
+    if (!(by_load[k].dadN > by_load[k - 1].dadN))
+      throw InputError(fmt::format(
+          "{}: key {}: the rate at lambda_bulk {:g} ({:g} mm/cycle) is not above the rate at {:g} ({:g} mm/cycle); the "
+          "fatigue law makes the rate rise with the load, so no A and B fit these data; accepted: rates rising with "
+          "lambda_bulk", src, data_key, by_load[k].lambda_bulk, by_load[k].dadN, by_load[k - 1].lambda_bulk,
+          by_load[k - 1].dadN));
   const auto& fl = cal.fit_loads;
   const std::string fl_text = fmt::format("[{}]", fmt::join(fl, ", "));
   if (fl.size() < 2)

@@ -6,6 +6,7 @@
 #include <limits>
 #include <map>
 #include <set>
+#include <filesystem>
 #include <sstream>
 
 #include <fmt/format.h>
@@ -53,7 +54,15 @@ std::string value_text(const toml::node& v) {
     if constexpr (toml::is_string<decltype(x)>) os << '"' << x.get() << '"';
     else os << x;
   });
-  return os.str();
+  // One line: toml++ prints arrays and tables over several; runs of white space become one space.
+  std::string t;
+  for (const char ch : os.str()) {
+    const bool space = ch == ' ' || ch == '\n' || ch == '\t' || ch == '\r';
+    if (space && (t.empty() || t.back() == ' ')) continue;
+    t += space ? ' ' : ch;
+  }
+  if (!t.empty() && t.back() == ' ') t.pop_back();
+  return t;
 }
 
 // A TOML number as a double. toml++ refuses to convert integers beyond +-2^53 to double
@@ -396,6 +405,8 @@ Config load_table(toml::table root, const std::string& source,
 
 Config load_scene(const std::string& path, const std::vector<std::string>& overrides) {
   toml::table root;
+  if (std::error_code ec; std::filesystem::is_directory(path, ec))
+    throw InputError(fmt::format("{}: is a directory, not a scene file; give a .toml file (input/ has the examples)", path));
   try {
     root = toml::parse_file(path);
   } catch (const toml::parse_error& e) {

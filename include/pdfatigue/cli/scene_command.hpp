@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "pdfatigue/model/config.hpp"
+#include "pdfatigue/model/model.hpp"
 
 namespace pdf {
 
@@ -22,6 +23,11 @@ struct SceneCommand {
 // The command's scene: load_scene with the overrides, then check_memory (solver.hpp), so a grid
 // this machine cannot hold is refused before anything is allocated or written.
 Config load_command_scene(const SceneCommand& opt);
+
+// Refuses (InputError) a model whose sheet carries no load: no force-carrying bond path joins
+// the two grips (separation.hpp) - every bond inactive (a horizon too small for a shape tensor,
+// peridynamics.horizon_factor or min_shape_rcond), or notches that cut the sheet from a grip.
+void check_carries_load(Model& m);
 
 // Fast fracture from the toughness: when material.fracture_energy is set and fatigue.eps_c is
 // not, sets fatigue.eps_c from the crack-tip study (calibration.hpp, critical_energy), says how
