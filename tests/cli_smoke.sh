@@ -126,4 +126,10 @@ cmp -s "$tmp/a.csv" "$tmp/b.csv" && cmp -s "$tmp/bfull/crack_path.csv" "$tmp/bre
 # The calibrations run constant loads: a block scene is refused, naming the key.
 "$exe" calibrate-A "$src/input/blocks_high_low.toml" --out "$tmp/calb" 2>"$tmp/err"
 [ $? -eq 2 ] && grep -q "loading.blocks" "$tmp/err" && [ ! -e "$tmp/calb" ] || fail "calibrate-A of a block scene accepted"
+# A new run into the folder of an earlier, longer one (steps 0-2 here) leaves none of its files behind (a user's
+# own file stays), so the folder never mixes two runs.
+echo mine > "$tmp/full/notes.txt"
+"$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/full" $fres --quiet --set fatigue.max_steps=2 || fail "rerun into a used folder"
+[ "$(ls "$tmp/full"/damage_*.vtu | wc -l)" -eq 3 ] && [ "$(($(wc -l < "$tmp/full/crack_growth.csv") - 1))" -eq 3 ] \
+  && [ -s "$tmp/full/notes.txt" ] || fail "a rerun left the earlier run's files (or removed a user's)"
 echo "cli smoke: ok"

@@ -77,7 +77,37 @@ void write_file_atomic(const fs::path& file, const std::string& text) {
   write_file_atomic(file, [&](std::ostream& out) { out << text; });
 }
 
-void prepare_output_dir(const fs::path& dir) {
+namespace {
+// What pdfatigue writes into an output folder: the files of every command, and the per-load
+// folders of the calibration commands (lambda_<load>/, threshold/) that hold only such files.
+bool is_output_name(const std::string& n) {
+  static const std::set<std::string> files = {
+      "summary.json", "crack_growth.csv", "crack_path.csv", "checkpoint.bin", "damage.pvd", "sheet.pvd", "ramp.csv",
+      "ramp_end.vtu", "bench.json", "table1.csv", "calibration.toml", "calibrated.toml", "calibrated_A.toml",
+      "fatigue_fit.json", "fit_history.csv", "tip_stretch.csv"};
+  auto numbered = [&](const char* stem) {  // stem + digits + ".vtu"
+    const std::string s = stem;
+    if (n.size() <= s.size() + 4 || n.compare(0, s.size(), s) != 0 || n.compare(n.size() - 4, 4, ".vtu") != 0) return false;
+    return std::all_of(n.begin() + static_cast<long>(s.size()), n.end() - 4, [](char c) { return c >= '0' && c <= '9'; });
+  };
+  return files.count(n) || numbered("damage_") || numbered("sheet_");
+}
+void remove_outputs(const fs::path& dir) {
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
+    const std::string n = e.path().filename().string();
+    if (e.is_regular_file(ec) && is_output_name(n)) {
+      fs::remove(e.path(), ec);
+    } else if (e.is_directory(ec) && (n.rfind("lambda_", 0) == 0 || n == "threshold")) {
+      bool ours = true;
+      for (const auto& f : fs::directory_iterator(e.path(), ec)) ours = ours && f.is_regular_file(ec) && is_output_name(f.path().filename().string());
+      if (ours) fs::remove_all(e.path(), ec);
+    }
+  }
+}
+}  // namespace
+
+void prepare_output_dir(const fs::path& dir, bool keep_outputs) {
   std::error_code ec;
   fs::create_directories(dir, ec);
   const fs::path probe = dir / ".pdfatigue-write-test";
@@ -100,6 +130,7 @@ void prepare_output_dir(const fs::path& dir) {
                                  "wait for it to end or choose another --out", dir.string(), lock.string()));
   }
   held.insert(canon);  // fd stays open: the lock lasts as long as the process
+  if (!keep_outputs) remove_outputs(dir);
 }
 
 namespace {

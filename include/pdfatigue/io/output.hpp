@@ -47,8 +47,11 @@ void write_file_atomic(const std::filesystem::path& file, const std::string& tex
 // The same with the bytes written by `write` to the temporary file's stream.
 void write_file_atomic(const std::filesystem::path& file, const std::function<void(std::ostream&)>& write);
 
-// Creates `dir` if needed and checks it can be written; throws InputError naming it if not.
-void prepare_output_dir(const std::filesystem::path& dir);
+// Creates `dir` if needed and checks it can be written; throws InputError naming it if not, or
+// if another process is writing it (DIR/.pdfatigue.lock, held until this process ends). Unless
+// keep_outputs (a --resume), removes what an earlier run wrote there (pdfatigue's own file names
+// only), so a folder never mixes two runs.
+void prepare_output_dir(const std::filesystem::path& dir, bool keep_outputs = false);
 
 // Writes DIR/summary.json = {version, scene (every key, resolved), scene_file, results}, atomically.
 void write_summary(const std::filesystem::path& dir, const Config& cfg, const nlohmann::json& results);
