@@ -67,7 +67,7 @@ nlohmann::json bench(const BenchOptions& opt) {
                          {"update", update_s / total}};
   r["setup_s"] = {{"build_model", build_s}, {"fictitious_density", density_s}};
   nlohmann::json j = {{"scene", scene_json(cfg)}, {"results", r}};
-  write_file_atomic(opt.out / "bench.json", j.dump(2) + "\n");
+  write_file_atomic(opt.out / "bench.json", json_text(j));
   if (!opt.quiet)
     fmt::print("{}: {} points, {} bonds ({:.1f} per point), {} threads, {} steps: {:.4g} point-steps/s, "
                "{:.2f} ns/bond/step (bond pass {:.0f} %, point pass {:.0f} %, update {:.0f} %) -> {}\n",

@@ -318,7 +318,7 @@ nlohmann::json fit_command(const Config& cfg, const SceneCommand& opt, const std
   j["wall_s"] = since(t0);
   write_file_atomic(opt.out / "calibrated.toml", calibrated_toml(cfg, r, command, opt.out / "calibrated.toml"));
   write_file_atomic(opt.out / "fit_history.csv", history_csv(cfg, r));
-  write_file_atomic(opt.out / "fatigue_fit.json", j.dump(2) + "\n");
+  write_file_atomic(opt.out / "fatigue_fit.json", json_text(j));
   if (!opt.quiet) {
     std::string table;
     for (const FitLoad& l : r.loads)

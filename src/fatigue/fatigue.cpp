@@ -518,14 +518,19 @@ RateCalibration calibrate_A(const Config& cfg, const FatigueRun& run) {
   c.A_trial = cfg.fatigue.A;
   c.trial = fit_rate_mm_per_cycle(run.records, cfg.fatigue.fit_from);
   c.target = experimental_rate(cfg, cfg.loading.lambda_bulk);
-  if (!(c.trial > 0.0))
-    throw SolverError(fmt::format("{}: the trial run gave no steady crack growth to fit (stop: {}, da = {:.3g} mm); "
-                                  "raise fatigue.target_crack_extension or lower fatigue.fit_from",
-                                  cfg.source, stop_name(run.stop), 1e3 * run.records.back().da));
   if (!(c.target > 0.0))
     throw InputError(fmt::format("{}: at loading.lambda_bulk = {:g} the energy release rate is below "
                                  "calibration.fatigue_threshold: the experiment predicts no growth to calibrate against",
                                  cfg.source, cfg.loading.lambda_bulk));
+  if (!(c.trial > 0.0) && run.stop == StopReason::arrested)
+    throw InputError(fmt::format("{}: key loading.lambda_bulk = {:g}: the trial run's crack arrested at da = {:.3g} mm "
+                                 "(no phase-II bond above fatigue.eps_inf: the model's threshold is above this load); "
+                                 "accepted: a load above it, or a lower fatigue.eps_inf",
+                                 cfg.source, cfg.loading.lambda_bulk, 1e3 * run.records.back().da));
+  if (!(c.trial > 0.0))
+    throw SolverError(fmt::format("{}: the trial run gave no steady crack growth to fit (stop: {}, da = {:.3g} mm); "
+                                  "raise fatigue.target_crack_extension or lower fatigue.fit_from",
+                                  cfg.source, stop_name(run.stop), 1e3 * run.records.back().da));
   c.A = c.A_trial * c.target / c.trial;  // Eq. 15
   return c;
 }

@@ -20,7 +20,7 @@ std::string scene_identity(const Config& c) {
   nlohmann::json j = scene_json(c);
   j.erase("output");
   for (const char* k : {"target_crack_extension", "max_cycles", "max_steps", "stop"}) j["fatigue"].erase(k);
-  return j.dump();
+  return json_text(j, -1);
 }
 
 void save_record(bytes::Writer& w, const FatigueRecord& x) {

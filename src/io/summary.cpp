@@ -12,7 +12,7 @@ void write_summary(const std::filesystem::path& dir, const Config& cfg, const nl
   j["scene"] = scene_json(cfg);
   j["scene_file"] = cfg.source;
   j["results"] = results;
-  write_file_atomic(dir / "summary.json", j.dump(2) + "\n");
+  write_file_atomic(dir / "summary.json", json_text(j));
 }
 
 }  // namespace pdf

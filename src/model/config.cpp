@@ -384,21 +384,33 @@ Config load_table(toml::table root, const std::string& source,
     assign(k, *frag.get("v"), "--set " + ov);
     given.insert(k.full());
   }
-  if (!c.loading.blocks.empty() && !c.fatigue.enabled)
-    throw InputError(fmt::format("{}: key loading.blocks is a load history for the fatigue loop, which this scene does "
-                                 "not run (fatigue.enabled = false); accepted: [] or fatigue.enabled = true", source));
-  if (c.loading.blocks.empty() && c.loading.repeat != 1)
-    throw InputError(fmt::format("{}: key loading.repeat = {} repeats loading.blocks, which this scene does not set; "
-                                 "accepted: 1 without blocks", source, c.loading.repeat));
-  if (!c.loading.blocks.empty()) {
-    const double first = c.loading.blocks.front()[0];
-    if (given.count("loading.lambda_bulk") && c.loading.lambda_bulk != first)
-      throw InputError(fmt::format("{}: key loading.lambda_bulk = {:g} contradicts loading.blocks, whose first block is "
-                                   "at {:g}; accepted: leave lambda_bulk out (it is the first block's load) or "
-                                   "set it to {:g}", source, c.loading.lambda_bulk, first, first));
-    c.loading.lambda_bulk = first;
+  // Checks across keys name the scene file; where a key they name came from --set, say so.
+  try {
+    if (!c.loading.blocks.empty() && !c.fatigue.enabled)
+      throw InputError(fmt::format("{}: key loading.blocks is a load history for the fatigue loop, which this scene does "
+                                   "not run (fatigue.enabled = false); accepted: [] or fatigue.enabled = true", source));
+    if (c.loading.blocks.empty() && c.loading.repeat != 1)
+      throw InputError(fmt::format("{}: key loading.repeat = {} repeats loading.blocks, which this scene does not set; "
+                                   "accepted: 1 without blocks", source, c.loading.repeat));
+    if (!c.loading.blocks.empty()) {
+      const double first = c.loading.blocks.front()[0];
+      if (given.count("loading.lambda_bulk") && c.loading.lambda_bulk != first)
+        throw InputError(fmt::format("{}: key loading.lambda_bulk = {:g} contradicts loading.blocks, whose first block is "
+                                     "at {:g}; accepted: leave lambda_bulk out (it is the first block's load) or "
+                                     "set it to {:g}", source, c.loading.lambda_bulk, first, first));
+      c.loading.lambda_bulk = first;
+    }
+    check_consistency(c, source);
+  } catch (const InputError& e) {
+    std::string msg = e.what(), from;
+    for (const auto& ov : overrides) {
+      const std::string full = parse_override(ov).first;
+      if (msg.find("key " + full + " ") != std::string::npos || msg.find(" " + full + " =") != std::string::npos)
+        from += (from.empty() ? "" : ", ") + ("--set " + ov);
+    }
+    if (from.empty()) throw;
+    throw InputError(msg + " (the value comes from " + from + ")");
   }
-  check_consistency(c, source);
   return c;
 }
 }  // namespace

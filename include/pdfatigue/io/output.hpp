@@ -56,4 +56,10 @@ void prepare_output_dir(const std::filesystem::path& dir, bool keep_outputs = fa
 // Writes DIR/summary.json = {version, scene (every key, resolved), scene_file, results}, atomically.
 void write_summary(const std::filesystem::path& dir, const Config& cfg, const nlohmann::json& results);
 
+// JSON text of j (indent < 0: one line); bytes that are not UTF-8 (a scene path's, say) become
+// U+FFFD instead of an exception at the end of a run.
+inline std::string json_text(const nlohmann::json& j, int indent = 2) {
+  return j.dump(indent, ' ', false, nlohmann::json::error_handler_t::replace) + (indent < 0 ? "" : "\n");
+}
+
 }  // namespace pdf
