@@ -69,4 +69,10 @@ TEST_CASE("segment crossing for the pre-notch") {
   CHECK_FALSE(pdf::segments_cross(V2(2, -1), V2(2, 1), V2(-1, 0), V2(1, 0)));
   CHECK_FALSE(pdf::segments_cross(V2(1, -1), V2(1, 1), V2(-1, 0), V2(1, 0)));  // touches the tip
   CHECK_FALSE(pdf::segments_cross(V2(0, 0.5), V2(0, 1), V2(-1, 0), V2(1, 0)));
+  // An end on the notch's line counts as on its left side: the bond to the right side is cut,
+  // the bond to the left side is not, the same in either direction of the bond.
+  CHECK(pdf::segments_cross(V2(0, 0), V2(0, -1), V2(-1, 0), V2(1, 0)));
+  CHECK(pdf::segments_cross(V2(0, -1), V2(0, 0), V2(-1, 0), V2(1, 0)));
+  CHECK_FALSE(pdf::segments_cross(V2(0, 0), V2(0, 1), V2(-1, 0), V2(1, 0)));
+  CHECK_FALSE(pdf::segments_cross(V2(0, 1), V2(0, 0), V2(-1, 0), V2(1, 0)));
 }

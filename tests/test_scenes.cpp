@@ -247,3 +247,23 @@ TEST_CASE("bad geometry and blocks are refused, naming the key") {
   CHECK(back.geometry.notches[0].end[1] == 0.003);
   CHECK(back.geometry.holes[0].radius == 0.001);
 }
+
+TEST_CASE("a notch through a row of points cuts as the same notch moved a hair to its right") {
+  // The notch runs left to right along the row y = (5 + 1/2) dx: it cuts the bonds from the row
+  // downwards (its right side) and none upwards, exactly as the notch 0.01 dx lower does.
+  pdf::Config c = small_notched_sheet();
+  c.geometry.notch_length = 0.0;
+  const double dx = c.dx(), y = 5.5 * dx;
+  auto intact_with_notch_at = [&](double yy) {
+    pdf::Config k = c;
+    k.geometry.notches = {{{0.0, yy}, {24.1 * dx, yy}}};  // its tip clear of where bonds cross the row
+    return pdf::count_intact(pdf::build_model(k));
+  };
+  const pdf::Model m0 = pdf::build_model(c);
+  bool on_row = false;  // the row really holds points
+  for (const auto& x : m0.cloud.X) on_row = on_row || std::abs(x.y() - y) < 1e-12;
+  REQUIRE(on_row);
+  const std::size_t on = intact_with_notch_at(y), below = intact_with_notch_at(y - 0.01 * dx);
+  CHECK(on == below);
+  CHECK(on < pdf::count_intact(m0));
+}

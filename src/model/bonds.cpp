@@ -184,15 +184,22 @@ std::vector<std::uint32_t> bond_owners(const Bonds& b) {
 
 bool segments_cross(const Eigen::Vector2d& p0, const Eigen::Vector2d& p1,
                     const Eigen::Vector2d& q0, const Eigen::Vector2d& q1) {
-  // Solve p0 + t r = q0 + u s. Touching within 1e-9 of either segment's length (an end point
-  // on the other segment, e.g. a bond through the notch tip) does not count as crossing.
+  // The bond crosses the notch when its ends lie on opposite sides of the notch's line and the
+  // crossing lies inside the notch. An end on the line (within 1e-9 of the lengths) counts as on
+  // its left side (looking from q0 to q1), so a notch through a row of points cuts every bond from
+  // that row to the right side and none to the left: as if the notch lay infinitesimally to the
+  // right of the row. A crossing within 1e-9 of a notch end (a bond through the notch tip) does
+  // not count.
   auto cross = [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return a.x() * b.y() - a.y() * b.x(); };
   const Eigen::Vector2d r = p1 - p0, s = q1 - q0, d = q0 - p0;
   const double den = cross(r, s);
   if (den == 0.0) return false;  // parallel
-  const double t = cross(d, s) / den, u = cross(d, r) / den;
   constexpr double eps = 1e-9;
-  return t > eps && t < 1 - eps && u > eps && u < 1 - eps;
+  const double on_line = eps * s.norm() * r.norm();
+  auto left = [&](const Eigen::Vector2d& p) { return cross(s, p - q0) > -on_line; };
+  if (left(p0) == left(p1)) return false;
+  const double u = cross(d, r) / den;
+  return u > eps && u < 1 - eps;
 }
 
 

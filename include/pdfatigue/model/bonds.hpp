@@ -76,8 +76,10 @@ Bonds build_bonds(const std::vector<Eigen::Vector2d>& X, const std::vector<doubl
 // Owner of every bond (inverse of offset), for loops over bonds.
 std::vector<std::uint32_t> bond_owners(const Bonds& b);
 
-// Segment-segment crossing test used for the pre-notch: true when the open segment p0-p1
-// properly crosses q0-q1.
+// Segment-segment crossing test used for the pre-notch: true when p0 and p1 lie on opposite
+// sides of q0-q1's line, an end on the line counting as on its left side (a notch through a row
+// of points cuts the bonds from the row to its right side only), and the crossing is inside
+// q0-q1 (a bond through the notch tip is not cut).
 bool segments_cross(const Eigen::Vector2d& p0, const Eigen::Vector2d& p1,
                     const Eigen::Vector2d& q0, const Eigen::Vector2d& q1);
 
