@@ -23,6 +23,12 @@ find_package(fmt REQUIRED)
 find_package(doctest REQUIRED)
 
 add_compile_options(-Wall -Wextra)
+# Warnings are errors in the Makefile's builds (`make run`, `make test`, so CI): the code is
+# warning-free under these flags with Debian 12's g++.
+option(PDF_WERROR "treat compiler warnings as errors" OFF)
+if(PDF_WERROR)
+  add_compile_options(-Werror)
+endif()
 # No fused multiply-adds anywhere (GCC's default in ISO mode, Clang's is on): every product and
 # sum rounds on its own, so vectorised and scalar paths, and the AVX2 and SSE2 clones, agree to
 # the bit.

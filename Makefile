@@ -16,7 +16,7 @@ deps:
 	fi
 
 build: deps
-	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release >/dev/null
+	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release -DPDF_WERROR=ON >/dev/null
 	cmake --build $(BUILD) -j $(JOBS)
 
 run: build

@@ -88,7 +88,12 @@ TEST_CASE("input/README.md documents every key") {
   REQUIRE(in.good());
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   pdf::Config tmp;
-  for (const auto& k : pdf::schema(tmp)) CHECK_MESSAGE(has(text, "`" + k.full() + "`"), k.full());
+  for (const auto& k : pdf::schema(tmp)) {
+    std::string quoted = "`";  // appended, not "`" + ... + "`" (GCC 12's false -Wrestrict)
+    quoted += k.full();
+    quoted += '`';
+    CHECK_MESSAGE(has(text, quoted), k.full());
+  }
 }
 
 TEST_CASE("bad input: sizes, moduli, horizon, fatigue keys") {

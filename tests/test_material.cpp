@@ -46,7 +46,7 @@ TEST_CASE("P is the derivative of the reduced plane-stress energy at random F") 
     const NeoHookean m{3060.0, kr * 3060.0};
     for (int n = 0; n < 25; ++n) {
       const Mat2 F = random_F(rng);
-      Mat2 P;
+      Mat2 P = Mat2::Zero();
       double z = 0;
       REQUIRE(pdf::pk1_stress(m, F, P, &z));
       Mat2 Pfd;
@@ -69,7 +69,7 @@ TEST_CASE("printed Eq. 12 exponent differs from the derivative (docs/paper-errat
   const NeoHookean m{3060.0, 20 * 3060.0};
   Mat2 F;
   F << 1.6, 0.1, 0.05, 0.9;
-  Mat2 P;
+  Mat2 P = Mat2::Zero();
   double z = 0;
   REQUIRE(pdf::pk1_stress(m, F, P, &z));
   Mat2 FinvT = F.inverse().transpose();
@@ -80,7 +80,7 @@ TEST_CASE("printed Eq. 12 exponent differs from the derivative (docs/paper-errat
 
 TEST_CASE("P(I) = 0 and objectivity P(RF) = R P(F)") {
   const NeoHookean m{3060.0, 50 * 3060.0};
-  Mat2 P;
+  Mat2 P = Mat2::Zero();
   REQUIRE(pdf::pk1_stress(m, Mat2::Identity(), P));
   CHECK(P.norm() <= 1e-12 * m.mu);
   std::mt19937 rng(7);
@@ -103,7 +103,7 @@ TEST_CASE("incompressible limit: uniaxial-in-plane pure shear stress") {
   for (double lam : {1.2, 1.65, 3.0}) {
     Mat2 F = Mat2::Identity();
     F(1, 1) = lam;
-    Mat2 P;
+    Mat2 P = Mat2::Zero();
     REQUIRE(pdf::pk1_stress(m, F, P));
     CHECK(P(1, 1) == doctest::Approx(m.mu * (lam - std::pow(lam, -3))).epsilon(1e-4));
   }
@@ -158,12 +158,12 @@ TEST_CASE("the closed-form tangent bound matches central differences of P") {
       Mat2 F = random_F(rng);
       if (s % 3 == 0) F *= 2.5;  // crack-tip stretches
       double z = 1.0;
-      Mat2 P;
+      Mat2 P = Mat2::Zero();
       REQUIRE(pdf::pk1_stress(m, F, P, &z));
       const double h = 1e-7 * F.norm();
       double fd = 0.0;
       for (int k = 0; k < 4; ++k) {
-        Mat2 Fp = F, Fm = F, Pp, Pm;
+        Mat2 Fp = F, Fm = F, Pp = Mat2::Zero(), Pm = Mat2::Zero();
         Fp(k / 2, k % 2) += h;
         Fm(k / 2, k % 2) -= h;
         REQUIRE(pdf::pk1_stress(m, Fp, Pp));

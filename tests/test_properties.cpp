@@ -123,7 +123,7 @@ std::vector<std::vector<std::string>> read_csv(const std::string& path) {
 TEST_CASE("stored reference: the main job's first millimetre repeats tests/reference/fatigue_paper_1mm.csv") {
   // The paper's fatigue scene (the main job) to da = 1 mm. Regenerate, when a change is meant to
   // alter results (and say so in its commit), with
-  //   build/pdfatigue run input/fatigue_paper.toml --out /tmp/ref --quiet \
+  //   build/pdfatigue run input/fatigue_paper.toml --out /tmp/ref --quiet
   //     --set fatigue.target_crack_extension=0.001 --set fatigue.fit_from=0 --set output.vtu=false
   //   cp /tmp/ref/crack_growth.csv tests/reference/fatigue_paper_1mm.csv
   // Tolerances: the same steps and bonds broken exactly; N and da to 1e-9 relative (the CSV's 10

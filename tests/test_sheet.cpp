@@ -51,7 +51,7 @@ TEST_CASE("intact sheet: centre F = diag(1, lambda) within 1 %, P_yy = material 
       ++cnt;
     }
     pyy /= cnt;
-    pdf::Mat2 Plaw;
+    pdf::Mat2 Plaw = pdf::Mat2::Zero();
     REQUIRE(pdf::pk1_stress(m.mat, F, Plaw));
     CHECK(pyy == doctest::Approx(Plaw(1, 1)).epsilon(0.02));
   }

@@ -49,7 +49,7 @@ struct Reader {
     const auto n = pod<std::uint64_t>();
     if (n > static_cast<std::size_t>(end - p) / sizeof(T)) throw std::runtime_error("checkpoint is truncated");
     v.resize(n);
-    if (n) std::memcpy(v.data(), p, n * sizeof(T));
+    if (n) std::memcpy(static_cast<void*>(v.data()), p, n * sizeof(T));  // T is trivially copyable data (Eigen vectors too)
     p += n * sizeof(T);
   }
   std::string str() {

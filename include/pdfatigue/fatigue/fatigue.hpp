@@ -234,6 +234,8 @@ double fit_rate_mm_per_cycle(const std::vector<FatigueRecord>& r, double from);
 double cycles_at(const std::vector<FatigueRecord>& r, double x);
 
 struct FatigueOutput {
+  FatigueOutput() = default;
+  explicit(false) FatigueOutput(std::filesystem::path d, bool r = false) : dir(std::move(d)), resume(r) {}
   std::filesystem::path dir;  // empty: no files
   bool resume = false;        // continue from DIR/checkpoint.bin
   // Called with each step's record once it is recorded (and its checkpoint, if due, written):
