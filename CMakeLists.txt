@@ -115,6 +115,8 @@ add_test(NAME pdftests COMMAND pdftests)
 add_test(NAME cli_smoke COMMAND ${CMAKE_SOURCE_DIR}/tests/cli_smoke.sh $<TARGET_FILE:pdfatigue> ${CMAKE_SOURCE_DIR})
 add_test(NAME layers COMMAND ${CMAKE_SOURCE_DIR}/tests/check_layers.sh ${CMAKE_SOURCE_DIR})
 add_test(NAME cli_calibrate COMMAND ${CMAKE_SOURCE_DIR}/tests/cli_calibrate.sh $<TARGET_FILE:pdfatigue> ${CMAKE_SOURCE_DIR})
+add_test(NAME faults COMMAND ${CMAKE_SOURCE_DIR}/tests/faults.sh $<TARGET_FILE:pdfatigue> ${CMAKE_SOURCE_DIR})
+add_test(NAME docs COMMAND ${CMAKE_SOURCE_DIR}/tests/check_docs.sh ${CMAKE_SOURCE_DIR})
 
 # A benchmark only (perf/factorisations.sh): the solver links none of these libraries.
 if(PDF_PERF_FACTORISATIONS)

@@ -65,6 +65,10 @@ cmp -s "$tmp/a.csv" "$tmp/b.csv" || fail "run resumed after SIGINT differs from 
 # fatigue.max_steps is a run limit: exit 0, stop_reason max_steps. Command-line errors: exit 2.
 "$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/ms" $fres --quiet --set fatigue.max_steps=3 || fail "max_steps exit"
 grep -q '"stop_reason": "max_steps"' "$tmp/ms/summary.json" || fail "max_steps stop reason"
+# Its final checkpoint lets the run go on: resumed with max_steps 6, steps 0-6 of the full run.
+"$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/ms" $fres --quiet --set fatigue.max_steps=6 --resume || fail "resume past max_steps"
+head -8 "$tmp/full/crack_growth.csv" | cut -d, -f1-9,11- > "$tmp/a7.csv"; cut -d, -f1-9,11- "$tmp/ms/crack_growth.csv" > "$tmp/b7.csv"
+cmp -s "$tmp/a7.csv" "$tmp/b7.csv" || fail "a max_steps run resumed differs from the full run's first steps"
 "$exe" bench "$src/input/fatigue_paper.toml" --steps 0 2>/dev/null; [ $? -eq 2 ] || fail "bad option value: exit 2"
 "$exe" run 2>/dev/null; [ $? -eq 2 ] || fail "missing scene: exit 2"
 "$exe" run "$src/input/fatigue_paper.toml" --no-such-flag 2>/dev/null; [ $? -eq 2 ] || fail "unknown flag: exit 2"

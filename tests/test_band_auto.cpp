@@ -283,3 +283,37 @@ TEST_CASE("chord's tip patch: where it covers the sheet, a stale factor solves a
   CHECK(stale.factorizations == 0);
   CHECK(stale.iterations > patched.iterations);
 }
+
+TEST_CASE("auto's early hand-over: a chord solve that fails goes to adr without a fresh factorisation, K0 kept") {
+  // solver.hand_over_from_s = 0 gives the small sheet the rule of large grids (where a
+  // factorisation costs more than a hard adr re-solve). A factor made at lambda 1.3 on the notched
+  // sheet, then 22 % of the bonds cut and the load raised to 2.5: chord on the old K0 stalls.
+  // Without the rule it refactorises inside the solve and converges by chord; with it adr takes
+  // the solve over from the same start (one restart) and K0 stays for the next solve.
+  for (const bool early : {false, true}) {
+    CAPTURE(early);
+    pdf::Config c = small_notched_sheet();
+    c.solver.method = pdf::SolverMethod::automatic;
+    if (early) c.solver.hand_over_from_s = 0.0;
+    c.loading.lambda_bulk = 1.3;
+    pdf::Model m = pdf::build_model(c);
+    pdf::SolverState st(c.solver);
+    int restarts = 0;
+    REQUIRE(pdf::solve_with_recovery(m, st, m.u, 1.3, 0, restarts).method == pdf::SolverMethod::chord);
+    const auto K0 = st.chord;
+    REQUIRE(K0 != nullptr);
+    cut_random_bonds(m, 0.22, 11);
+    const pdf::SolveResult s = pdf::solve_with_recovery(m, st, m.u, 2.5, 0, restarts);
+    CHECK(s.residual <= c.solver.tolerance);
+    if (!early) {
+      CHECK(s.method == pdf::SolverMethod::chord);
+      CHECK(s.factorizations == 1);
+      CHECK(restarts == 0);
+    } else {
+      CHECK(s.method == pdf::SolverMethod::adr);
+      CHECK(s.factorizations == 0);
+      CHECK(restarts == 1);
+      CHECK(st.chord == K0);
+    }
+  }
+}

@@ -4,10 +4,14 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <set>
 #include <string>
 
 #include <nlohmann/json.hpp>
 
+#include "temp_dir.hpp"
+
+#include "pdfatigue/io/output.hpp"
 #include "pdfatigue/model/config.hpp"
 #include "pdfatigue/model/errors.hpp"
 #include "pdfatigue/solve/solver.hpp"
@@ -75,12 +79,34 @@ TEST_CASE("bad input gets one message naming file, key, value and accepted range
   CHECK_THROWS_AS(pdf::load_scene("/nonexistent/scene.toml"), pdf::InputError);
 }
 
-TEST_CASE("the resolved scene lists every key") {
+TEST_CASE("a written summary.json lists exactly the keys of input/README.md's table") {
+  // The documented keys (the table's rows "| `section.key` | ...") against the "scene" object of
+  // a summary.json that write_summary wrote for the default scene: neither has a key the other
+  // lacks, so a key added to the code and not to the table (or dropped from the output) fails.
+  std::ifstream in(std::string(PDF_SOURCE_DIR) + "/input/README.md");
+  REQUIRE(in.good());
+  std::set<std::string> documented;
+  bool table = false;  // the rows after the "| key |" header, up to the first line that is not a row
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind("| key |", 0) == 0) table = true;
+    else if (line.rfind('|', 0) != 0) table = false;
+    if (table && line.rfind("| `", 0) == 0) {
+      const auto end = line.find('`', 3);
+      REQUIRE(end != std::string::npos);
+      documented.insert(line.substr(3, end - 3));
+    }
+  }
+  REQUIRE(documented.size() > 40);
+  const TempDir tmp("summary_keys");
   const auto c = pdf::load_scene_from_string("", "empty.toml");
-  pdf::Config tmp;
-  const auto keys = pdf::schema(tmp);
-  const auto j = pdf::scene_json(c);
-  for (const auto& k : keys) CHECK(j.at(k.section).contains(k.name));
+  pdf::write_summary(tmp.path, c, nlohmann::json::object());
+  std::ifstream js(tmp.path / "summary.json");
+  const nlohmann::json j = nlohmann::json::parse(js);
+  std::set<std::string> written;
+  for (const auto& [section, keys] : j.at("scene").items())
+    for (const auto& [key, value] : keys.items()) written.insert(section + "." + key);
+  for (const auto& k : written) CHECK_MESSAGE(documented.count(k) == 1, "written, not documented: " << k);
+  for (const auto& k : documented) CHECK_MESSAGE(written.count(k) == 1, "documented, not written: " << k);
 }
 
 TEST_CASE("input/README.md documents every key") {

@@ -148,3 +148,31 @@ TEST_CASE("a re-solve that finds no equilibrium ends the run as solver_failed wi
   CHECK(r.failure.rfind("fatigue step 3 ", 0) == 0);
   CHECK(std::isnan(r.cycles_to_failure));
 }
+
+TEST_CASE("torn ligaments (fatigue.break_inverted): the last ligament tears instead of ending the run") {
+  // Run to separation, the small sheet's last ligament loses its plane-stress state in a few
+  // steps; each torn bond breaks and the step is solved again. Without break_inverted the same
+  // run ends solver_failed at the first such step, with the same records before it.
+  pdf::Config c = small_fatigue();
+  c.fatigue.stop = pdf::FatigueStop::separation;
+  pdf::Model m = pdf::build_model(c);
+  const auto r = pdf::run_fatigue(m, {});
+  REQUIRE(r.stop == pdf::StopReason::separated);
+  std::size_t first = 0;
+  int torn = 0;
+  for (const auto& x : r.records) {
+    if (x.bonds_broken_inverted > 0 && first == 0) first = static_cast<std::size_t>(x.step);
+    torn += x.bonds_broken_inverted;
+  }
+  REQUIRE(torn > 0);
+  REQUIRE(first > 0);
+  c.fatigue.break_inverted = false;
+  pdf::Model m2 = pdf::build_model(c);
+  const auto r2 = pdf::run_fatigue(m2, {});
+  CHECK(r2.stop == pdf::StopReason::solver_failed);
+  REQUIRE(r2.records.size() == first);  // steps 0 .. first - 1
+  for (std::size_t k = 0; k < first; ++k) {
+    CHECK(r2.records[k].cycles == r.records[k].cycles);
+    CHECK(r2.records[k].da == r.records[k].da);
+  }
+}

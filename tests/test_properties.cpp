@@ -13,7 +13,9 @@
 #include <string>
 #include <vector>
 
+#include "pdfatigue/cli/scene_command.hpp"
 #include "pdfatigue/fatigue/fatigue.hpp"
+#include "pdfatigue/model/errors.hpp"
 #include "pdfatigue/model/kernel.hpp"
 #include "pdfatigue/solve/solver.hpp"
 #include "small_sheet.hpp"
@@ -147,5 +149,40 @@ TEST_CASE("stored reference: the main job's first millimetre repeats tests/refer
     CHECK(1e3 * r.da == doctest::Approx(std::stod(row[3])).epsilon(1e-9));
     CHECK(r.bonds_broken == std::stoi(row[4]));
     CHECK(r.mean_stretch == doctest::Approx(std::stod(row[5])).epsilon(1e-7));
+  }
+}
+
+TEST_CASE("scene invariants: a model the scene check accepts has the material law's stiffness, one it refuses would not") {
+  // check_carries_load refuses a model whose active bonds reproduce a homogeneous deformation's
+  // stress by less than 90 % at interior points, or that leaves a sheet point without an active
+  // bond. Over horizons and activity thresholds, on the small intact sheet at lambda 1.3: every
+  // accepted model's nominal stress is within 10 % of the incompressible pure-shear law's, and the
+  // refused ones include a horizon of 2 dx (89 %) and min_shape_rcond 0.8 (a third inactive).
+  struct Variant { double horizon, rcond, family; bool accepted; };
+  const Variant variants[] = {{1.5, 1e-3, 0.5, true},  {2.0, 1e-3, 0.5, false}, {2.3, 1e-3, 0.5, true},
+                              {3.015, 1e-3, 0.5, true}, {4.0, 1e-3, 0.5, true},  {3.015, 0.3, 0.5, true},
+                              {3.015, 0.8, 0.5, false}, {3.015, 1e-3, 1.0, true}};
+  for (const Variant& v : variants) {
+    CAPTURE(v.horizon);
+    CAPTURE(v.rcond);
+    CAPTURE(v.family);
+    pdf::Config c = small_notched_sheet();
+    c.geometry.notch_length = 0.0;
+    c.loading.lambda_bulk = 1.3;
+    c.peridynamics.horizon_factor = v.horizon;
+    c.peridynamics.min_shape_rcond = v.rcond;
+    c.peridynamics.min_family_fraction = v.family;
+    pdf::Model m = pdf::build_model(c);
+    bool accepted = true;
+    try {
+      pdf::check_carries_load(m);
+    } catch (const pdf::InputError&) {
+      accepted = false;
+    }
+    CHECK(accepted == v.accepted);
+    if (!accepted) continue;
+    const pdf::SolveResult s = pdf::solve_equilibrium(m, c.solver, c.loading.lambda_bulk);
+    const double lam = c.loading.lambda_bulk, law = m.mat.mu * (lam - 1.0 / (lam * lam * lam));
+    CHECK(std::abs(s.reaction_force / c.geometry.length / law - 1.0) < 0.1);
   }
 }

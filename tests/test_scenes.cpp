@@ -143,6 +143,21 @@ TEST_CASE("block loading: a block below the threshold elapses without growth; th
     }
 }
 
+TEST_CASE("block loading: a history whose every block is below the threshold arrests after one pass") {
+  // 1.3 and 1.35 leave no pair above eps_inf: the run says arrested once each block has had its
+  // turn without growth, instead of stepping through 100,000 repeats.
+  pdf::Config c = small_fatigue();
+  c.loading.lambda_bulk = 1.3;
+  c.loading.blocks = {{1.3, 100.0}, {1.35, 100.0}};
+  c.loading.repeat = 100000;
+  pdf::Model m = pdf::build_model(c);
+  const auto r = pdf::run_fatigue(m, {});
+  CHECK(r.stop == pdf::StopReason::arrested);
+  CHECK(r.records.size() <= 4);
+  for (const auto& x : r.records) CHECK(x.bonds_broken == 0);
+  CHECK(std::isnan(r.cycles_to_failure));
+}
+
 TEST_CASE("a crack that enters a hole goes on from its far rim") {
   pdf::Config c = small_fatigue();
   c.geometry.holes = {{{0.012, c.crack_line_y()}, 0.001}};  // hole from x = 11 to 13 mm, notch tip at 8

@@ -19,6 +19,8 @@
 #include "pdfatigue/model/model.hpp"
 #include "pdfatigue/cli/run.hpp"
 #include "pdfatigue/solve/solver.hpp"
+#include "pdfatigue/io/output.hpp"
+#include <vtkFieldData.h>
 
 namespace fs = std::filesystem;
 
@@ -126,4 +128,54 @@ TEST_CASE("a run writes a VTU that VTK reads back with its arrays, and summary.j
   CHECK(range[0] == 0.0);
   CHECK(range[1] > 0.2);  // the notch faces lost bonds
   fs::remove_all(dir);
+}
+
+TEST_CASE("a VTU's arrays hold the model's values: displacement, damage, point kind, stress, energy, extra scalars") {
+  // Read back by VTK's reader, every array equals what the model computes, to the bit (binary
+  // Float64), and the field data and the extra point scalars are the ones given.
+  const TempDir tmp("vtu_values");
+  pdf::Config c = small_notched_sheet();
+  pdf::Model m = pdf::build_model(c);
+  cut_random_bonds(m, 0.03, 5);
+  pdf::solve_equilibrium(m, c.solver, c.loading.lambda_bulk);
+  pdf::SnapshotInfo info;
+  info.field = {{"cycles", 123.5}, {"lambda_bulk", 1.65}};
+  std::vector<double> life(m.points());
+  for (std::size_t i = 0; i < life.size(); ++i) life[i] = 0.001 * static_cast<double>(i);
+  info.point_scalars["remaining_life"] = life;
+  const fs::path file = tmp.path / "v.vtu";
+  pdf::write_vtu(file, m, info);
+  vtkNew<vtkXMLUnstructuredGridReader> r;
+  r->SetFileName(file.string().c_str());
+  r->Update();
+  vtkUnstructuredGrid* g = r->GetOutput();
+  REQUIRE(g->GetNumberOfPoints() == static_cast<vtkIdType>(m.points()));
+  auto* pd = g->GetPointData();
+  const std::vector<double> D = pdf::damage(m);
+  std::vector<pdf::Mat2> P;
+  std::vector<double> W;
+  pdf::point_stress_fields(m, P, W);
+  int bad = 0;
+  for (vtkIdType i = 0; i < g->GetNumberOfPoints(); ++i) {
+    double x[3];
+    g->GetPoint(i, x);
+    bad += x[0] != m.cloud.X[i].x() || x[1] != m.cloud.X[i].y() || x[2] != 0.0;
+    const double* u = pd->GetArray("displacement")->GetTuple3(i);
+    bad += u[0] != m.u[i].x() || u[1] != m.u[i].y() || u[2] != 0.0;
+    bad += pd->GetArray("damage")->GetTuple1(i) != D[i];
+    bad += pd->GetArray("point_kind")->GetTuple1(i) != static_cast<double>(m.cloud.kind[i]);
+    const double* p = pd->GetArray("first_pk_stress")->GetTuple9(i);
+    bad += p[0] != P[i](0, 0) || p[1] != P[i](0, 1) || p[3] != P[i](1, 0) || p[4] != P[i](1, 1);
+    bad += p[2] != 0.0 || p[5] != 0.0 || p[6] != 0.0 || p[7] != 0.0 || p[8] != 0.0;
+    bad += pd->GetArray("strain_energy_density")->GetTuple1(i) != W[i];
+    bad += pd->GetArray("remaining_life")->GetTuple1(i) != life[static_cast<std::size_t>(i)];
+  }
+  CHECK(bad == 0);
+  double dr[2];
+  pd->GetArray("damage")->GetRange(dr);
+  CHECK(dr[1] > 0.0);  // the values compared are not all zero
+  auto* fd = g->GetFieldData();
+  REQUIRE(fd->GetArray("cycles") != nullptr);
+  CHECK(fd->GetArray("cycles")->GetTuple1(0) == 123.5);
+  CHECK(fd->GetArray("lambda_bulk")->GetTuple1(0) == 1.65);
 }

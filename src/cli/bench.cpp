@@ -13,11 +13,12 @@ namespace pdf {
 
 nlohmann::json bench(const BenchOptions& opt) {
   const Config cfg = load_command_scene(opt);
-  prepare_output_dir(opt.out);
   const double tb = omp_get_wtime();
   Model m = build_model(cfg);
   refresh_shapes(m);
   const double build_s = omp_get_wtime() - tb;
+  check_carries_load(m);
+  prepare_output_dir(opt.out);
   const double td = omp_get_wtime();
   const std::vector<double> rho = fictitious_density(m, cfg.solver.density_safety);
   const double density_s = omp_get_wtime() - td;

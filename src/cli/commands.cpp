@@ -29,21 +29,41 @@ Config load_command_scene(const SceneCommand& opt) {
 
 void check_carries_load(Model& m) {
   refresh_shapes(m);
-  if (grip_links(m).joined) return;
-  std::size_t active = 0;
-  for (const std::uint8_t a : m.bs.active) active += a;
   const auto& p = m.cfg.peridynamics;
-  if (active == 0)
+  const std::string keys = fmt::format("peridynamics.horizon_factor = {:g}, peridynamics.min_shape_rcond = {:g}, "
+                                       "peridynamics.min_family_fraction = {:g}",
+                                       p.horizon_factor, p.min_shape_rcond, p.min_family_fraction);
+  if (!grip_links(m).joined) {
+    std::size_t active = 0;
+    for (const std::uint8_t a : m.bs.active) active += a;
+    if (active == 0)
+      throw InputError(fmt::format(
+          "{}: no bond carries force (every family's shape tensor is singular or too small), so the sheet computes "
+          "nothing; keys {}: accepted: a horizon of at least ~2 dx (the paper's 3.015)",
+          m.cfg.source, keys));
     throw InputError(fmt::format(
-        "{}: no bond carries force (every family's shape tensor is singular or too small), so the sheet computes "
-        "nothing; keys peridynamics.horizon_factor = {:g}, peridynamics.min_shape_rcond = {:g}, "
-        "peridynamics.min_family_fraction = {:g}: accepted: a horizon of at least ~2 dx (the paper's 3.015)",
-        m.cfg.source, p.horizon_factor, p.min_shape_rcond, p.min_family_fraction));
-  throw InputError(fmt::format(
-      "{}: no force-carrying bond path joins the bottom grip to the top one ({} of {} bonds carry force): the "
-      "notches (geometry.notch_length, [[geometry.notch]]) cut the sheet from a grip or in two, or the horizon keys "
-      "leave too few bonds active; the sheet would carry no load",
-      m.cfg.source, active, m.bonds.size()));
+        "{}: no force-carrying bond path joins the bottom grip to the top one ({} of {} bonds carry force): the "
+        "notches (geometry.notch_length, [[geometry.notch]]) cut the sheet from a grip or in two, or the keys {} "
+        "leave too few bonds active; the sheet would carry no load",
+        m.cfg.source, active, m.bonds.size(), keys));
+  }
+  // Invariants of a model that computes the material law: every sheet point carries force, and an
+  // interior point's bonds give a homogeneous deformation the law's stress within 10 %.
+  const AffineCheck a = affine_check(m);
+  if (a.lonely > 0) {
+    const Vec2& x = m.cloud.X[a.first_lonely];
+    throw InputError(fmt::format(
+        "{}: {} sheet point(s) keep no force-carrying bond (the first at ({:.4g}, {:.4g}) mm) and would carry nothing; "
+        "keys {}: accepted: the defaults (min_shape_rcond 1e-3, min_family_fraction 0.5) or notches that do not "
+        "cut a point from the sheet",
+        m.cfg.source, a.lonely, 1e3 * x.x(), 1e3 * x.y(), keys));
+  }
+  if (!(std::abs(a.ratio - 1.0) <= 0.1))
+    throw InputError(fmt::format(
+        "{}: the bonds reproduce {:.0f} % of the material law's stress under a homogeneous deformation (mean over "
+        "{} interior points; 97 % at the defaults), so the sheet's stiffness would be wrong; keys {}: accepted: a "
+        "horizon of at least ~2.3 dx with min_shape_rcond well below 0.5",
+        m.cfg.source, 100.0 * a.ratio, a.interior, keys));
 }
 
 namespace {
@@ -103,6 +123,10 @@ Config load_calibration_scene(const SceneCommand& opt, const char* command, bool
     throw InputError(fmt::format("{}: key {} is set, but {} runs the crack-tip study on the sheet with "
                                  "geometry.notch_length alone; accepted: []", cfg.source,
                                  cfg.geometry.notches.empty() ? "geometry.hole" : "geometry.notch", command));
+  {  // the scene's own sheet must compute the material law, whatever sheets the command derives from it
+    Model m = build_model(cfg);
+    check_carries_load(m);
+  }
   return cfg;
 }
 nlohmann::json number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }

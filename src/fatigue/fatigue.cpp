@@ -101,7 +101,10 @@ class FatigueLoop {
       else start();
       lambda_ = st_.load();
       u_eq_ = m_.u;
-      if (out_.resume) resumed();
+      if (out_.resume) {
+        resumed();
+        refuse_finished();
+      }
       int last_snapshot = run_.records.back().step;
       if (run_.stop == StopReason::none) run_.stop = finished(run_.records.back());
       for (int step = run_.records.back().step + 1; run_.stop == StopReason::none; ++step) {
@@ -143,6 +146,31 @@ class FatigueLoop {
     std::size_t k = rec.size();
     while (k > 0 && !(rec[k - 1].block_end && rec[k - 1].lambda_bulk != lambda_)) --k;
     load_from_ = k == 0 ? 0 : k - 1;
+  }
+
+  // A resumed run that its stopping keys (or its ended life) stop before any step: nothing to
+  // resume, and the folder keeps the finished run's results as they are.
+  void refuse_finished() const {
+    const FatigueRecord& r = run_.records.back();
+    const StopReason again = is_failure(run_.stop) ? run_.stop : finished(r);
+    if (again == StopReason::none) return;
+    std::string why;
+    switch (again) {
+      case StopReason::target:
+        why = fmt::format("past fatigue.target_crack_extension = {:g} m; raise it to go on", fc_.target_crack_extension);
+        break;
+      case StopReason::max_cycles:
+        why = fmt::format("past fatigue.max_cycles = {:g}; raise it to go on", fc_.max_cycles);
+        break;
+      case StopReason::max_steps:
+        why = fmt::format("at fatigue.max_steps = {}; raise it to go on", fc_.max_steps);
+        break;
+      case StopReason::end_of_loading: why = "at the end of its loading history; raise loading.repeat to go on"; break;
+      default: why = fmt::format("its life ended ({}), so it cannot go on", stop_name(again)); break;
+    }
+    throw InputError(fmt::format("{}: --resume: the checkpoint is at step {} (N = {:.6g}, da = {:.4g} mm), {}; "
+                                 "nothing resumed, the folder's results are unchanged",
+                                 out_.dir.string(), r.step, r.cycles, 1e3 * r.da, why));
   }
 
   // The first solve, recorded as step 0; fast fracture on the first loading ends the life at N = 0.

@@ -92,6 +92,21 @@ bool is_output_name(const std::string& n) {
   };
   return files.count(n) || numbered("damage_") || numbered("sheet_");
 }
+// A temp file of write_file_atomic (".NAME.PID.tmp" for an output NAME): left only by a process
+// that was killed while writing it.
+bool is_temp_name(const std::string& n) {
+  if (n.size() < 8 || n[0] != '.' || n.compare(n.size() - 4, 4, ".tmp") != 0) return false;
+  const std::string inner = n.substr(1, n.size() - 5);  // NAME.PID
+  const auto dot = inner.rfind('.');
+  if (dot == std::string::npos || dot + 1 == inner.size()) return false;
+  return std::all_of(inner.begin() + static_cast<long>(dot) + 1, inner.end(), [](char c) { return c >= '0' && c <= '9'; }) &&
+         is_output_name(inner.substr(0, dot));
+}
+void remove_stale_temps(const fs::path& dir) {
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(dir, ec))
+    if (e.is_regular_file(ec) && is_temp_name(e.path().filename().string())) fs::remove(e.path(), ec);
+}
 void remove_outputs(const fs::path& dir) {
   std::error_code ec;
   for (const auto& e : fs::directory_iterator(dir, ec)) {
@@ -130,6 +145,7 @@ void prepare_output_dir(const fs::path& dir, bool keep_outputs) {
                                  "wait for it to end or choose another --out", dir.string(), lock.string()));
   }
   held.insert(canon);  // fd stays open: the lock lasts as long as the process
+  remove_stale_temps(dir);  // no other run writes here now: a temp file is a killed run's
   if (!keep_outputs) remove_outputs(dir);
 }
 

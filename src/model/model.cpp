@@ -253,3 +253,36 @@ double estimate_model_bytes(const Config& c) {
 }
 
 }  // namespace pdf
+
+namespace pdf {
+
+AffineCheck affine_check(const Model& m) {
+  const auto& B = m.bonds;
+  const auto& g = m.cfg.geometry;
+  const double d = m.cfg.delta();
+  AffineCheck r;
+  double sum = 0.0;
+  for (std::size_t i = 0; i < m.points(); ++i) {
+    if (!m.is_free(i)) continue;
+    bool intact = true, active = false;
+    Mat2 M = Mat2::Zero();
+    for (std::uint32_t e = B.offset[i]; e < B.offset[i + 1]; ++e) {
+      intact = intact && m.bs.intact[e];
+      if (!m.bs.active[e]) continue;
+      active = true;
+      M += m.cloud.volume[B.nbr[e]] * m.bs.a[e] * B.xi[e].transpose();
+    }
+    if (!active && r.lonely++ == 0) r.first_lonely = i;
+    const Vec2& x = m.cloud.X[i];
+    bool interior = intact && x.x() >= d && x.y() >= d && x.x() <= g.length - d && x.y() <= g.height - d;
+    for (const HoleSpec& h : g.holes)
+      interior = interior && (x - Vec2(h.center[0], h.center[1])).norm() >= h.radius + d;
+    if (!interior) continue;
+    ++r.interior;
+    sum += 0.5 * M.trace();
+  }
+  if (r.interior > 0) r.ratio = sum / static_cast<double>(r.interior);
+  return r;
+}
+
+}  // namespace pdf

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <tuple>
 
+#include <cstdio>
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <fmt/format.h>
@@ -54,6 +56,22 @@ BandShape grid_band(const Config& c) {
 
 double physical_memory() { return static_cast<double>(sysconf(_SC_PHYS_PAGES)) * sysconf(_SC_PAGE_SIZE); }
 
+// What this process may still allocate under an address-space limit (ulimit -v): the limit less
+// the address space it maps already (libraries, VTK, the scene); infinite without a limit.
+double address_space_left() {
+  rlimit r{};
+  if (getrlimit(RLIMIT_AS, &r) != 0 || r.rlim_cur == RLIM_INFINITY) return INFINITY;
+  long pages = 0;
+  if (std::FILE* f = std::fopen("/proc/self/statm", "r")) {
+    if (std::fscanf(f, "%ld", &pages) != 1) pages = 0;
+    std::fclose(f);
+  }
+  return static_cast<double>(r.rlim_cur) - static_cast<double>(pages) * sysconf(_SC_PAGE_SIZE);
+}
+
+// The memory a scene may use: the machine's, or less under an address-space limit.
+double usable_memory(double fraction) { return std::min(fraction * physical_memory(), address_space_left()); }
+
 // The constants of the cost model (solver.hpp, auto_cost), fitted to perf/grid_cost.sh at
 // 4c3f6b5, those with the tip patch at 8c845e2 (docs/scaling.md): iterations a re-solve at 5,400 points (150 x 30 with its grips)
 // and their growth per doubling of the points, the factorisations' ageing, and the margin by
@@ -72,7 +90,7 @@ AutoCost cost_of(const BandShape& b, double points, double bonds, double model_b
   const double n = static_cast<double>(b.n), p = static_cast<double>(b.band);
   a.factor_bytes = BandLU::bytes(b.n, b.band, b.band);
   a.model_bytes = model_bytes;
-  a.memory_limit = opt.memory_fraction * physical_memory();
+  a.memory_limit = usable_memory(opt.memory_fraction);
   a.fits = model_bytes + static_cast<double>(a.factor_bytes) <= a.memory_limit &&
            (opt.chord_max_mb <= 0.0 || static_cast<double>(a.factor_bytes) <= opt.chord_max_mb * 1e6);
   const double t_it = chord_iteration_seconds(n, p, p, bonds), t_fac = factorization_seconds(n, p, p);
@@ -113,16 +131,26 @@ void check_memory(const Config& c) {
   const auto& g = c.geometry;
   const double chord = estimate_chord_bytes(c);
   const double need = estimate_model_bytes(c) + chord;
-  const double have = physical_memory();
-  if (need <= 0.8 * have) return;
-  throw InputError(fmt::format(
-      "{}: a {} x {} grid with horizon_factor {:g} needs about {:.1f} GiB, more than 80 % of this machine's "
-      "{:.1f} GiB; reduce geometry.nx/geometry.ny{}",
-      c.source, g.nx, g.ny, c.peridynamics.horizon_factor, need / (1 << 30), have / (1 << 30),
+  const double have = physical_memory(), left = address_space_left();
+  // Address space runs ahead of the estimate (the fatigue and solver state, thread stacks and
+  // malloc arenas): 600 x 120 with adr, estimated 348 MB, needs 450-500 MB of it.
+  const double need_as = 1.3 * need + 32.0 * (1 << 20);
+  if (need <= 0.8 * have && need_as <= left) return;
+  const std::string limit =
+      need <= 0.8 * have ? fmt::format("more than the {:.2f} GiB that this process's address-space limit (ulimit -v) leaves (or raise the limit)",
+                                       left / (1 << 30))
+                         : fmt::format("more than 80 % of this machine's {:.1f} GiB", have / (1 << 30));
+  const std::string msg = fmt::format(
+      "{}: a {} x {} grid with horizon_factor {:g} needs about {:.2f} GiB, {}; reduce geometry.nx/geometry.ny{}",
+      c.source, g.nx, g.ny, c.peridynamics.horizon_factor, (need <= 0.8 * have ? need_as : need) / (1 << 30), limit,
       chord > 0.5 * need
           ? fmt::format(" (most of it, {:.1f} GiB, is the band factor of solver.method = {}: use adr)", chord / (1 << 30),
                         method_name(c.solver.method))
-          : ""));
+          : "");
+  // Too large for the machine is the scene's doing (exit 2); a limit on this process is the
+  // machine's (exit 4).
+  if (need > 0.8 * have) throw InputError(msg);
+  throw MachineError(msg);
 }
 
 BandShape chord_band(const Model& m) {

@@ -229,9 +229,10 @@ class ChordSolve {
   void hand_over_early(bool automatic) {
     if (!automatic || C_.lu.size() == 0) return;
     const double n = C_.lu.size(), p = C_.lu.lower(), q = C_.lu.upper();
-    if (factorization_seconds(n, p, q) > kHardAdrResolves * kAdrIterationsPerResolve *
-                                              force_seconds(static_cast<double>(m_.bonds.size())))
-      max_fresh_ = 0;
+    const double from = opt_.hand_over_from_s >= 0.0
+                            ? opt_.hand_over_from_s
+                            : kHardAdrResolves * kAdrIterationsPerResolve * force_seconds(static_cast<double>(m_.bonds.size()));
+    if (factorization_seconds(n, p, q) >= from) max_fresh_ = 0;
   }
   // The iterations K0's age has cost: beyond the fewest any solve on it took; with the tip patch
   // beyond the mean of its first kFirstSolves solves (the patch takes the tip, so a solve's

@@ -50,7 +50,8 @@ void write_file_atomic(const std::filesystem::path& file, const std::function<vo
 // Creates `dir` if needed and checks it can be written; throws InputError naming it if not, or
 // if another process is writing it (DIR/.pdfatigue.lock, held until this process ends). Unless
 // keep_outputs (a --resume), removes what an earlier run wrote there (pdfatigue's own file names
-// only), so a folder never mixes two runs.
+// only), so a folder never mixes two runs. Either way it removes the temp files a killed run left
+// (".NAME.PID.tmp" of those names).
 void prepare_output_dir(const std::filesystem::path& dir, bool keep_outputs = false);
 
 // Writes DIR/summary.json = {version, scene (every key, resolved), scene_file, results}, atomically.

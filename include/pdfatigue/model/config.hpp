@@ -88,6 +88,10 @@ struct SolverConfig {
   // chord: the patch is used where a chord iteration is modelled to cost at least this [s]
   // (solver_tangent.cpp). Not a scene key: the tests set 0 to use it on small sheets.
   double chord_patch_from_s = 0.010;
+  // auto: a chord solve that fails hands over to adr at once where a factorisation is modelled to
+  // cost at least this [s]; negative: the cost of kHardAdrResolves adr re-solves
+  // (solver_tangent.cpp). Not a scene key: the tests set 0 to reach it on small sheets.
+  double hand_over_from_s = -1.0;
 };
 
 struct OutputConfig {

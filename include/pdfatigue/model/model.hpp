@@ -128,4 +128,20 @@ double crack_tip_x(const Model& m);
 // Number of intact bond pairs and of active bonds.
 std::size_t count_intact(const Model& m);
 
+// How well the active bonds reproduce a homogeneous deformation. For an affine field u = (F - I) X
+// every active bond has F_xi = F, so the virtual work of the forces (Eq. 6, 9) in a virtual affine
+// field G X is -P(F) : G sum_i V_i M_i with M_i = sum_j V_j a_ij (x) xi_ij; a consistent
+// discretisation has M_i = I, and the model's stress under a homogeneous deformation is then the
+// material law's. `ratio` is the mean of tr(M_i) / 2 over interior points (free, every bond intact,
+// at least one horizon from the sheet's edges and holes): 0.974 on the paper's grid (horizon
+// 3.015 dx), 0.65 when min_shape_rcond = 0.8 leaves a third of the bonds inactive. `lonely` counts
+// the free points without an active bond (material that carries nothing); `first_lonely` is one.
+struct AffineCheck {
+  double ratio = 1.0;          // 1 if there is no interior point
+  std::size_t interior = 0;
+  std::size_t lonely = 0;
+  std::size_t first_lonely = 0;
+};
+AffineCheck affine_check(const Model& m);
+
 }  // namespace pdf
