@@ -61,17 +61,46 @@ TEST_CASE("a horizontal notch given as a segment equals geometry.notch_length bi
   CHECK(ra.bs.intact == rb.bs.intact);
 }
 
-TEST_CASE("crack paths: da within one dx of the crack-line crossing on a straight crack") {
-  pdf::Config c = small_fatigue();
-  const double tip0 = pdf::crack_tip_x(pdf::build_model(c));
+TEST_CASE("crack paths: a straight crack's da is its tip's advance along the crack line within 0.1 dx") {
+  // The main job's scene (the paper's sheet, 150 x 30) over its first 60 steps (1.5 mm): after
+  // every step da equals the advance of the furthest crossing of the crack line by a broken bond
+  // (crack_tip_x) within 0.1 dx. A notch's bonds are sampled where they cross it (their midpoints
+  // read the notch 0.25 dx long, and da 0.35 dx short).
+  pdf::Config c = pdf::load_scene(std::string(PDF_SOURCE_DIR) + "/input/fatigue_paper.toml", {"output.vtu=false"});
+  c.fatigue.max_steps = 60;
   pdf::Model m = pdf::build_model(c);
-  const auto r = pdf::run_fatigue(m, {});
-  REQUIRE(r.stop == pdf::StopReason::target);
-  CHECK(std::abs(r.records.back().da - (pdf::crack_tip_x(m) - tip0)) <= c.dx());
-  // One tip, at the crack line, its length the notch plus da (within a dx).
-  pdf::CrackPaths p(pdf::build_model(c));
+  const double tip0 = pdf::crack_tip_x(m);
+  double worst = 0.0;
+  int steps = 0;
+  pdf::FatigueOutput out;
+  out.after_step = [&](const pdf::FatigueRecord& r) {
+    worst = std::max(worst, std::abs(r.da - (pdf::crack_tip_x(m) - tip0)));
+    ++steps;
+  };
+  const auto r = pdf::run_fatigue(m, out);
+  REQUIRE(steps == 60);
+  CHECK(r.records.back().da > 1.2e-3);  // the crack did grow
+  CHECK(worst <= 0.1 * c.dx());
+  // One tip, at the crack line, its length the notch's (the pre-notch crossing: within 0.1 dx).
+  const pdf::CrackPaths p(pdf::build_model(c));
   REQUIRE(p.tips().size() == 1);
-  CHECK(std::abs(p.tips()[0].length - c.geometry.notch_length) <= c.dx());
+  CHECK(std::abs(p.tips()[0].length - tip0) <= 0.1 * c.dx());
+}
+
+TEST_CASE("crack paths: a bond broken beside the tip counts as a branch, the crack line's tip catches up") {
+  // The small sheet at lambda 1.8 breaks, at step 18, a bond beside the crack that no bond
+  // crossing the crack line has reached: da, a path length, reads 1.1 dx ahead of crack_tip_x
+  // until the straight crack passes it (step 26); at the target both agree within a dx.
+  pdf::Config c = small_fatigue();
+  pdf::Model m = pdf::build_model(c);
+  const double tip0 = pdf::crack_tip_x(m);
+  double lead = 0.0;
+  pdf::FatigueOutput out;
+  out.after_step = [&](const pdf::FatigueRecord& r) { lead = std::max(lead, r.da - (pdf::crack_tip_x(m) - tip0)); };
+  const auto r = pdf::run_fatigue(m, out);
+  REQUIRE(r.stop == pdf::StopReason::target);
+  CHECK(lead > 0.5 * c.dx());
+  CHECK(std::abs(r.records.back().da - (pdf::crack_tip_x(m) - tip0)) <= c.dx());
 }
 
 TEST_CASE("an interior crack grows its two tips symmetrically") {

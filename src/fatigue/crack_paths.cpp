@@ -60,8 +60,19 @@ CrackPaths::CrackPaths(const Model& m) {
       while (k < static_cast<int>(notches.size()) &&
              !segments_cross(a, b, {notches[k].start[0], notches[k].start[1]}, {notches[k].end[0], notches[k].end[1]}))
         ++k;
-      fresh.push_back(0.5 * (a + b));
-      owner.push_back(k < static_cast<int>(notches.size()) ? k + 1 : 0);
+      if (k < static_cast<int>(notches.size())) {
+        // A notch's bond is sampled where it crosses the notch: the cut's front is the notch's
+        // end, and a long bond's midpoint lies up to a quarter of its length beyond its crossing.
+        const Vec2 q0(notches[k].start[0], notches[k].start[1]), q1(notches[k].end[0], notches[k].end[1]);
+        const Vec2 d = b - a, n = q1 - q0;
+        const double den = d.x() * n.y() - d.y() * n.x();
+        const double t = den != 0.0 ? std::clamp(((q0.x() - a.x()) * n.y() - (q0.y() - a.y()) * n.x()) / den, 0.0, 1.0) : 0.5;
+        fresh.push_back(a + t * d);
+        owner.push_back(k + 1);
+      } else {
+        fresh.push_back(0.5 * (a + b));
+        owner.push_back(0);
+      }
     }
   insert(fresh, owner);
   length0_ = total_length();

@@ -1,9 +1,10 @@
 // Cracks as paths: every crack tip's position and path length after each fatigue step, found
 // from the broken bonds (fatigue.hpp's da, crack_path.csv).
 //
-// Samples: every broken bond between two sheet points is a crack sample at the midpoint of its
-// reference end points (the pre-notches' bonds from the start, the fatigue steps' as they
-// break). Two samples at most 1.5 dx apart are linked, at their distance (neighbouring broken
+// Samples: every broken bond between two sheet points is a crack sample: a fatigue step's at the
+// midpoint of its reference end points, a pre-notch's (from the start) where it crosses its
+// notch (a long bond's midpoint lies up to a quarter of its length beyond the crossing, which
+// read the notch 0.25 dx long). Two samples at most 1.5 dx apart are linked, at their distance (neighbouring broken
 // bonds: a crack's samples lie on a half-spacing lattice, and intact material between two
 // samples keeps them further apart); a crack is then measured by shortest paths through the
 // samples:
@@ -24,9 +25,9 @@
 // only shrink as samples are added, so each update propagates from the new samples alone
 // (incremental Dijkstra): about 8 us per step on the main job (1,800 samples at its end), 6 ms
 // to start from the notch.
-// On a straight crack this reads the crack as its furthest broken bond's midpoint; against the
-// crack-line crossing of the paper's scene (crack_tip_x) da reads 0.35 dx lower over
-// the main job (docs/validation.md).
+// On the paper's straight crack da equals the advance of the crack-line crossing (crack_tip_x)
+// within 0.1 dx at every step; a bond broken beside the tip counts as a branch until the crack
+// passes it (docs/validation.md).
 // Deterministic (no threads, ties by index); not thread safe.
 #pragma once
 
