@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <functional>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -77,7 +78,7 @@ TEST_CASE("fit: A and B that generated the rates are recovered (two and three lo
       CHECK(f.B == doctest::Approx(B_true).epsilon(1e-5));
       CHECK(f.A == doctest::Approx(A_true).epsilon(1e-3));
       CHECK(s.calls == static_cast<int>(f.history.size()));
-      CHECK(f.history[f.best].B == f.B);
+      CHECK(std::abs(f.history[f.best].B - f.B) <= 1e-5 * f.B);  // an evaluation at the model's B
     }
 }
 
@@ -122,6 +123,81 @@ TEST_CASE("fit: rate ratios that jump with B and never reach the measured one ar
   pdf::FitControl ctl;
   ctl.max_evaluations = 40;
   CHECK(fit_error(wandering, {0.5, 1.0}, ctl).find("fatigue-law fit") == 0);
+}
+
+namespace {
+// Deterministic roughness: a pseudo-random normal value for (B, shift, load), the same on every call.
+double normal_noise(double B, int shift, std::size_t load, unsigned seed) {
+  std::seed_seq seq{static_cast<unsigned>(std::llround(B * 1e9) & 0xffffffff), static_cast<unsigned>(shift),
+                    static_cast<unsigned>(load), seed};
+  std::mt19937 rng(seq);
+  return std::normal_distribution<double>(0.0, 1.0)(rng);
+}
+}  // namespace
+
+TEST_CASE("fit: rough rates (a known roughness) give A and B within their reported spread, and the roughness") {
+  // Two loads, log rate = log(A c_i) + B log d_i + rho z (z normal, drawn anew for every B and
+  // notch shift). The fit's B and A fall within 3 of their spreads of the truth in every trial,
+  // within one in most, and the spread of B is near the one the roughness implies.
+  const double A_true = 3.2e-5, B_true = 0.55, rho = 0.02;
+  const std::vector<double> c = {1.3, 0.9}, d = {6660.0, 11690.0};
+  const double expected = rho * std::sqrt(2.0) / std::log(d[1] / d[0]);  // sd of B from two rough loads
+  int within1 = 0, trials = 0;
+  for (unsigned seed = 1; seed <= 12; ++seed) {
+    CAPTURE(seed);
+    auto sim = [&](double B, int shift) {
+      std::vector<double> r;
+      for (std::size_t i = 0; i < 2; ++i)
+        r.push_back(1e-6 * c[i] * std::pow(d[i], B) * std::exp(rho * normal_noise(B, shift, i, seed)));
+      return r;
+    };
+    std::vector<double> measured;
+    for (std::size_t i = 0; i < 2; ++i) measured.push_back(A_true * c[i] * std::pow(d[i], B_true));
+    pdf::FitControl ctl;
+    ctl.a_trial = 1e-6;
+    ctl.B0 = 0.93;
+    const pdf::PowerLawFit f = pdf::fit_power_law(sim, measured, ctl);
+    ++trials;
+    REQUIRE(f.roughness.size() == 2);
+    CHECK(f.B_spread > 0.2 * expected);
+    CHECK(f.B_spread < 3.0 * expected);
+    CHECK(std::abs(f.B - B_true) <= 3.0 * std::max(f.B_spread, 0.3 * expected));
+    CHECK(std::abs(std::log(f.A / A_true)) <= 3.0 * std::max(f.log_A_spread, 0.3 * expected * std::log(d[0])));
+    within1 += std::abs(f.B - B_true) <= std::max(f.B_spread, expected);
+    CHECK(static_cast<int>(f.history.size()) <= 12);
+  }
+  CHECK(within1 >= trials / 2);
+}
+
+TEST_CASE("fit: a rate ratio that wiggles with B (not monotone near the root) is fitted through the wiggle") {
+  // log r_1 carries a wiggle w sin(60 B + 2 pi shift / 3) of 1.5 %: over B the ratio r_1/r_2 is
+  // not monotone near the true B (so a root search on it can step the wrong way), and the notch
+  // shifts see the wiggle at other phases, so the roughness measures it. The fit's B is within
+  // 3 spreads of the truth and its spread covers the wiggle's effect.
+  const double A_true = 2e-5, B_true = 0.6, w = 0.015;
+  const std::vector<double> c = {1.0, 1.0}, d = {6660.0, 8870.0};
+  auto sim = [&](double B, int shift) {
+    const double wig = w * std::sin(60.0 * B + 2.0 * M_PI * shift / 3.0);
+    return std::vector<double>{1e-6 * std::pow(d[0], B) * std::exp(wig), 1e-6 * std::pow(d[1], B)};
+  };
+  // Not monotone: the log ratio's derivative changes sign within 0.05 of the true B.
+  auto log_ratio = [&](double B) { const auto r = sim(B, 0); return std::log(r[0] / r[1]); };
+  int sign_changes = 0;
+  double prev = log_ratio(B_true - 0.05 + 0.001) - log_ratio(B_true - 0.05);
+  for (double B = B_true - 0.05; B < B_true + 0.05; B += 0.001) {
+    const double dr = log_ratio(B + 0.001) - log_ratio(B);
+    sign_changes += (dr > 0.0) != (prev > 0.0);
+    prev = dr;
+  }
+  REQUIRE(sign_changes >= 2);
+  const std::vector<double> measured = {A_true * std::pow(d[0], B_true), A_true * std::pow(d[1], B_true)};
+  pdf::FitControl ctl;
+  ctl.a_trial = 1e-6;
+  ctl.B0 = 0.93;
+  const pdf::PowerLawFit f = pdf::fit_power_law(sim, measured, ctl);
+  const double wiggle_B = w / std::log(d[1] / d[0]);  // the B shift the wiggle's amplitude makes
+  CHECK(f.B_spread > 0.2 * wiggle_B);
+  CHECK(std::abs(f.B - B_true) <= 3.0 * f.B_spread);
 }
 
 TEST_CASE("fit input: the default data are Eq. 4 at calibration.loads; bad input is refused naming the key") {

@@ -266,16 +266,24 @@ nlohmann::json fit_json(const Config& cfg, const FatigueFitResult& r, const std:
   for (const FitLoad& l : r.loads) {
     loads.push_back({{"lambda_bulk", l.lambda_bulk}, {"role", l.fit ? "fit" : "predicted"},
                      {"dadN_experiment", l.measured}, {"dadN_simulated", l.simulated},
+                     {"dadN_simulated_spread", l.spread},
                      {"error", l.simulated / l.measured - 1.0}});
     if (l.simulated == 0.0) loads.back()["arrested"] = true;  // the model predicts no growth there
   }
-  for (const auto& e : r.fit.history) history.push_back({{"B", e.B}, {"misfit", e.misfit}, {"dadN_at_A_trial", e.rates}});
+  for (const auto& e : r.fit.history)
+    history.push_back({{"B", e.B}, {"notch_shift_dx", static_cast<double>(e.shift) / r.fit.shifts}, {"misfit", e.misfit}, {"dadN_at_A_trial", e.rates}});
   nlohmann::json j;
   j["version"] = kVersion;
   j["command"] = command;
   j["A"] = r.fit.A;
   j["A_per_kJ_per_m3"] = r.fit.A * std::pow(1e3, r.fit.B);
   j["B"] = r.fit.B;
+  // One standard deviation from the simulated rate's roughness (its spread over notch shifts).
+  j["A_spread"] = r.fit.log_A_spread;
+  j["B_spread"] = r.fit.B_spread;
+  j["rate_roughness"] = r.fit.roughness;
+  j["spread_note"] = "A_spread: of log A; B_spread: of B; rate_roughness and dadN_simulated_spread: of log da/dN, "
+                     "over runs with the notch tip shifted by 0, 1/3 and 2/3 dx";
   j["eps_inf"] = cfg.fatigue.eps_inf;
   j["grid"] = {{"nx", cfg.geometry.nx}, {"ny", cfg.geometry.ny}, {"dx_m", cfg.dx()},
                {"horizon_factor", cfg.peridynamics.horizon_factor}, {"horizon_m", cfg.delta()}};
@@ -314,12 +322,12 @@ std::string calibrated_toml(const Config& cfg, const FatigueFitResult& r, const 
 }
 
 std::string history_csv(const Config& cfg, const FatigueFitResult& r) {
-  std::string h = "evaluation,B,misfit";
+  std::string h = "evaluation,B,notch_shift_dx,misfit";
   for (const double l : cfg.calibration.fit_loads) h += fmt::format(",dadN_at_{:g}", l);
   h += "\n";
   for (std::size_t k = 0; k < r.fit.history.size(); ++k) {
     const auto& e = r.fit.history[k];
-    h += fmt::format("{},{:.10g},{:.6e}", k, e.B, e.misfit);
+    h += fmt::format("{},{:.10g},{:.4f},{:.6e}", k, e.B, static_cast<double>(e.shift) / r.fit.shifts, e.misfit);
     for (const double x : e.rates) h += fmt::format(",{:.10g}", x);
     h += "\n";
   }
@@ -331,10 +339,11 @@ nlohmann::json fit_command(const Config& cfg, const SceneCommand& opt, const std
                            Clock::time_point t0, nlohmann::json extra) {
   FitProgress progress;
   if (!opt.quiet)
-    progress = [&](double B, const std::vector<double>& rates, double seconds) {
+    progress = [&](double B, int shift, const std::vector<double>& rates, double seconds) {
       std::string text;
       for (std::size_t i = 0; i < rates.size(); ++i) text += fmt::format("  {:g}: {:.4e}", cfg.calibration.fit_loads[i], rates[i]);
-      fmt::print(stderr, "  fit: B = {:.5f}, da/dN at A = {:.4g}:{}  ({:.1f} s)\n", B, cfg.fatigue.A, text, seconds);
+      fmt::print(stderr, "  fit: B = {:.5f}{}, da/dN at A = {:.4g}:{}  ({:.1f} s)\n", B,
+                 shift ? fmt::format(" (notch shift {})", shift) : "", cfg.fatigue.A, text, seconds);
     };
   const FatigueFitResult r = fit_fatigue_law(cfg, opt.out, progress);
   nlohmann::json j = fit_json(cfg, r, command);
@@ -346,13 +355,16 @@ nlohmann::json fit_command(const Config& cfg, const SceneCommand& opt, const std
   if (!opt.quiet) {
     std::string table;
     for (const FitLoad& l : r.loads)
-      table += fmt::format("  {:11.4f}  {:9}  {:12.4e}  {:12.4e}  {:+7.2f} %\n", l.lambda_bulk, l.fit ? "fit" : "predicted",
-                           l.measured, l.simulated, 1e2 * (l.simulated / l.measured - 1.0));
+      table += fmt::format("  {:11.4f}  {:9}  {:12.4e}  {:12.4e}  {:+7.2f} % +- {:.2f} %\n", l.lambda_bulk,
+                           l.fit ? "fit" : "predicted", l.measured, l.simulated, 1e2 * (l.simulated / l.measured - 1.0),
+                           1e2 * std::expm1(l.spread));
     fmt::print("{}: fatigue law fitted at lambda_bulk [{}] on the {} x {} grid (eps_inf {:.4g} J/m^3):\n"
-               "  A = {:.6g} (J/m^3)^-B per cycle ({:.6g} per (kJ/m^3)^B), B = {:.5f}; {} evaluations, "
-               "{} fatigue runs, wall {:.1f} s\n  lambda_bulk  role       da/dN exp.   da/dN model   error\n{}  -> {}\n",
+               "  A = {:.6g} (J/m^3)^-B per cycle ({:.6g} per (kJ/m^3)^B) +- {:.1f} %, B = {:.5f} +- {:.5f} ({:.1f} %); "
+               "{} evaluations, {} fatigue runs, wall {:.1f} s\n"
+               "  lambda_bulk  role       da/dN exp.   da/dN model   error (+- one spread of the model)\n{}  -> {}\n",
                cfg.source, fmt::join(cfg.calibration.fit_loads, ", "), cfg.geometry.nx, cfg.geometry.ny,
-               cfg.fatigue.eps_inf, r.fit.A, j["A_per_kJ_per_m3"].get<double>(), r.fit.B, r.fit.history.size(), r.runs,
+               cfg.fatigue.eps_inf, r.fit.A, j["A_per_kJ_per_m3"].get<double>(), 1e2 * std::expm1(r.fit.log_A_spread),
+               r.fit.B, r.fit.B_spread, 1e2 * r.fit.B_spread / r.fit.B, r.fit.history.size(), r.runs,
                j["wall_s"].get<double>(), table, (opt.out / "calibrated.toml").string());
   }
   return j;

@@ -1,6 +1,7 @@
 #include "pdfatigue/fatigue/fatigue_fit.hpp"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <numeric>
@@ -128,74 +129,125 @@ double log_misfit(const std::vector<double>& y, const std::vector<double>& rates
   return m;
 }
 
-// c_i: the slope ds_i/dB of a straight line through every evaluation, minus the mean slope (A
-// absorbs a common slope).
-std::vector<double> relative_slopes(const std::vector<FitEvaluation>& h, std::size_t n) {
-  const double nb = static_cast<double>(h.size());
-  double mB = 0.0, sbb = 0.0;
-  for (const auto& e : h) mB += e.B / nb;
-  for (const auto& e : h) sbb += (e.B - mB) * (e.B - mB);
-  std::vector<double> c(n, 0.0);
-  double mc = 0.0;
-  for (std::size_t i = 0; i < n; ++i) {
-    double ms = 0.0;
-    for (const auto& e : h) ms += std::log(e.rates[i]) / nb;
-    for (const auto& e : h) c[i] += (e.B - mB) * (std::log(e.rates[i]) - ms) / sbb;
-    mc += c[i] / static_cast<double>(n);
+// The smooth model of the simulated log rates: per fit load, s_i(B) = c0_i + c1_i B, a
+// weighted least-squares line through every evaluation, weight 1 / (1 + ((B_k - Bc) / h)^2)
+// around the current estimate Bc. h is three spreads of B where the rates are rough (the line
+// then averages over the roughness: a different bond breaking first as B moves), and shrinks to
+// 10 x calibration.fit_tolerance x Bc where they are smooth (the line is then a local secant and the fit exact).
+struct SmoothModel {
+  std::vector<std::array<double, 2>> coef;  // per load: c0, c1
+  double value(std::size_t i, double B) const { return coef[i][0] + coef[i][1] * B; }
+  double slope(std::size_t i, double) const { return coef[i][1]; }
+};
+
+SmoothModel smooth_model(const std::vector<FitEvaluation>& h, std::size_t n, double Bc, double width) {
+  SmoothModel m;
+  m.coef.assign(n, {0.0, 0.0});
+  double sw = 0.0, sb = 0.0;
+  std::vector<double> w;
+  for (const auto& e : h) {
+    const double x = width > 0.0 ? (e.B - Bc) / width : 0.0;
+    w.push_back(1.0 / (1.0 + x * x));
+    sw += w.back();
+    sb += w.back() * e.B;
   }
-  for (double& x : c) x -= mc;
-  return c;
+  const double mb = sb / sw;
+  double sbb = 0.0;
+  for (std::size_t k = 0; k < h.size(); ++k) sbb += w[k] * (h[k].B - mb) * (h[k].B - mb);
+  for (std::size_t i = 0; i < n; ++i) {
+    double ms = 0.0, sbs = 0.0;
+    for (std::size_t k = 0; k < h.size(); ++k) ms += w[k] * std::log(h[k].rates[i]) / sw;
+    for (std::size_t k = 0; k < h.size(); ++k) sbs += w[k] * (h[k].B - mb) * (std::log(h[k].rates[i]) - ms);
+    const double c1 = sbb > 0.0 ? sbs / sbb : 0.0;
+    m.coef[i] = {ms - c1 * mb, c1};
+  }
+  return m;
 }
 
-// phi = sum_i res_i c_i, i.e. -1/2 dS/dB with the slopes c: zero at the fitted B.
-double stationarity(const FitEvaluation& e, const std::vector<double>& y, const std::vector<double>& c) {
-  std::vector<double> res;
-  log_misfit(y, e.rates, res);
-  double phi = 0.0;
-  for (std::size_t i = 0; i < y.size(); ++i) phi += res[i] * c[i];
-  return phi;
+// The model's misfit at B: sum of squares of y_i - s_i(B) - log A(B), A at its best.
+double model_misfit(const SmoothModel& m, const std::vector<double>& y, double B) {
+  const std::size_t n = y.size();
+  double mean = 0.0;
+  for (std::size_t i = 0; i < n; ++i) mean += (y[i] - m.value(i, B)) / static_cast<double>(n);
+  double S = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double r = y[i] - m.value(i, B) - mean;
+    S += r * r;
+  }
+  return S;
 }
 }  // namespace
 
 namespace {
 // The fit of fit_power_law as named steps: evaluations kept in `fit.history`.
+//   1. The roughness: at B0, one evaluation per notch shift (FitControl::shifts); the spread of
+//      each fit load's log rate over them is that load's roughness sigma_i.
+//   2. A coarse bracket: the next evaluation at half (or twice) B0.
+//   3. The smooth model through every evaluation; its best B (the minimum of the model misfit
+//      over [B_min, B_max]) is evaluated next, until it moves by less than the larger of
+//      tolerance x B and half its spread, inside the range evaluated.
+//   4. Accepted when the evaluation nearest B matches every fit load within the larger of
+//      3 sigma_i and the tolerance (A at its best); the spread of B is sqrt(sum c_i^2 sigma_i^2)
+//      / sum c_i^2 with c_i the model's slopes less their mean, that of log A follows.
 class PowerLawFitter {
  public:
-  PowerLawFitter(const std::function<std::vector<double>(double)>& simulate, const std::vector<double>& measured,
+  PowerLawFitter(const std::function<std::vector<double>(double, int)>& simulate, const std::vector<double>& measured,
                  const FitControl& ctl)
       : simulate_(simulate), ctl_(ctl), n_(measured.size()) {
     for (const double r : measured) y_.push_back(std::log(r));
   }
 
   PowerLawFit fit() {
-    evaluate(std::clamp(ctl_.B0, ctl_.B_min, ctl_.B_max));
-    if (matched(h().back())) return finish(0);
-    // The second evaluation 20 % below the first (above it when the first is at B_min).
-    const double B1 = clamp_step(h()[0].B, 0.8 * h()[0].B);
-    evaluate(B1 < h()[0].B ? B1 : clamp_step(h()[0].B, 1.25 * h()[0].B));
-    if (matched(h().back())) return finish(1);
-    std::size_t lo = 0, hi = 0;
-    if (bracket(lo, hi)) return finish(h().size() - 1);
-    return narrow(lo, hi);
+    const double B0 = std::clamp(ctl_.B0, ctl_.B_min, ctl_.B_max);
+    const int shifts = fit_.shifts = std::max(1, ctl_.shifts);
+    for (int k = 0; k < shifts; ++k) evaluate(B0, k);
+    roughness(shifts);
+    const double B1 = clamp_step(B0, 0.5 * B0);
+    evaluate(B1 < B0 ? B1 : clamp_step(B0, 2.0 * B0), 0);
+    double previous = NAN, Bc = B0;
+    for (;;) {
+      // The spread from an unweighted line sets the width of the weighted one.
+      const double spread0 = B_spread(smooth_model(h(), n_, Bc, 0.0), Bc);
+      const SmoothModel m = smooth_model(h(), n_, Bc, std::max(3.0 * spread0, 10.0 * ctl_.tolerance * Bc));
+      const double B = best_B(m);
+      const double spread = B_spread(m, B);
+      Bc = B;
+      const double lo = min_B(), hi = max_B();
+      const double close = std::max(ctl_.tolerance * B, 0.5 * spread);
+      const bool inside = B >= lo - close && B <= hi + close;
+      const bool edge = B <= ctl_.B_min * (1.0 + ctl_.tolerance) || B >= ctl_.B_max * (1.0 - ctl_.tolerance);
+      if (edge && nearest_distance(B) <= ctl_.tolerance * B)
+        throw SolverError(fmt::format("fatigue-law fit: no B in [{:g}, {:g}] matches the measured rate ratios ({})",
+                                      ctl_.B_min, ctl_.B_max, history_text()));
+      // Settled: B moved less than `close` since the last model (or lands on an evaluation), inside
+      // the range evaluated, and the evaluation nearest it agrees with the model.
+      const bool settled = std::isfinite(previous) && (std::abs(B - previous) <= close || nearest_distance(B) <= close);
+      if (inside && settled && agrees(h()[nearest(B)], m, B)) return finish(m, B, spread);
+      previous = B;
+      // The model's B, at most a factor 2 from the evaluation nearest it.
+      evaluate(clamp_step(h()[nearest(B)].B, B), 0);
+    }
   }
 
  private:
   std::vector<FitEvaluation>& h() { return fit_.history; }
+  const std::vector<FitEvaluation>& h() const { return fit_.history; }
 
   std::string history_text() const {
     std::string t;
-    for (const auto& e : fit_.history) t += fmt::format(" B {:.5g}: misfit {:.3e};", e.B, e.misfit);
+    for (const auto& e : fit_.history) t += fmt::format(" B {:.5g}{}: misfit {:.3e};", e.B, e.shift ? fmt::format(" (shift {})", e.shift) : "", e.misfit);
     return t;
   }
 
-  const FitEvaluation& evaluate(double B) {
+  const FitEvaluation& evaluate(double B, int shift) {
     if (static_cast<int>(h().size()) >= ctl_.max_evaluations)
       throw SolverError(fmt::format("fatigue-law fit: B has not settled within {} evaluations ({} next B {:.5g}); "
                                     "raise calibration.fit_tolerance or lengthen calibration.fit_extension",
                                     ctl_.max_evaluations, history_text(), B));
     FitEvaluation e;
     e.B = B;
-    e.rates = simulate_(B);
+    e.shift = shift;
+    e.rates = simulate_(B, shift);
     if (e.rates.size() != n_) throw std::logic_error("fit_power_law: simulate returned the wrong number of rates");
     for (const double r : e.rates)
       if (!(r > 0.0) || !std::isfinite(r))
@@ -207,132 +259,158 @@ class PowerLawFitter {
     return h().back();
   }
 
-  std::vector<double> slopes() {
-    std::vector<double> c = relative_slopes(h(), n_);
-    double cc = 0.0;
-    for (const double x : c) cc += x * x;
-    if (!(cc > 1e-12))
-      throw SolverError(fmt::format("fatigue-law fit: the simulated rate ratios do not change with B ({}), so B "
-                                    "cannot be fitted: are the fit loads distinct enough?", history_text()));
-    return c;
+  // sigma_i: the sample standard deviation of log rate over the shifted evaluations at B0.
+  void roughness(int shifts) {
+    fit_.roughness.assign(n_, 0.0);
+    if (shifts < 2) return;
+    for (std::size_t i = 0; i < n_; ++i) {
+      double mean = 0.0, ss = 0.0;
+      for (int k = 0; k < shifts; ++k) mean += std::log(h()[static_cast<std::size_t>(k)].rates[i]) / shifts;
+      for (int k = 0; k < shifts; ++k) {
+        const double d = std::log(h()[static_cast<std::size_t>(k)].rates[i]) - mean;
+        ss += d * d;
+      }
+      fit_.roughness[i] = std::sqrt(ss / (shifts - 1));
+    }
   }
+
+  double min_B() const {
+    double b = INFINITY;
+    for (const auto& e : h()) b = std::min(b, e.B);
+    return b;
+  }
+  double max_B() const {
+    double b = -INFINITY;
+    for (const auto& e : h()) b = std::max(b, e.B);
+    return b;
+  }
+  std::size_t nearest(double B) const {
+    std::size_t k = 0;
+    for (std::size_t j = 1; j < h().size(); ++j)
+      if (std::abs(h()[j].B - B) < std::abs(h()[k].B - B)) k = j;
+    return k;
+  }
+  double nearest_distance(double B) const { return std::abs(h()[nearest(B)].B - B); }
 
   double clamp_step(double from, double to) const {
     return std::clamp(to, std::max(ctl_.B_min, 0.5 * from), std::min(ctl_.B_max, 2.0 * from));
   }
 
-  // Every fit load's rate (A at its best) within the tolerance of the measured one.
-  bool matched(const FitEvaluation& e) const {
-    std::vector<double> res;
+  // The model's slopes less their mean at B (A absorbs a common slope).
+  std::vector<double> relative_slopes(const SmoothModel& m, double B) const {
+    std::vector<double> c(n_);
+    double mean = 0.0;
+    for (std::size_t i = 0; i < n_; ++i) mean += (c[i] = m.slope(i, B)) / static_cast<double>(n_);
+    for (double& x : c) x -= mean;
+    return c;
+  }
+
+  // The minimum of the model misfit over [B_min, B_max]: a scan of 400 points in log B, then
+  // golden sections around the best.
+  double best_B(const SmoothModel& m) const {
+    const std::vector<double> c = relative_slopes(m, h()[0].B);
+    double cc = 0.0;
+    for (const double x : c) cc += x * x;
+    if (!(cc > 1e-12))
+      throw SolverError(fmt::format("fatigue-law fit: the simulated rate ratios do not change with B ({}), so B "
+                                    "cannot be fitted: are the fit loads distinct enough?", history_text()));
+    const double l0 = std::log(ctl_.B_min), l1 = std::log(ctl_.B_max);
+    constexpr int kScan = 400;
+    int best = 0;
+    double Sbest = INFINITY;
+    for (int k = 0; k <= kScan; ++k) {
+      const double S = model_misfit(m, y_, std::exp(l0 + (l1 - l0) * k / kScan));
+      if (S < Sbest) Sbest = S, best = k;
+    }
+    double a = l0 + (l1 - l0) * std::max(0, best - 1) / kScan, b = l0 + (l1 - l0) * std::min(kScan, best + 1) / kScan;
+    const double g = 0.5 * (std::sqrt(5.0) - 1.0);
+    for (int it = 0; it < 80; ++it) {
+      const double x1 = b - g * (b - a), x2 = a + g * (b - a);
+      if (model_misfit(m, y_, std::exp(x1)) <= model_misfit(m, y_, std::exp(x2))) b = x2;
+      else a = x1;
+    }
+    return std::exp(0.5 * (a + b));
+  }
+
+  double B_spread(const SmoothModel& m, double B) const {
+    const std::vector<double> c = relative_slopes(m, B);
+    double cc = 0.0, cs = 0.0;
+    for (std::size_t i = 0; i < n_; ++i) {
+      cc += c[i] * c[i];
+      cs += c[i] * c[i] * fit_.roughness[i] * fit_.roughness[i];
+    }
+    return cc > 0.0 ? std::sqrt(cs) / cc : 0.0;
+  }
+
+  double allowed(std::size_t i) const { return std::max(3.0 * fit_.roughness[i], std::log1p(ctl_.tolerance)); }
+
+  // The evaluation's log misfit at every fit load (A at its best) within allowed() of the
+  // model's at B: the model describes the rates there.
+  bool agrees(const FitEvaluation& e, const SmoothModel& m, double B) const {
+    std::vector<double> res, rm(n_);
     log_misfit(y_, e.rates, res);
-    for (const double r : res)
-      if (std::abs(r) > std::log1p(ctl_.tolerance)) return false;
+    double mean = 0.0;
+    for (std::size_t i = 0; i < n_; ++i) mean += (y_[i] - m.value(i, B)) / static_cast<double>(n_);
+    for (std::size_t i = 0; i < n_; ++i) rm[i] = y_[i] - m.value(i, B) - mean;
+    // The evaluation sits at its own B: compare at it through the model's slopes.
+    const std::vector<double> c = relative_slopes(m, B);
+    for (std::size_t i = 0; i < n_; ++i)
+      if (std::abs(res[i] - (rm[i] - c[i] * (e.B - B))) > allowed(i)) return false;
     return true;
   }
 
-  // The largest relative error of an evaluation's rates at the fit loads (A at its best).
-  double worst_error(const FitEvaluation& e) const {
-    std::vector<double> res;
-    log_misfit(y_, e.rates, res);
-    double w = 0.0;
-    for (const double r : res) w = std::max(w, std::abs(std::expm1(-r)));
-    return w;
-  }
-
-  PowerLawFit finish(std::size_t k) {
+  PowerLawFit finish(const SmoothModel& m, double B, double spread) {
+    const std::size_t k = nearest(B);
+    // Two loads fix A and B exactly: the model must reach the measured rate ratio (more loads
+    // leave the data's own misfit, which is reported).
+    if (n_ == 2) {
+      double mean = 0.0;
+      for (std::size_t i = 0; i < n_; ++i) mean += (y_[i] - m.value(i, B)) / 2.0;
+      const double r = y_[0] - m.value(0, B) - mean;
+      if (std::abs(r) > std::min(allowed(0), allowed(1)))
+        throw SolverError(fmt::format(
+            "fatigue-law fit: no B matches the measured rate ratio: the simulated ratios come closest at B = {:.5g}, "
+            "{:.2g} % off, more than three times their roughness and calibration.fit_tolerance = {:g} ({})", B,
+            100.0 * std::abs(std::expm1(2.0 * r)), ctl_.tolerance, history_text()));
+    }
     fit_.best = static_cast<int>(k);
-    std::vector<double> res;
-    fit_.B = h()[k].B;
-    fit_.A = ctl_.a_trial * std::exp(log_misfit(y_, h()[k].rates, res));
+    fit_.B = B;
+    fit_.B_spread = spread;
+    double mean = 0.0, slope = 0.0, var = 0.0;
+    for (std::size_t i = 0; i < n_; ++i) {
+      mean += (y_[i] - m.value(i, B)) / static_cast<double>(n_);
+      slope += m.slope(i, B) / static_cast<double>(n_);
+      var += fit_.roughness[i] * fit_.roughness[i] / static_cast<double>(n_ * n_);
+    }
+    fit_.A = ctl_.a_trial * std::exp(mean);
+    fit_.log_A_spread = std::sqrt(var + slope * slope * spread * spread);
+    fit_.slopes.resize(n_);
+    for (std::size_t i = 0; i < n_; ++i) fit_.slopes[i] = m.slope(i, B);
     return fit_;
   }
 
-  // 1. Secant steps through the two evaluations closest to the root of phi until two of them
-  // bracket it (lo, hi: indices into the history), or one is on it (lo = hi). True when an
-  // evaluation matched the rates on the way (then the last one is the fit).
-  bool bracket(std::size_t& lo, std::size_t& hi) {
-    for (;;) {
-      c_ = slopes();
-      std::vector<double> phi(h().size());
-      for (std::size_t k = 0; k < h().size(); ++k) phi[k] = stationarity(h()[k], y_, c_);
-      std::vector<std::size_t> order(h().size());
-      std::iota(order.begin(), order.end(), 0);
-      std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return h()[a].B < h()[b].B; });
-      double best_gap = INFINITY;
-      for (std::size_t k = 0; k + 1 < order.size(); ++k) {
-        const std::size_t a = order[k], b = order[k + 1];
-        if ((phi[a] <= 0.0) == (phi[b] <= 0.0)) continue;
-        const double gap = std::min(std::abs(phi[a]), std::abs(phi[b]));
-        if (gap < best_gap) best_gap = gap, lo = a, hi = b;
-      }
-      if (std::isfinite(best_gap)) return false;
-      std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return std::abs(phi[a]) < std::abs(phi[b]); });
-      const FitEvaluation &e1 = h()[order[0]], &e2 = h()[order[1]];
-      const double p1 = phi[order[0]], p2 = phi[order[1]];
-      const double Bnew = p1 == 0.0 ? e1.B : clamp_step(e1.B, e1.B - p1 * (e1.B - e2.B) / (p1 - p2));
-      bool seen = false;
-      for (const auto& e : h()) seen = seen || std::abs(e.B - Bnew) <= ctl_.tolerance * e.B;
-      if (seen && (Bnew == ctl_.B_min || Bnew == ctl_.B_max))
-        throw SolverError(fmt::format("fatigue-law fit: no B in [{:g}, {:g}] matches the measured rate ratios ({})",
-                                      ctl_.B_min, ctl_.B_max, history_text()));
-      if (seen && std::abs(p1) <= 1e-12) {  // the secant step lands on an evaluation at the root
-        lo = hi = order[0];
-        return false;
-      }
-      if (seen)  // no bracket and no step left: the rates jump more with B than the tolerance allows
-        throw SolverError(fmt::format(
-            "fatigue-law fit: no B matches the measured rates within calibration.fit_tolerance = {:g} ({} the "
-            "simulated rate ratios do not change monotonically with B at this resolution); the best, B = {:.5g}, "
-            "matches within {:.2g} %: raise calibration.fit_tolerance above that to accept it, or lengthen "
-            "calibration.fit_extension", ctl_.tolerance, history_text(), e1.B, 100.0 * worst_error(e1)));
-      if (matched(evaluate(Bnew))) return true;
-    }
-  }
-
-  // 2. Illinois regula falsi inside the bracket, with the slopes frozen, until the bracket or
-  // the next step is within the tolerance of B, or an evaluation matches the rates.
-  PowerLawFit narrow(std::size_t lo, std::size_t hi) {
-    double pa = stationarity(h()[lo], y_, c_), pb = stationarity(h()[hi], y_, c_);
-    int side = 0;
-    while (std::abs(h()[hi].B - h()[lo].B) > ctl_.tolerance * std::min(h()[lo].B, h()[hi].B) && pa != 0.0 && pb != 0.0) {
-      double Bnew = (h()[lo].B * pb - h()[hi].B * pa) / (pb - pa);
-      // A step closer than half the tolerance to an end moves that far into the bracket, so the
-      // bracket shrinks by at least that much per evaluation.
-      const double a = std::min(h()[lo].B, h()[hi].B), b = std::max(h()[lo].B, h()[hi].B);
-      const double step = 0.5 * ctl_.tolerance * a;
-      Bnew = std::clamp(Bnew, a + step, b - step);
-      if (matched(evaluate(Bnew))) return finish(h().size() - 1);
-      const std::size_t k = h().size() - 1;
-      const double p = stationarity(h()[k], y_, c_);
-      if ((p <= 0.0) == (pb <= 0.0)) {
-        hi = k, pb = p;
-        if (side == -1) pa *= 0.5;
-        side = -1;
-      } else {
-        lo = k, pa = p;
-        if (side == +1) pb *= 0.5;
-        side = +1;
-      }
-    }
-    return finish(std::abs(stationarity(h()[lo], y_, c_)) <= std::abs(stationarity(h()[hi], y_, c_)) ? lo : hi);
-  }
-
-  const std::function<std::vector<double>(double)>& simulate_;
+  const std::function<std::vector<double>(double, int)>& simulate_;
   const FitControl& ctl_;
   const std::size_t n_;
   std::vector<double> y_;  // log of the measured rates
-  std::vector<double> c_;  // the slopes phi is taken with
   PowerLawFit fit_;
 };
 }  // namespace
 
-PowerLawFit fit_power_law(const std::function<std::vector<double>(double)>& simulate, const std::vector<double>& measured,
-                          const FitControl& ctl) {
+PowerLawFit fit_power_law(const std::function<std::vector<double>(double, int)>& simulate,
+                          const std::vector<double>& measured, const FitControl& ctl) {
   return PowerLawFitter(simulate, measured, ctl).fit();
 }
 
+PowerLawFit fit_power_law(const std::function<std::vector<double>(double)>& simulate, const std::vector<double>& measured,
+                          const FitControl& ctl) {
+  FitControl one = ctl;
+  one.shifts = 1;
+  return PowerLawFitter([&](double B, int) { return simulate(B); }, measured, one).fit();
+}
+
 std::vector<double> simulated_rates(const Config& c, const std::vector<double>& loads, double A, double B,
-                                    const std::vector<fs::path>& dirs, bool arrest_is_zero) {
+                                    const std::vector<fs::path>& dirs, bool arrest_is_zero, double shift) {
   const int n = static_cast<int>(loads.size());
   std::vector<double> rates(n, 0.0);
   run_side_by_side(n, [&](int k) {
@@ -340,6 +418,7 @@ std::vector<double> simulated_rates(const Config& c, const std::vector<double>& 
     try {
       Config r = c;
       r.loading.lambda_bulk = lam;
+      r.geometry.notch_length += shift * c.dx();
       r.fatigue.enabled = true;
       r.fatigue.A = A;
       r.fatigue.B = B;
@@ -376,6 +455,31 @@ std::vector<double> simulated_rates(const Config& c, const std::vector<double>& 
   return rates;
 }
 
+namespace {
+// The variance of a predicted log rate at `lambda` that the fit's uncertainty gives: A and B are
+// correlated (A is fitted for each B), so log rate_p = log A(B) + s_p(B) moves with B by its
+// slope less the fit loads' mean slope (the slope at lambda interpolated linearly in the load
+// between the fit loads', extrapolated beyond them), and with the fit loads' mean roughness.
+double prediction_variance(const std::vector<double>& fit_loads, const PowerLawFit& f, double lambda) {
+  const std::size_t n = fit_loads.size();
+  std::vector<std::size_t> order(n);
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return fit_loads[a] < fit_loads[b]; });
+  std::size_t j = 0;
+  while (j + 2 < n && lambda > fit_loads[order[j + 1]]) ++j;
+  const double l0 = fit_loads[order[j]], l1 = fit_loads[order[j + 1]];
+  const double s0 = f.slopes[order[j]], s1 = f.slopes[order[j + 1]];
+  const double slope = s0 + (s1 - s0) * (lambda - l0) / (l1 - l0);
+  double mean = 0.0, var = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    mean += f.slopes[i] / static_cast<double>(n);
+    var += f.roughness[i] * f.roughness[i] / static_cast<double>(n * n);
+  }
+  const double dB = (slope - mean) * f.B_spread;
+  return var + dB * dB;
+}
+}  // namespace
+
 FatigueFitResult fit_fatigue_law(const Config& cfg, const fs::path& runs_dir, const FitProgress& progress) {
   const auto& cal = cfg.calibration;
   const std::vector<RatePoint> data = experiment_data(cfg);
@@ -386,29 +490,58 @@ FatigueFitResult fit_fatigue_law(const Config& cfg, const fs::path& runs_dir, co
   ctl.a_trial = out.a_trial = cfg.fatigue.A;
   ctl.B0 = cfg.fatigue.B;
   ctl.tolerance = cal.fit_tolerance;
-  auto simulate = [&](double B) {
+  const double shift_dx = 1.0 / ctl.shifts;
+  auto simulate = [&](double B, int shift) {
     const auto t = Clock::now();
-    std::vector<double> r = simulated_rates(cfg, cal.fit_loads, ctl.a_trial, B);
+    std::vector<double> r = simulated_rates(cfg, cal.fit_loads, ctl.a_trial, B, {}, false, shift * shift_dx);
     out.runs += static_cast<int>(r.size());
-    if (progress) progress(B, r, std::chrono::duration<double>(Clock::now() - t).count());
+    if (progress) progress(B, shift, r, std::chrono::duration<double>(Clock::now() - t).count());
     return r;
   };
   out.fit = fit_power_law(simulate, measured, ctl);
   // Final runs with the fitted law at every load with data: the fit loads (a check of A's closed
-  // form) and the predictions.
-  std::vector<double> loads;
+  // form) and the predictions, these also at the notch shifts for their own roughness.
+  std::vector<double> loads, predicted;
   std::vector<fs::path> dirs;
   for (const auto& d : data) {
     loads.push_back(d.lambda_bulk);
     if (!runs_dir.empty()) dirs.push_back(runs_dir / fmt::format("lambda_{:.4f}", d.lambda_bulk));
+    bool is_fit = false;
+    for (const double l : cal.fit_loads) is_fit = is_fit || same_load(l, d.lambda_bulk);
+    if (!is_fit) predicted.push_back(d.lambda_bulk);
   }
   // The fit loads cannot arrest here (A does not change which bonds break); a prediction can.
   const std::vector<double> sim = simulated_rates(cfg, loads, out.fit.A, out.fit.B, dirs, true);
   out.runs += static_cast<int>(sim.size());
+  std::vector<std::vector<double>> shifted;
+  for (int k = 1; k < ctl.shifts && !predicted.empty(); ++k) {
+    shifted.push_back(simulated_rates(cfg, predicted, out.fit.A, out.fit.B, {}, true, k * shift_dx));
+    out.runs += static_cast<int>(predicted.size());
+  }
+  std::size_t p = 0;
   for (std::size_t k = 0; k < data.size(); ++k) {
     bool is_fit = false;
     for (const double l : cal.fit_loads) is_fit = is_fit || same_load(l, data[k].lambda_bulk);
-    out.loads.push_back({data[k].lambda_bulk, is_fit, data[k].dadN, sim[k]});
+    FitLoad fl{data[k].lambda_bulk, is_fit, data[k].dadN, sim[k], 0.0};
+    if (is_fit) {
+      for (std::size_t i = 0; i < cal.fit_loads.size(); ++i)
+        if (same_load(cal.fit_loads[i], data[k].lambda_bulk)) fl.spread = out.fit.roughness[i];
+    } else {
+      // Its roughness over the shifts (arrested runs aside), with log A's spread.
+      std::vector<double> logs;
+      if (sim[k] > 0.0) logs.push_back(std::log(sim[k]));
+      for (const auto& s : shifted)
+        if (s[p] > 0.0) logs.push_back(std::log(s[p]));
+      double var = 0.0;
+      if (logs.size() >= 2) {
+        double mean = 0.0;
+        for (const double x : logs) mean += x / static_cast<double>(logs.size());
+        for (const double x : logs) var += (x - mean) * (x - mean) / static_cast<double>(logs.size() - 1);
+      }
+      fl.spread = std::sqrt(var + prediction_variance(cal.fit_loads, out.fit, data[k].lambda_bulk));
+      ++p;
+    }
+    out.loads.push_back(fl);
   }
   return out;
 }

@@ -171,8 +171,8 @@ std::vector<KeySpec> schema(Config& c) {
           "calibrate-fatigue: each fatigue run of the fit grows the crack this far; its da/dN is "
           "the slope over da >= fatigue.fit_from"),
       num("calibration", "fit_tolerance", &cal.fit_tolerance, 1e-6, 0.1, false, "-",
-          "calibrate-fatigue: the fit stops once B is bracketed within this share of B, or the "
-          "simulated rate at every fit load is within this share of the measured one"),
+          "calibrate-fatigue: the fit stops once B moves by less than this share of B (or half its "
+          "spread); the floor of the match at the fit loads (beside 3 x the rates' roughness)"),
       flag("fatigue", "enabled", &fa.enabled,
            "`run` performs the fatigue loop of Sec. 5.3 (otherwise one equilibrium solve)"),
       num("fatigue", "A", &fa.A, 0, 1e6, true, "(J/m^3)^-B per cycle",

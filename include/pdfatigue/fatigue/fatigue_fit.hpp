@@ -9,19 +9,25 @@
 //   for a given B, the best log A = mean_i (y_i - s_i(B))   (exact for two loads);
 //   B minimises sum_i (y_i - s_i(B) - log A(B))^2  (for two loads: the root of s_1 - s_2 = y_1 - y_2).
 //
-// B is the root of phi(B) = sum_i res_i(B) c_i (res_i = y_i - s_i - log A(B), c_i = ds_i/dB
-// minus its mean, so phi = -1/2 dS/dB). The slopes c_i come from a straight line through every
-// (B, s_i) evaluated so far (s_i is close to linear in B, g ~ (d eps)^B), so the small jumps of
-// a discrete crack's rate (a few 0.1 % as B changes) do not steer the steps; for two loads phi
-// is proportional to the misfit of the rate ratio, whatever the slopes. Secant steps bracket
-// the root, then Illinois regula falsi (slopes frozen) narrows the bracket until it, or the
-// next step, is within calibration.fit_tolerance of B (the bracket end of smaller |phi| is the
-// fit), or until an evaluation matches every fit load's measured rate within that tolerance
-// (with A at its best; for two loads this is the usual end). The simulated rates jump by a few
-// 0.1 % as B moves (the crack advances by whole bonds), so a tolerance below that only costs
-// evaluations. One evaluation = one
-// fatigue run per fit load, run side by side (side_by_side.hpp); every run is deterministic on
-// any thread count, so the fit is too.
+// The simulated rate of a discrete lattice is rough: as B moves a different bond breaks first,
+// and the rate jumps by a few 0.1 % to a few % (more on coarse grids), so the rate ratios need not
+// change monotonically with B and a root search on them can step the wrong way. So the fit
+// measures that roughness and smooths over it (fit_power_law's class comment in
+// fatigue_fit.cpp):
+//   1. the roughness sigma_i of each fit load's log rate: its spread over FitControl::shifts
+//      runs at B0 whose notch tips are shifted by k/shifts of dx (k = 0 .. shifts - 1), so that
+//      the lattice meets the crack at different phases;
+//   2. a coarse bracket (B0 and half or twice it), then a smooth model of log rate against B
+//      through every evaluation (a least-squares line, a parabola from four distinct B), whose
+//      best B is evaluated next until it settles within the larger of calibration.fit_tolerance
+//      x B and half its spread;
+//   3. accepted when the evaluation nearest the model's B matches every fit load within the
+//      larger of 3 sigma_i and the tolerance; A in closed form from the model at B.
+// B's spread is sqrt(sum_i c_i^2 sigma_i^2) / sum_i c_i^2 (c_i: the model's slopes ds_i/dB less
+// their mean), log A's sqrt(sum sigma_i^2 / n^2 + (mean slope x B's spread)^2): one standard
+// deviation each, from the roughness alone. One evaluation = one fatigue run per fit load, run
+// side by side (side_by_side.hpp); every run is deterministic on any thread count, so the fit
+// is too.
 //
 // eps_inf stays the scene's (the static crack-tip threshold, `calibrate` or calibrate-all).
 #pragma once
@@ -58,25 +64,36 @@ void check_fit_input(const Config& c);
 // sum of squares of the log misfit (A at its best for this B).
 struct FitEvaluation {
   double B = 0.0;
+  int shift = 0;  // the notch shift of this evaluation (0: the scene's notch)
   std::vector<double> rates;
   double misfit = 0.0;
 };
 struct PowerLawFit {
-  double A = 0.0, B = 0.0;  // B of the best evaluation, A in closed form from its rates
-  int best = 0;             // index into history
+  double A = 0.0, B = 0.0;      // B of the smooth model, A in closed form from the model at B
+  double B_spread = 0.0;        // one standard deviation of B from the rates' roughness
+  double log_A_spread = 0.0;    // ... of log A
+  std::vector<double> roughness;  // per fit load: sigma_i, the spread of its log rate over the shifts
+  std::vector<double> slopes;     // per fit load: the model's d log rate / dB at B
+  int shifts = 1;                 // notch shifts at B0: evaluation shift k moved the notch k/shifts dx
+  int best = 0;                   // index into history: the evaluation nearest B
   std::vector<FitEvaluation> history;
 };
 struct FitControl {
   double a_trial = 1.0;     // A of the simulations (the rates scale with it exactly)
-  double B0 = 1.0;          // start; the second evaluation is at 0.8 B0
-  double tolerance = 5e-3;  // stop when the bracket on B is narrower than this share of B, or
-                            // every fit load's rate is matched within this share
+  double B0 = 1.0;          // start; the coarse bracket's second evaluation is at half (or twice) B0
+  double tolerance = 5e-3;  // B settles within this share of B; the floor of the match at the fit loads
+  int shifts = 3;           // notch shifts at B0 that measure the roughness (1: none, sigma = 0)
   int max_evaluations = 16;
   double B_min = 0.02, B_max = 10.0;
 };
-// The fit itself, on any simulator: simulate(B) returns the rates at the fit loads for A =
-// a_trial. Throws SolverError if the rates do not depend on B or the fit has not converged in
-// max_evaluations or no B in [B_min, B_max] fits (the message lists the evaluations).
+// The fit itself, on any simulator: simulate(B, shift) returns the rates at the fit loads for
+// A = a_trial with the notch shifted by shift/shifts of dx. Throws SolverError if the rates do
+// not depend on B, the fit has not converged in max_evaluations, no B in [B_min, B_max] fits,
+// or the evaluation at the model's B misses the measured rates by more than their roughness
+// (the message lists the evaluations).
+PowerLawFit fit_power_law(const std::function<std::vector<double>(double B, int shift)>& simulate,
+                          const std::vector<double>& measured, const FitControl& ctl);
+// The same with a simulator that has no shifts (sigma = 0: the tolerance alone is the match).
 PowerLawFit fit_power_law(const std::function<std::vector<double>(double B)>& simulate,
                           const std::vector<double>& measured, const FitControl& ctl);
 
@@ -85,20 +102,27 @@ PowerLawFit fit_power_law(const std::function<std::vector<double>(double B)>& si
 // directory per load (crack_growth.csv and checkpoint.bin). A run that fails or gives no rate
 // throws SolverError naming its load; so does one that arrests, unless `arrest_is_zero`, when
 // its rate is 0.
+// `shift`: the notch tip moved by that many dx (geometry.notch_length), for the roughness.
 std::vector<double> simulated_rates(const Config& c, const std::vector<double>& loads, double A, double B,
-                                    const std::vector<std::filesystem::path>& dirs = {}, bool arrest_is_zero = false);
+                                    const std::vector<std::filesystem::path>& dirs = {}, bool arrest_is_zero = false,
+                                    double shift = 0.0);
 
 // The whole fit on a scene (check_fit_input first): A and B fitted at calibration.fit_loads
 // (eps_inf as the scene has it), then one final run per load with data at the fitted law, the
 // fit loads as a check and the others as predictions (a prediction that arrests is a rate of 0); with `runs_dir`, each final run writes
-// runs_dir/lambda_<load>/crack_growth.csv. `progress` (if set) is told each evaluation: B, the
-// rates at A = a_trial and its wall seconds. The commands calibrate-fatigue and calibrate-all
+// runs_dir/lambda_<load>/crack_growth.csv. `progress` (if set) is told each evaluation: B, its notch
+// shift, the rates at A = a_trial and its wall seconds. The commands calibrate-fatigue and calibrate-all
 // (cli/commands.hpp) write its files.
 struct FitLoad {
   double lambda_bulk = 0.0;
   bool fit = false;        // a fit load (else predicted)
   double measured = 0.0;   // da/dN of the experiment [mm/cycle]
   double simulated = 0.0;  // da/dN of the fitted law's run [mm/cycle]; 0 if it arrested
+  // One standard deviation of log simulated: a prediction's own roughness (its runs at the notch
+  // shifts) with what the fit's uncertainty gives there (A and B correlated: the slope of log
+  // rate in B at the load less the fit loads' mean, times B's spread, and the fit loads' mean
+  // roughness); a fit load's roughness.
+  double spread = 0.0;
 };
 struct FatigueFitResult {
   PowerLawFit fit;
@@ -106,7 +130,7 @@ struct FatigueFitResult {
   double a_trial = 0.0;
   int runs = 0;                // fatigue runs in all
 };
-using FitProgress = std::function<void(double B, const std::vector<double>& rates, double seconds)>;
+using FitProgress = std::function<void(double B, int shift, const std::vector<double>& rates, double seconds)>;
 FatigueFitResult fit_fatigue_law(const Config& c, const std::filesystem::path& runs_dir, const FitProgress& progress = {});
 
 // eps_inf of the scene's grid: the crack-tip energy (tip_energy) of the crack-tip study at the
