@@ -22,6 +22,9 @@ namespace fs = std::filesystem;
 
 namespace {
 using Clock = std::chrono::steady_clock;
+// At most this many bonds torn in one iteration of the crack-tip study (as kMaxTornPerStep in
+// the fatigue loop).
+constexpr int kMaxTornPerIteration = 64;
 }  // namespace
 
 StudyResult tip_stretch_study(Model& m, const CalibrationConfig& opt,
@@ -72,14 +75,45 @@ StudyResult tip_stretch_study(Model& m, const CalibrationConfig& opt,
     rec.bonds_broken = static_cast<int>(n);
     rec.tip_x = crack_tip_x(m);
     SolveResult s;
-    try {
-      s = solve_with_recovery(m, solver, u_eq, lambda, 0, rec.retries);
-    } catch (const SolverError& e) {
-      if (!keep_partial) throw;
-      out.stopped = fmt::format("iteration {}, tip at {:.2f} mm: {}", it, 1e3 * rec.tip_x, e.what());
-      m.u = u_eq;
-      break;
+    bool solved = false;
+    for (;;) {
+      try {
+        s = solve_with_recovery(m, solver, u_eq, lambda, 0, rec.retries);
+        solved = true;
+        break;
+      } catch (const SolverError& e) {
+        // A bond that no equilibrium keeps in a plane-stress state (a ligament at the tip turned
+        // inside out) tears, as in the fatigue loop (fatigue.break_inverted), and the iteration is
+        // solved again; a failure that names no bond tears the most stretched pair left (the
+        // study's own next break). Up to kMaxTornPerIteration, then the study stops.
+        if (m.cfg.fatigue.break_inverted && rec.bonds_torn < kMaxTornPerIteration) {
+          m.u = u_eq;
+          std::uint32_t b = e.bond;
+          if (b == SolverError::kNoBond) {
+            double top = -INFINITY;
+            for (std::size_t i = 0; i < m.points(); ++i) {
+              if (!m.is_free(i)) continue;
+              for (std::uint32_t f = B.offset[i]; f < B.offset[i + 1]; ++f) {
+                const std::uint32_t j = B.nbr[f];
+                if (j < i || !m.is_free(j) || !(m.bs.active[f] || m.bs.active[B.rev[f]])) continue;
+                const double l = bond_stretch(m, f);
+                if (l > top) top = l, b = f;
+              }
+            }
+          }
+          if (b != SolverError::kNoBond && break_bond(m, b)) {
+            ++rec.bonds_torn;
+            continue;
+          }
+        }
+        if (!keep_partial) throw;
+        out.stopped = fmt::format("iteration {}, tip at {:.2f} mm: {}", it, 1e3 * rec.tip_x, e.what());
+        m.u = u_eq;
+        break;
+      }
     }
+    if (!solved) break;
+    rec.tip_x = crack_tip_x(m);
     rec.solver_iterations = s.iterations;
     out.bond_steps += s.bond_steps;
     out.kernel_s += s.kernel_s;
@@ -272,10 +306,10 @@ CriticalEnergy critical_energy(const Config& cfg, double gamma,
 }
 
 void write_tip_csv(const std::string& file, const StudyResult& s) {
-  std::string t = "iteration,tip_stretch,max_stretch,tip_x_mm,bonds_broken,solver_iterations,retries\n";
+  std::string t = "iteration,tip_stretch,max_stretch,tip_x_mm,bonds_broken,solver_iterations,retries,bonds_torn\n";
   for (const auto& r : s.records)
-    t += fmt::format("{},{:.10g},{:.10g},{:.10g},{},{},{}\n", r.iteration, r.tip_stretch, r.max_stretch,
-                     1e3 * r.tip_x, r.bonds_broken, r.solver_iterations, r.retries);
+    t += fmt::format("{},{:.10g},{:.10g},{:.10g},{},{},{},{}\n", r.iteration, r.tip_stretch, r.max_stretch,
+                     1e3 * r.tip_x, r.bonds_broken, r.solver_iterations, r.retries, r.bonds_torn);
   write_file_atomic(file, t);
 }
 

@@ -27,6 +27,7 @@ struct TipRecord {
   int bonds_broken = 0;
   int solver_iterations = 0;  // of the re-solve that followed
   int retries = 0;            // divergence recoveries in that re-solve
+  int bonds_torn = 0;         // bonds torn for want of an equilibrium (fatigue.break_inverted)
 };
 
 struct StudyResult {
