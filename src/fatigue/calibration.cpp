@@ -85,8 +85,11 @@ StudyResult tip_stretch_study(Model& m, const CalibrationConfig& opt,
         // A bond that no equilibrium keeps in a plane-stress state (a ligament at the tip turned
         // inside out) tears, as in the fatigue loop (fatigue.break_inverted), and the iteration is
         // solved again; a failure that names no bond tears the most stretched pair left (the
-        // study's own next break). Up to kMaxTornPerIteration, then the study stops.
-        if (m.cfg.fatigue.break_inverted && rec.bonds_torn < kMaxTornPerIteration) {
+        // study's own next break). Up to kMaxTornPerIteration, then the study stops. Not in a
+        // study that keeps its partial records (the toughness studies of critical_energy): there
+        // a study that finds no equilibrium ends, and eps_c comes from the loads it can reach
+        // (extrapolated in G), as documented for Gamma = 71 J/m^2 on the paper's grid.
+        if (!keep_partial && m.cfg.fatigue.break_inverted && rec.bonds_torn < kMaxTornPerIteration) {
           m.u = u_eq;
           std::uint32_t b = e.bond;
           if (b == SolverError::kNoBond) {
