@@ -25,7 +25,9 @@ refused calibration.experiment --set "calibration.experiment=[[1.55,2e-3],[1.65,
 "$exe" calibrate-all "$src/input/missing.toml" --out "$tmp/bad" 2>"$tmp/err"
 [ $? -eq 2 ] && grep -q "missing.toml" "$tmp/err" && [ ! -e "$tmp/bad" ] || fail "calibrate-all of a missing scene"
 
-coarse="--set geometry.nx=60 --set geometry.ny=12"
+# Below about 100 x 20 the horizon is more than 16 % of the height: refused, naming geometry.ny.
+refused geometry.ny --set geometry.nx=60 --set geometry.ny=12
+coarse="--set geometry.nx=100 --set geometry.ny=20"
 OMP_NUM_THREADS=1 "$exe" calibrate-all "$scene" --out "$tmp/c1" $coarse --quiet || fail "calibrate-all, 1 thread"
 OMP_NUM_THREADS=2 "$exe" calibrate-all "$scene" --out "$tmp/c2" $coarse --quiet || fail "calibrate-all, 2 threads"
 for f in fatigue_fit.json calibrated.toml fit_history.csv lambda_1.6000/crack_growth.csv threshold/tip_stretch.csv; do

@@ -21,6 +21,9 @@ namespace fs = std::filesystem;
 namespace {
 using Clock = std::chrono::steady_clock;
 
+// The largest horizon the fatigue-law fit accepts, as a share of the sheet's height.
+constexpr double kMaxHorizonShare = 0.16;
+
 bool same_load(double a, double b) { return std::abs(a - b) <= 1e-9 * std::max(1.0, std::abs(a)); }
 // Loads equal to the 4 decimals of their run directories (lambda_1.6000).
 bool same_to_4_decimals(double a, double b) { return fmt::format("{:.4f}", a) == fmt::format("{:.4f}", b); }
@@ -56,6 +59,16 @@ void check_fit_input(const Config& c) {
   if (c.geometry.notch_length <= 0.0)
     throw InputError(fmt::format("{}: the fatigue-law fit needs a notched sheet; key geometry.notch_length = 0; "
                                  "accepted: (0, {:g})", src, c.geometry.length));
+  // On a sheet whose height is only a few horizons the tip's field spans the sheet: the simulated
+  // rates there belong to the grid (100 x 20, delta = 0.15 H, is the coarsest the sweep of
+  // perf/calibration_grids.sh fits).
+  if (c.delta() > kMaxHorizonShare * c.geometry.height)
+    throw InputError(fmt::format(
+        "{}: the horizon ({:.3g} mm = peridynamics.horizon_factor {:g} x dx) is {:.0f} % of geometry.height, more than the "
+        "fatigue-law fit accepts ({:.0f} %: the crack tip's field would span the sheet); accepted: geometry.ny >= {} at "
+        "this horizon_factor (with geometry.nx scaled alike)",
+        src, 1e3 * c.delta(), c.peridynamics.horizon_factor, 100.0 * c.delta() / c.geometry.height, 100.0 * kMaxHorizonShare,
+        static_cast<int>(std::ceil(c.peridynamics.horizon_factor / kMaxHorizonShare - 1e-9))));
   const bool table = !cal.experiment.empty();
   const char* data_key = table ? "calibration.experiment" : "calibration.loads";
   const std::vector<RatePoint> data = experiment_data(c);
