@@ -79,7 +79,7 @@ const char* stop_name(StopReason r) {
 
 namespace {
 // At most this many bonds per step torn for want of an equilibrium (fatigue.break_inverted).
-constexpr int kMaxTornPerStep = 64;
+constexpr int kMaxTornPerStep = 512;
 // An avalanche at or above eps_c longer than this many horizons is fast fracture, not a pop-in.
 constexpr double kFastFractureHorizons = 2.0;
 // G is the secant of the energy over at least this many horizons of growth (a crack advances by
