@@ -359,7 +359,8 @@ nlohmann::json fit_command(const Config& cfg, const SceneCommand& opt, const std
                            l.fit ? "fit" : "predicted", l.measured, l.simulated, 1e2 * (l.simulated / l.measured - 1.0),
                            1e2 * std::expm1(l.spread));
     fmt::print("{}: fatigue law fitted at lambda_bulk [{}] on the {} x {} grid (eps_inf {:.4g} J/m^3):\n"
-               "  A = {:.6g} (J/m^3)^-B per cycle ({:.6g} per (kJ/m^3)^B) +- {:.1f} %, B = {:.5f} +- {:.5f} ({:.1f} %); "
+               "  A = {:.6g} (J/m^3)^-B per cycle ({:.6g} per (kJ/m^3)^B) +- {:.1f} %, B = {:.5f} +- {:.5f} ({:.1f} %; A and B are "
+               "correlated: A alone is uncertain through B, the rates at the fit loads are not); "
                "{} evaluations, {} fatigue runs, wall {:.1f} s\n"
                "  lambda_bulk  role       da/dN exp.   da/dN model   error (+- one spread of the model)\n{}  -> {}\n",
                cfg.source, fmt::join(cfg.calibration.fit_loads, ", "), cfg.geometry.nx, cfg.geometry.ny,
