@@ -143,12 +143,14 @@ long="--set fatigue.target_crack_extension=0.001 --set fatigue.fit_from=0.0002 -
 csv_of "$tmp/long_full" > "$tmp/long.csv"
 started() { i=0; while [ ! -s "$1/checkpoint.bin" ] && [ $i -lt 300 ]; do sleep 0.05; i=$((i + 1)); done; }
 
-"$exe" run "$scene" --out "$tmp/busy" $long --quiet &
+# The first run grows the crack 4 mm, so that it is still writing when the second one starts.
+"$exe" run "$scene" --out "$tmp/busy" $long --set fatigue.target_crack_extension=0.004 --quiet &
 first=$!
 started "$tmp/busy"
 refused 2 "being written by another pdfatigue run" "$exe" run "$scene" --out "$tmp/busy" $long --quiet
 wait $first || fail "the first of two concurrent runs"
-csv_of "$tmp/busy" | cmp -s - "$tmp/long.csv" || fail "the first of two concurrent runs was disturbed"
+csv_of "$tmp/busy" | head -n "$(wc -l < "$tmp/long.csv")" | cmp -s - "$tmp/long.csv" \
+  || fail "the first of two concurrent runs was disturbed"
 no_temps "$tmp/busy" "concurrent runs"
 
 for delay in 0.15 0.4 0.7 1.1; do
@@ -159,6 +161,11 @@ for delay in 0.15 0.4 0.7 1.1; do
   sleep $delay
   kill -KILL $pid 2>/dev/null
   wait $pid 2>/dev/null
+  if [ $? -eq 0 ]; then  # the run ended before the kill (a fast machine): its folder is the full run
+    csv_of "$tmp/kill" | cmp -s - "$tmp/long.csv" || fail "a run that ended before SIGKILL at +$delay s differs"
+    echo "faults: the run ended before SIGKILL at +$delay s; that kill was not exercised"
+    continue
+  fi
   # The killed run may leave a temp file (one killed inside a checkpoint write does: the last one
   # is planted so that this case is certain); the resumed run removes them, reads the last
   # complete checkpoint and ends as the uninterrupted run.
