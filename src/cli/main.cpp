@@ -51,6 +51,38 @@ struct Commands {
 };
 }  // namespace
 
+// Runs a command, mapping the library's exceptions to the exit-code contract (README): 0 done,
+// 2 bad input or usage, 3 no equilibrium, 4 the machine failed us, 128 + signal interrupted,
+// 1 anything else (an internal error).
+static int with_exit_codes(const std::function<void()>& command) {
+  try {
+    command();
+  } catch (const pdf::InputError& e) {
+    fmt::print(stderr, "error: {}\n", e.what());
+    return 2;
+  } catch (const pdf::SolverError& e) {
+    fmt::print(stderr, "error: {}\n", e.what());
+    return 3;
+  } catch (const pdf::Interrupted& e) {
+    fmt::print(stderr, "{}\n", e.what());
+    return 128 + e.signal;
+  } catch (const pdf::MachineError& e) {
+    fmt::print(stderr, "error: {}\n", e.what());
+    return 4;
+  } catch (const std::bad_alloc&) {
+    fmt::print(stderr, "error: out of memory (a limit such as ulimit -v below what the scene needs, or the machine's "
+                       "memory): use a coarser grid or free memory\n");
+    return 4;
+  } catch (const std::filesystem::filesystem_error& e) {
+    fmt::print(stderr, "error: {}\n", e.what());
+    return 4;
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "error: {}\n", e.what());
+    return 1;
+  }
+  return 0;
+}
+
 int main(int argc, char** argv) {
   // Freed memory stays with the process for the next allocation instead of going back to the
   // system: a page of fresh memory costs a fault on first touch (~19 us a 4 KiB page measured on
@@ -114,35 +146,12 @@ int main(int argc, char** argv) {
     fmt::print(stderr, "error: {} (see {} --help)\n", e.what(), argv[0]);
     return 2;
   }
-  try {
+  return with_exit_codes([&] {
     if (*cmd_keys) {
       std::cout << pdf::schema_markdown();
-      return 0;
+      return;
     }
     for (const auto& [cmd, action] : c.actions)
       if (*cmd) action();
-  } catch (const pdf::InputError& e) {
-    fmt::print(stderr, "error: {}\n", e.what());
-    return 2;
-  } catch (const pdf::SolverError& e) {
-    fmt::print(stderr, "error: {}\n", e.what());
-    return 3;
-  } catch (const pdf::Interrupted& e) {
-    fmt::print(stderr, "{}\n", e.what());
-    return 128 + e.signal;
-  } catch (const pdf::MachineError& e) {
-    fmt::print(stderr, "error: {}\n", e.what());
-    return 4;
-  } catch (const std::bad_alloc&) {
-    fmt::print(stderr, "error: out of memory (a limit such as ulimit -v below what the scene needs, or the machine's "
-                       "memory): use a coarser grid or free memory\n");
-    return 4;
-  } catch (const std::filesystem::filesystem_error& e) {
-    fmt::print(stderr, "error: {}\n", e.what());
-    return 4;
-  } catch (const std::exception& e) {
-    fmt::print(stderr, "error: {}\n", e.what());
-    return 1;
-  }
-  return 0;
+  });
 }

@@ -27,6 +27,49 @@ using Clock = std::chrono::steady_clock;
 constexpr int kMaxTornPerIteration = 64;
 }  // namespace
 
+namespace {
+// The pairs the study may break (one direction each, with its stretch): between sheet points,
+// at least one direction carrying force.
+void breakable_pairs(const Model& m, std::vector<std::pair<double, std::uint32_t>>& cand) {
+  const Bonds& B = m.bonds;
+  cand.clear();
+  for (std::size_t i = 0; i < m.points(); ++i) {
+    if (!m.is_free(i)) continue;
+    for (std::uint32_t e = B.offset[i]; e < B.offset[i + 1]; ++e) {
+      const std::uint32_t j = B.nbr[e];
+      if (j < i || !m.is_free(j) || !(m.bs.active[e] || m.bs.active[B.rev[e]])) continue;
+      cand.emplace_back(bond_stretch(m, e), e);
+    }
+  }
+}
+
+// The re-solve after an iteration's breaks, from u_eq. With `tear`, a bond that no equilibrium
+// keeps in a plane-stress state (a ligament at the tip turned inside out) tears, as in the
+// fatigue loop (fatigue.break_inverted), and the iteration is solved again; a failure that names
+// no bond tears the most stretched pair left (the study's own next break); up to
+// kMaxTornPerIteration. Otherwise, or past that, the SolverError propagates (u back at u_eq).
+SolveResult resolve(Model& m, SolverState& solver, const std::vector<Vec2>& u_eq, double lambda, bool tear,
+                    TipRecord& rec, std::vector<std::pair<double, std::uint32_t>>& cand) {
+  for (;;) {
+    try {
+      return solve_with_recovery(m, solver, u_eq, lambda, 0, rec.retries);
+    } catch (const SolverError& e) {
+      m.u = u_eq;
+      if (!tear || rec.bonds_torn >= kMaxTornPerIteration) throw;
+      std::uint32_t b = e.bond;
+      if (b == SolverError::kNoBond) {
+        breakable_pairs(m, cand);
+        double top = -INFINITY;
+        for (const auto& [l, f] : cand)
+          if (l > top) top = l, b = f;
+      }
+      if (b == SolverError::kNoBond || !break_bond(m, b)) throw;
+      ++rec.bonds_torn;
+    }
+  }
+}
+}  // namespace
+
 StudyResult tip_stretch_study(Model& m, const CalibrationConfig& opt,
                               const std::function<void(const TipRecord&)>& progress, bool keep_partial) {
   const auto t0 = Clock::now();
@@ -47,19 +90,14 @@ StudyResult tip_stretch_study(Model& m, const CalibrationConfig& opt,
   out.kernel_s += s0.kernel_s;
   std::vector<Vec2> u_eq = m.u;
   const double tip0 = crack_tip_x(m);
-  const Bonds& B = m.bonds;
+  // A study that keeps its partial records (the toughness studies of critical_energy) does not
+  // tear: it ends where it finds no equilibrium, and eps_c comes from the loads it reaches
+  // (extrapolated in G), as documented for Gamma = 71 J/m^2 on the paper's grid.
+  const bool tear = !keep_partial && m.cfg.fatigue.break_inverted;
   std::vector<std::pair<double, std::uint32_t>> cand;
-  cand.reserve(B.size() / 2);
+  cand.reserve(m.bonds.size() / 2);
   for (int it = 1; it <= opt.max_iterations; ++it) {
-    cand.clear();
-    for (std::size_t i = 0; i < m.points(); ++i) {
-      if (!m.is_free(i)) continue;
-      for (std::uint32_t e = B.offset[i]; e < B.offset[i + 1]; ++e) {
-        const std::uint32_t j = B.nbr[e];
-        if (j < i || !m.is_free(j) || !(m.bs.active[e] || m.bs.active[B.rev[e]])) continue;
-        cand.emplace_back(bond_stretch(m, e), e);
-      }
-    }
+    breakable_pairs(m, cand);
     const std::size_t n = std::min<std::size_t>(opt.bonds_per_iteration, cand.size());
     if (n == 0) throw SolverError("crack-tip study: no active bond left to break");
     std::partial_sort(cand.begin(), cand.begin() + n, cand.end(), [](const auto& a, const auto& b) {
@@ -75,48 +113,14 @@ StudyResult tip_stretch_study(Model& m, const CalibrationConfig& opt,
     rec.bonds_broken = static_cast<int>(n);
     rec.tip_x = crack_tip_x(m);
     SolveResult s;
-    bool solved = false;
-    for (;;) {
-      try {
-        s = solve_with_recovery(m, solver, u_eq, lambda, 0, rec.retries);
-        solved = true;
-        break;
-      } catch (const SolverError& e) {
-        // A bond that no equilibrium keeps in a plane-stress state (a ligament at the tip turned
-        // inside out) tears, as in the fatigue loop (fatigue.break_inverted), and the iteration is
-        // solved again; a failure that names no bond tears the most stretched pair left (the
-        // study's own next break). Up to kMaxTornPerIteration, then the study stops. Not in a
-        // study that keeps its partial records (the toughness studies of critical_energy): there
-        // a study that finds no equilibrium ends, and eps_c comes from the loads it can reach
-        // (extrapolated in G), as documented for Gamma = 71 J/m^2 on the paper's grid.
-        if (!keep_partial && m.cfg.fatigue.break_inverted && rec.bonds_torn < kMaxTornPerIteration) {
-          m.u = u_eq;
-          std::uint32_t b = e.bond;
-          if (b == SolverError::kNoBond) {
-            double top = -INFINITY;
-            for (std::size_t i = 0; i < m.points(); ++i) {
-              if (!m.is_free(i)) continue;
-              for (std::uint32_t f = B.offset[i]; f < B.offset[i + 1]; ++f) {
-                const std::uint32_t j = B.nbr[f];
-                if (j < i || !m.is_free(j) || !(m.bs.active[f] || m.bs.active[B.rev[f]])) continue;
-                const double l = bond_stretch(m, f);
-                if (l > top) top = l, b = f;
-              }
-            }
-          }
-          if (b != SolverError::kNoBond && break_bond(m, b)) {
-            ++rec.bonds_torn;
-            continue;
-          }
-        }
-        if (!keep_partial) throw;
-        out.stopped = fmt::format("iteration {}, tip at {:.2f} mm: {}", it, 1e3 * rec.tip_x, e.what());
-        m.u = u_eq;
-        break;
-      }
+    try {
+      s = resolve(m, solver, u_eq, lambda, tear, rec, cand);
+    } catch (const SolverError& e) {
+      if (!keep_partial) throw;
+      out.stopped = fmt::format("iteration {}, tip at {:.2f} mm: {}", it, 1e3 * rec.tip_x, e.what());
+      break;
     }
-    if (!solved) break;
-    rec.tip_x = crack_tip_x(m);
+    if (rec.bonds_torn > 0) rec.tip_x = crack_tip_x(m);
     rec.solver_iterations = s.iterations;
     out.bond_steps += s.bond_steps;
     out.kernel_s += s.kernel_s;
