@@ -85,10 +85,10 @@ static int with_exit_codes(const std::function<void()>& command) {
 
 int main(int argc, char** argv) {
   // Freed memory stays with the process for the next allocation instead of going back to the
-  // system: a page of fresh memory costs a fault on first touch (~19 us a 4 KiB page measured on
-  // the 2-vCPU VM of docs/performance.md), and the solvers' per-iteration vectors (1-6 MB at
-  // 600 x 120) were returned and faulted in again every iteration. Allocations below 32 MB come
-  // from the heap and it is trimmed only past 256 MB free. Results are unchanged.
+  // system: a page of fresh memory costs a fault on first touch, and the solvers' per-iteration
+  // vectors were returned and faulted in again every iteration (docs/performance.md, "Page
+  // faults"). Allocations below 32 MB come from the heap and it is trimmed only past 256 MB
+  // free. Results are unchanged.
   mallopt(M_MMAP_THRESHOLD, 32 << 20);
   mallopt(M_TRIM_THRESHOLD, 256 << 20);
   CLI::App app{"pdfatigue: bond-associated peridynamics of fatigue crack growth in hydrogel sheets"};

@@ -285,7 +285,9 @@ std::vector<double> FatigueState::point_remaining_life(const Model& m) const {
 
 std::vector<double> FatigueState::point_bond_energy_max(const Model& m) {
   std::vector<double> out(m.points(), 0.0);
-  for (std::size_t i = 0; i < m.points(); ++i) {
+  const std::size_t n = m.points();
+#pragma omp parallel for schedule(static, 64)
+  for (std::size_t i = 0; i < n; ++i) {
     if (!m.is_free(i)) continue;
     double hi = 0.0;
     for (std::uint32_t e = m.bonds.offset[i]; e < m.bonds.offset[i + 1]; ++e)

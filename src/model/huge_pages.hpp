@@ -1,10 +1,8 @@
 // Large arrays on transparent huge pages (2 MiB) where the system gives them on request
 // (/sys/kernel/mm/transparent_hugepage/enabled = madvise, Debian 12's default; with `always`
 // the advice changes nothing, with `never` it is ignored). The first touch of fresh memory costs
-// a page fault per page: ~19 us a 4 KiB page measured on the 2-vCPU VM of docs/performance.md,
-// 7.5 s for the 1.81 GB band factor at 600 x 120 and 66 s for the 13.9 GB one at 1200 x 240;
-// a huge page is one fault for 512 of them. Only where the memory comes from changes, never a
-// value.
+// a page fault per page (measured: docs/performance.md, "Page faults"); a huge page is one fault
+// for 512 of them. Only where the memory comes from changes, never a value.
 #pragma once
 
 #include <cstddef>

@@ -212,27 +212,41 @@ void point_stress_fields(const Model& m, std::vector<Mat2>& P, std::vector<doubl
   }
 }
 
+// Per point in parallel (a fine static split: the points' costs differ), then summed as
+// BlockSum does (the same blocks, each from zero in point order, then the blocks in order), so
+// the total has BlockSum's bits on any thread count.
 double sheet_strain_energy(const Model& m) {
   const Bonds& B = m.bonds;
-  BlockSum<1> sum(m.points());
-  const auto tot = sum([&](std::size_t i, std::array<double, 1>& acc) {
-    if (!m.is_free(i)) return;
-    thread_local Prefix S;
-    family_prefix(m, i, S);
-    double w = 0.0;
-    int cnt = 0;
-    for (std::uint32_t e = B.offset[i]; e < B.offset[i + 1]; ++e) {
-      if (!m.bs.active[e]) continue;
-      const Mat2 F = to_mat(deformation(B, m.bs, e, S));
-      // From the last force evaluation's z (a warm start: one or two Newton steps).
-      const PlaneStressState st = solve_plane_stress(m.mat, F.determinant(), F.squaredNorm(), m.bs.z[e]);
-      if (st.status != MaterialStatus::ok) continue;
-      w += strain_energy(m.mat, F, st.z);
-      ++cnt;
+  const std::size_t n = m.points();
+  std::vector<double> v(n, 0.0);
+#pragma omp parallel
+  {
+    Prefix S;
+#pragma omp for schedule(static, 64)
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!m.is_free(i)) continue;
+      family_prefix(m, i, S);
+      double w = 0.0;
+      int cnt = 0;
+      for (std::uint32_t e = B.offset[i]; e < B.offset[i + 1]; ++e) {
+        if (!m.bs.active[e]) continue;
+        const Mat2 F = to_mat(deformation(B, m.bs, e, S));
+        // From the last force evaluation's z (a warm start: one or two Newton steps).
+        const PlaneStressState st = solve_plane_stress(m.mat, F.determinant(), F.squaredNorm(), m.bs.z[e]);
+        if (st.status != MaterialStatus::ok) continue;
+        w += strain_energy(m.mat, F, st.z);
+        ++cnt;
+      }
+      if (cnt > 0) v[i] = m.cloud.volume[i] * w / cnt;
     }
-    if (cnt > 0) acc[0] += m.cloud.volume[i] * w / cnt;
-  });
-  return tot[0];
+  }
+  double total = 0.0;
+  for (std::size_t b = 0; b < n; b += BlockSum<1>::kBlock) {
+    double acc = 0.0;
+    for (std::size_t i = b; i < std::min(n, b + BlockSum<1>::kBlock); ++i) acc += v[i];
+    total += acc;
+  }
+  return total;
 }
 
 Mat2 mean_deformation(const Model& m, double fx0, double fx1, double fy0, double fy1) {

@@ -72,19 +72,6 @@ double address_space_left() {
 // The memory a scene may use: the machine's, or less under an address-space limit.
 double usable_memory(double fraction) { return std::min(fraction * physical_memory(), address_space_left()); }
 
-// The constants of the cost model (solver.hpp, auto_cost), fitted to perf/grid_cost.sh at
-// 4c3f6b5, those with the tip patch at 8c845e2 (docs/scaling.md): iterations a re-solve at 5,400 points (150 x 30 with its grips)
-// and their growth per doubling of the points, the factorisations' ageing, and the margin by
-// which chord must win (the model's error at the grids measured, and chord's memory and first
-// factorisation, which a per-re-solve cost does not see).
-constexpr double kPaperPoints = 5400;
-constexpr double kChordIterations = 3.86, kChordIterationsPerDoubling = 0.72;
-constexpr double kAdrIterations = 29.2, kAdrIterationsPerDoubling = 1.8;
-// With the tip patch (chord_patch.hpp, from 300 x 60): iterations at 19,800 points, and their growth.
-constexpr double kPatchPoints = 19800, kPatchIterations = 3.4, kPatchIterationsPerDoubling = 0.1;
-constexpr double kFactorAgeing = 0.095;
-constexpr double kChordMargin = 0.75;
-
 AutoCost cost_of(const BandShape& b, double points, double bonds, double model_bytes, const SolverConfig& opt) {
   AutoCost a;
   const double n = static_cast<double>(b.n), p = static_cast<double>(b.band);
@@ -94,11 +81,8 @@ AutoCost cost_of(const BandShape& b, double points, double bonds, double model_b
   a.fits = model_bytes + static_cast<double>(a.factor_bytes) <= a.memory_limit &&
            (opt.chord_max_mb <= 0.0 || static_cast<double>(a.factor_bytes) <= opt.chord_max_mb * 1e6);
   const double t_it = chord_iteration_seconds(n, p, p, bonds), t_fac = factorization_seconds(n, p, p);
-  const double doublings = std::log2(std::max(points, 1.0) / kPaperPoints);
   const bool patch = opt.chord_patch_hops > 0 && t_it >= opt.chord_patch_from_s;
-  const double i_chord = patch ? std::max(2.0, kPatchIterations + kPatchIterationsPerDoubling * std::log2(std::max(points, 1.0) / kPatchPoints))
-                               : std::max(2.0, kChordIterations + kChordIterationsPerDoubling * doublings);
-  const double i_adr = std::max(10.0, kAdrIterations + kAdrIterationsPerDoubling * doublings);
+  const double i_chord = chord_iterations(points, patch), i_adr = adr_iterations(points);
   a.chord_s = t_it > 0.0 ? t_it * (i_chord + std::sqrt(kFactorAgeing * t_fac / t_it)) : 0.0;
   a.adr_s = i_adr * force_seconds(bonds);
   a.choice = a.fits && a.chord_s <= kChordMargin * a.adr_s ? SolverMethod::chord : SolverMethod::adr;

@@ -15,12 +15,12 @@
 namespace pdf {
 
 namespace {
-// Pivots eliminated together (Part::eliminate). At 600 x 120 (bands 1441) a factorisation with
-// its assembly took 36.2 s one pivot at a time, 21.9 s with 16, 19.0 s with 32 (PDF_TRACE).
+// Pivots eliminated together (Part::eliminate); the measurements behind 32 are in
+// docs/performance.md, "Measurements behind constants in the code".
 constexpr int kBlock = 32;
 
-// The inner loops are compiled for AVX-512, AVX2 and SSE2 (simd.hpp), with the same bits: the
-// AVX2 factorisation is ~1.7x faster than SSE2's, AVX-512's ~10 % faster than AVX2's.
+// The inner loops are compiled for AVX-512, AVX2 and SSE2 (simd.hpp), with the same bits
+// (their speeds: docs/performance.md, same section).
 
 // y[d] -= l x[d] for d = 1 .. len.
 PDF_SIMD_CLONES_WIDE void axpy_from_1(double* __restrict y, const double* __restrict x, double l, int len) {

@@ -3,10 +3,9 @@
 // broken at the tip and the material there has moved along its most nonlinear stretch, so the
 // fixed-point map u <- u + K0^-1 f(u) contracts slowly there and only there. The patch P is the
 // free points within `hops` family hops of the bonds broken since K0 was made that lie within
-// hops + 2 hops of those broken since the last solve on K0 (the crack tips: seeded by every bond
-// broken since K0, the patch grew with the crack, and its LU with it, to ~0.4 s a solve after
-// 4 mm at 600 x 120; seeded by the last solve's alone, it took 4.1 iterations a re-solve
-// instead of 3.6 to 0.8 mm); its rows of the
+// hops + 2 hops of those broken since the last solve on K0 (the crack tips; seeded by every
+// bond broken since K0 the patch grows with the crack, seeded by the last solve's alone it
+// converges slower: docs/performance.md, "Measurements behind constants in the code"); its rows of the
 // tangent K at the solve's start are assembled (Stiffness::assemble_rows_of) and K_PP is
 // factorised by a sparse LU. The preconditioner is multiplicative (two-level Schwarz, the
 // patch before and after the global factor):

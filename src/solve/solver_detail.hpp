@@ -13,6 +13,7 @@
 #include "pdfatigue/model/reduce.hpp"
 #include "pdfatigue/solve/solver.hpp"
 #include "pdfatigue/solve/tangent.hpp"
+#include "solve/cost_model.hpp"
 
 namespace pdf::solver_detail {
 
@@ -35,16 +36,6 @@ struct Totals {
 // reaction, from m.f (deterministic block sums).
 Totals totals(Model& m, BlockSum<4>& sum);
 
-// Seconds of the operations on 2 vCPUs (docs/decisions.md "When to refactorise"), from the
-// operation counts: a band factorisation (multiply-adds), a force evaluation per bond, a
-// chord iteration (a force evaluation and the two triangular solves). auto's cost model
-// (auto_cost.cpp) and chord's rules (solver_tangent.cpp) both count with them.
-inline double factorization_seconds(double n, double p, double q) { return 0.080e-9 * n * p * q; }
-inline double force_seconds(double bonds) { return 17e-9 * bonds; }
-inline double chord_iteration_seconds(double n, double p, double q, double bonds) {
-  return force_seconds(bonds) + 0.17e-9 * n * (p + q);
-}
-constexpr double kAdrIterationsPerResolve = 30.0;  // force evaluations of an adr re-solve (the hand-over rule)
 
 // The band ordering: free points by their grid column along the longer side of the sheet, then
 // by the coordinate across it; rank[i] is free point i's place (-1: held) (auto_cost.cpp).

@@ -185,7 +185,6 @@ double factor_cost_in_iterations(const BandLU& lu, std::size_t active_bonds) {
 constexpr int kRefactorAfter = 8;     // more iterations on one factor: refactorise for the next solve
 constexpr int kPatience = 12;         // iterations without halving the residual: a fresh factor
 constexpr int kMaxFreshFactors = 3;   // fresh factorisations within one solve before giving up
-constexpr double kHardAdrResolves = 10;  // a hard step costs adr this many normal re-solves (auto's hand-over)
 constexpr int kMaxChordIterations = 500;
 }  // namespace
 
@@ -231,7 +230,8 @@ class ChordSolve {
     const double n = C_.lu.size(), p = C_.lu.lower(), q = C_.lu.upper();
     const double from = opt_.hand_over_from_s >= 0.0
                             ? opt_.hand_over_from_s
-                            : kHardAdrResolves * kAdrIterationsPerResolve * force_seconds(static_cast<double>(m_.bonds.size()));
+                            : kHardAdrResolves * adr_iterations(static_cast<double>(m_.points())) *
+                                  force_seconds(static_cast<double>(m_.bonds.size()));
     if (factorization_seconds(n, p, q) >= from) max_fresh_ = 0;
   }
   // The iterations K0's age has cost: beyond the fewest any solve on it took; with the tip patch

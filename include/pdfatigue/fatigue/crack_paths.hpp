@@ -23,8 +23,8 @@
 // across the hole, so growth from the far rim of a hole the crack has entered counts.
 // Samples no seed reaches (a crack born apart from every notch) belong to no tip. Distances
 // only shrink as samples are added, so each update propagates from the new samples alone
-// (incremental Dijkstra): about 8 us per step on the main job (1,800 samples at its end), 6 ms
-// to start from the notch.
+// (incremental Dijkstra; its cost: docs/performance.md, "Measurements behind constants in the
+// code").
 // On the paper's straight crack da equals the advance of the crack-line crossing (crack_tip_x)
 // within 0.1 dx at every step; a bond broken beside the tip counts as a branch until the crack
 // passes it (docs/validation.md).

@@ -109,19 +109,17 @@ class SolverState {
   SolverConfig opt_;
 };
 
-// auto's cost model (docs/scaling.md, "What auto picks"): the modelled seconds of one fatigue
-// re-solve by chord and by adr on 2 vCPUs, from operation counts and the per-operation costs
-// measured for the refactorisation rule (deterministic: no timing, no thread count), and
-// whether chord's factor fits: model + factor <= solver.memory_fraction of this machine's
-// memory, and factor <= solver.chord_max_mb when that is set.
+// auto's cost model (docs/scaling.md, "What auto picks"; its constants in one place:
+// src/solve/cost_model.hpp): the modelled seconds of one fatigue re-solve by chord and by adr
+// on 2 vCPUs, from operation counts (deterministic: no timing, no thread count), and whether
+// chord's factor fits: model + factor <= solver.memory_fraction of this machine's memory, and
+// factor <= solver.chord_max_mb when that is set.
 //   chord: t_it (I_chord + sqrt(g F)), t_it = one force evaluation and one triangular solve,
-//          F = a factorisation's cost in iterations, g = 0.095 (fitted on the main job: 1,466
-//          iterations and 23 factorisations over 404 re-solves, F = 29), sqrt(g F) the
-//          factorisations' share under the refactorisation rule;
+//          F = a factorisation's cost in iterations, sqrt(g F) the factorisations' share under
+//          the refactorisation rule;
 //   adr:   I_adr t_force;
-//   I_chord = 3.86 + 0.72 log2(points / 5400), with the tip patch (where t_it >= 10 ms)
-//   3.4 + 0.1 log2(points / 19800); I_adr = 29.2 + 1.8 log2(points / 5400) (fitted to
-//   perf/grid_cost.sh). chord is chosen when it fits and chord <= 0.75 adr.
+// I_chord and I_adr grow with log2 of the points. chord is chosen when it fits and costs at
+// most kChordMargin of adr.
 struct AutoCost {
   std::size_t factor_bytes = 0;  // chord's band factor (BandLU::bytes)
   double model_bytes = 0.0, memory_limit = 0.0;  // the model's, and what chord may bring it to
