@@ -9,6 +9,10 @@
 # ratio jumps by a few per cent as B moves (perf/results/refinement.md): there 1.5 %
 # (TOL_300x60 overrides it).
 # Wall time on 2 cores: seconds at 75 x 15, about 2 minutes at 150 x 30, tens of minutes at 300 x 60.
+# FIXED_HORIZON_MM=1.005 keeps the horizon instead (the paper's delta; horizon_factor = delta / dx
+# per grid, e.g. 4.02 at 200 x 40 and 5.025 at 250 x 50): the refinement that asks whether the
+# fatigue constants belong to the gel. Its runs go to out/refinement_fixed/<grid> and its tables
+# to perf/results/refinement_fixed.{csv,md}.
 set -eu
 . "$(dirname "$0")/lib.sh"
 exe=$PDFATIGUE
@@ -17,6 +21,8 @@ perf_load_check
 grids=${GRIDS:-"75x15 150x30 300x60"}
 scene=${SCENE:-input/fatigue_paper.toml}
 out=out/refinement
+name=refinement
+[ -n "${FIXED_HORIZON_MM:-}" ] && out=out/refinement_fixed && name=refinement_fixed
 res=perf/results
 mkdir -p $out $res
 py=$PY
@@ -26,12 +32,14 @@ for g in $grids; do
   d=$out/$g
   tol=0.005
   [ "$g" = 300x60 ] && tol=${TOL_300x60:-0.015}
+  hf=3.015
+  [ -n "${FIXED_HORIZON_MM:-}" ] && hf=$(awk "BEGIN{printf \"%.6g\", ${FIXED_HORIZON_MM} * $nx / 50}")
   if $NICE "$exe" calibrate-all "$scene" --out "$d/cal" --quiet --set geometry.nx="$nx" --set geometry.ny="$ny" \
-      --set calibration.fit_tolerance="$tol" 2> "$d.err"; then
+      --set peridynamics.horizon_factor="$hf" --set calibration.fit_tolerance="$tol" 2> "$d.err"; then
     $NICE "$exe" run "$d/cal/calibrated.toml" --out "$d/run" --quiet --set output.vtu=false 2>> "$d.err" || true
   fi
 done
-$py - "$out" "$commit" "$grids" > $res/refinement.md 3> $res/refinement.csv <<'PY'
+$py - "$out" "$commit" "$grids" > $res/$name.md 3> $res/$name.csv <<'PY'
 import json, os, sys
 out, commit, grids = sys.argv[1], sys.argv[2], sys.argv[3].split()
 csv = os.fdopen(3, "w")
@@ -67,4 +75,4 @@ for g in grids:
           f"{j['A_per_kJ_per_m3']:.4g} | {pred} | {' / '.join(fmt(v) for v in n)} | {j['wall_s']:.0f} | "
           f"{'-' if not r else round(r['wall_s'])} |")
 PY
-cat $res/refinement.md
+cat $res/$name.md

@@ -45,4 +45,10 @@ grep -q '"role": "predicted"' "$tmp/c2/fatigue_fit.json" || fail "no predicted l
 cut -d, -f1-9,11 "$tmp/c2/lambda_1.6500/crack_growth.csv" > "$tmp/a.csv"
 cut -d, -f1-9,11 "$tmp/run/crack_growth.csv" > "$tmp/b.csv"
 cmp -s "$tmp/a.csv" "$tmp/b.csv" || fail "calibrated.toml does not repeat the fit's run at 1.65"
+# It carries the law's spread, which a life then reports (the paper's sheet at 2.0 to separation).
+grep -q '^rate_spread = \[\[' "$tmp/c2/calibrated.toml" || fail "calibrated.toml has no fatigue.rate_spread"
+"$exe" run "$tmp/c2/calibrated.toml" --out "$tmp/life" --set loading.lambda_bulk=2.0 --set fatigue.stop='"separation"' \
+  --set output.vtu=false > "$tmp/life.txt" || fail "run of calibrated.toml to separation"
+grep -q 'cycles to failure [0-9.]* +- [0-9.]* (the law' "$tmp/life.txt" || fail "no spread of the life: $(head -1 "$tmp/life.txt")"
+grep -q '"cycles_to_failure_spread": [0-9]' "$tmp/life/summary.json" || fail "no cycles_to_failure_spread in summary.json"
 exit 0

@@ -366,3 +366,23 @@ TEST_CASE("fatigue with chord and the tip patch: resumed at any step, the uninte
 TEST_CASE("auto with the tip patch, a step solved by continuation: resumed at any step, bit for bit") {
   check_chord_resume(true, pdf::SolverMethod::automatic, 5);  // the stops are at steps 2, 5, 8, ...
 }
+
+TEST_CASE("fatigue: a life's spread from the law's (fatigue.rate_spread)") {
+  pdf::Config c;
+  CHECK(std::isnan(pdf::life_log_spread(c)));  // no spread given: none
+  c.fatigue.rate_spread = {{1.65, 0.02}, {1.55, 0.04}, {1.60, 0.01}};  // any order
+  c.loading.lambda_bulk = 1.60;
+  CHECK(pdf::life_log_spread(c) == doctest::Approx(0.01));
+  c.loading.lambda_bulk = 1.625;  // between two loads: linear
+  CHECK(pdf::life_log_spread(c) == doctest::Approx(0.015));
+  c.loading.lambda_bulk = 1.70;  // beyond the last: extrapolated
+  CHECK(pdf::life_log_spread(c) == doctest::Approx(0.03));
+  c.loading.lambda_bulk = 1.50;
+  CHECK(pdf::life_log_spread(c) == doctest::Approx(0.07));
+  c.fatigue.rate_spread = {{1.55, 0.01}, {1.65, 0.03}};
+  c.loading.lambda_bulk = 1.40;  // extrapolated below the least: floored there
+  CHECK(pdf::life_log_spread(c) == doctest::Approx(0.01));
+  c.loading.lambda_bulk = 1.55;  // blocks: the largest over the loads
+  c.loading.blocks = {{1.55, 500}, {1.65, 500}};
+  CHECK(pdf::life_log_spread(c) == doctest::Approx(0.03));
+}

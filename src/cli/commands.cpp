@@ -304,6 +304,9 @@ std::string calibrated_toml(const Config& cfg, const FatigueFitResult& r, const 
   fitted.fatigue.A = r.fit.A;
   fitted.fatigue.B = r.fit.B;
   fitted.fatigue.enabled = true;
+  fitted.fatigue.rate_spread.clear();
+  for (const FitLoad& l : r.loads)
+    if (l.simulated > 0.0 && std::isfinite(l.spread)) fitted.fatigue.rate_spread.push_back({l.lambda_bulk, l.spread});
   std::string loads;
   for (const FitLoad& l : r.loads)
     loads += fmt::format("#   lambda_bulk {:g} ({}): experiment {:.4e}, model {:.4e} mm/cycle\n", l.lambda_bulk,
@@ -316,7 +319,8 @@ std::string calibrated_toml(const Config& cfg, const FatigueFitResult& r, const 
       1e3 * cfg.calibration.fit_extension, cfg.geometry.nx, cfg.geometry.ny, loads);
   const std::string toml = scene_toml(fitted, header);
   const Config back = load_scene_from_string(toml, file.string());
-  if (back.fatigue.A != r.fit.A || back.fatigue.B != r.fit.B || back.fatigue.eps_inf != cfg.fatigue.eps_inf)
+  if (back.fatigue.A != r.fit.A || back.fatigue.B != r.fit.B || back.fatigue.eps_inf != cfg.fatigue.eps_inf ||
+      back.fatigue.rate_spread != fitted.fatigue.rate_spread)
     throw std::logic_error("calibrated.toml does not read back to the fitted law");
   return toml;
 }

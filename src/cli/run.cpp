@@ -103,7 +103,11 @@ nlohmann::json run_fatigue_scene(Model& m, const RunOptions& opt, std::chrono::s
       const auto& v = res["cycles_at_da_mm"][k];
       return v.is_number() ? fmt::format("{:9.1f}", v.get<double>()) : fmt::format("{:>9}", "-");
     };
-    const std::string life = is_failure(run.stop) ? fmt::format(", cycles to failure {:.1f}", run.cycles_to_failure) : "";
+    const auto& spread = res["cycles_to_failure_spread"];
+    const std::string life =
+        is_failure(run.stop) ? fmt::format(", cycles to failure {:.1f}{}", run.cycles_to_failure,
+                                           spread.is_number() ? fmt::format(" +- {:.1f} (the law's spread)", spread.get<double>()) : "")
+                             : "";
     fmt::print("{}: fatigue at lambda_bulk {:.4g}, stopped by {} at da = {:.2f} mm, N = {:.1f}{}\n"
                "  da [mm]   N (ours)   N (paper)\n", cfg.source, cfg.loading.lambda_bulk,
                stop_name(run.stop), res["final_crack_extension_mm"].get<double>(), res["final_cycles"].get<double>(),

@@ -77,6 +77,25 @@ const char* stop_name(StopReason r) {
   return "";
 }
 
+double life_log_spread(const Config& c) {
+  auto pts = c.fatigue.rate_spread;
+  if (pts.empty()) return NAN;
+  std::sort(pts.begin(), pts.end());
+  double least = INFINITY;
+  for (const auto& p : pts) least = std::min(least, p[1]);
+  auto at = [&](double l) {
+    if (pts.size() == 1) return pts[0][1];
+    std::size_t k = 0;
+    while (k + 2 < pts.size() && l > pts[k + 1][0]) ++k;
+    const auto &a = pts[k], &b = pts[k + 1];
+    const double s = b[0] > a[0] ? a[1] + (b[1] - a[1]) * (l - a[0]) / (b[0] - a[0]) : std::max(a[1], b[1]);
+    return std::max(s, least);
+  };
+  double s = at(c.loading.lambda_bulk);
+  for (const auto& b : c.loading.blocks) s = std::max(s, at(b[0]));
+  return s;
+}
+
 namespace {
 // At most this many bonds per step torn for want of an equilibrium (fatigue.break_inverted).
 constexpr int kMaxTornPerStep = 512;
@@ -446,6 +465,7 @@ nlohmann::json broken_by_cause(const std::vector<FatigueRecord>& r) {
   return {{"fatigue", fat}, {"fast_fracture", fast}, {"torn", torn}, {"fragment", frag}};
 }
 
+
 // [min, max] of G per step over the records that have one (nulls without).
 nlohmann::json g_range(const std::vector<FatigueRecord>& r) {
   double lo = INFINITY, hi = -INFINITY;
@@ -499,6 +519,8 @@ nlohmann::json fatigue_results(const Model& m, const FatigueRun& run) {
   res["final_crack_extension_mm"] = 1e3 * r.back().da;
   res["stop_reason"] = stop_name(run.stop);
   res["cycles_to_failure"] = num(run.cycles_to_failure);
+  // One standard deviation from the law's uncertainty (fatigue.rate_spread), in cycles.
+  res["cycles_to_failure_spread"] = num(run.cycles_to_failure * std::expm1(life_log_spread(m.cfg)));
   if (!run.failure.empty()) res["failure"] = run.failure;
   res["pop_ins"] = run.pop_ins;
   res["fragment_points"] = count_fragments(m);

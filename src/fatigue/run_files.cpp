@@ -19,7 +19,7 @@ namespace {
 std::string scene_identity(const Config& c) {
   nlohmann::json j = scene_json(c);
   j.erase("output");
-  for (const char* k : {"target_crack_extension", "max_cycles", "max_steps", "stop"}) j["fatigue"].erase(k);
+  for (const char* k : {"target_crack_extension", "max_cycles", "max_steps", "stop", "rate_spread"}) j["fatigue"].erase(k);
   return json_text(j, -1);
 }
 

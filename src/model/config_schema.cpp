@@ -138,6 +138,9 @@ std::vector<KeySpec> schema(Config& c) {
            "fatigue: when a re-solve fails even after the density restarts, fade the step's "
            "broken bonds out in this many cuts from the last equilibrium (each cut solved, a "
            "failing cut halved); the end state is the same, only the path differs; 0: off"),
+      num("solver", "continuation_min_cut", &s.continuation_min_cut, 1e-6, 1, false, "-",
+          "fatigue: a failing cut is halved down to this fraction of the first cut; below it the "
+          "continuation has found no equilibrium, and the bond to blame tears (fatigue.break_inverted)"),
       flag("output", "vtu", &o.vtu, "write VTU snapshots and a .pvd collection"),
       inum("output", "every", &o.every, 1, 1000000, "a VTU every k fatigue steps"),
       flag("output", "stress", &o.stress,
@@ -179,6 +182,11 @@ std::vector<KeySpec> schema(Config& c) {
           "Eq. 14 rate coefficient (the paper's 1.74e-3 per kJ/m^3 is 1.74e-6 here for B = 1); "
           "`pdfatigue calibrate-A` computes it by Eq. 15"),
       num("fatigue", "B", &fa.B, 0, 10, true, "-", "Eq. 14 exponent"),
+      KeySpec{"fatigue", "rate_spread", &fa.rate_spread, 1.0, 10.0, false, {}, "-, -",
+              "the law's uncertainty as [lambda_bulk, spread] pairs, the spread one standard deviation "
+              "of log da/dN (calibrate-fatigue writes them); a life then has a spread, interpolated "
+              "in lambda_bulk (the largest over the blocks); [] = none",
+              0.0, 10.0, false},
       num("fatigue", "eps_inf", &fa.eps_inf, 0, 1e9, false, "J/m^3",
           "fatigue limit: bonds at eps <= eps_inf never lose life (`pdfatigue calibrate` "
           "writes ours)"),
@@ -198,7 +206,7 @@ std::vector<KeySpec> schema(Config& c) {
       flag("fatigue", "break_inverted", &fa.break_inverted,
            "when a re-solve finds no equilibrium, even by continuation, the bond to blame tears: the "
            "one whose F has det F <= 0 (a thin ligament turned inside out), else the most stretched "
-           "phase-II bond (the ligament cannot carry the load); the step is solved again (at most 64 "
+           "phase-II bond (the ligament cannot carry the load); the step is solved again (at most 512 "
            "per step, counted as torn); false: the run stops with the solver's error"),
       choice("fatigue", "stop", &fa.stop, {{FatigueStop::target, "target"}, {FatigueStop::separation, "separation"}},
              "target: stop at target_crack_extension; separation: run the whole life, until the sheet "

@@ -154,7 +154,7 @@ SolveResult solve_by_continuation(Model& m, SolverState& st, std::vector<Vec2> u
     for (const std::uint32_t e : lost) fade_force(m, e, s);
   };
 
-  const double ds0 = 1.0 / cuts, ds_min = ds0 / 64.0;
+  const double ds0 = 1.0 / cuts, ds_min = ds0 * st.options().continuation_min_cut;
   double s = 1.0, ds = ds0;
   auto give_up = [&] {  // leave the bonds broken and the shapes consistent
     set_share(0.0);

@@ -35,7 +35,7 @@
 // grips, the step is recorded and the run ends "separated" with cycles_to_failure = N. A re-solve
 // that finds no equilibrium, even by continuation, tears the bond to blame (the one with
 // det F <= 0, without a continuation; else the most stretched phase-II pair) and solves again,
-// at most 64 per step; only then does the run end "solver_failed", its records still returned.
+// at most 512 per step; only then does the run end "solver_failed", its records still returned.
 // Fast fracture (fatigue.eps_c > 0): after every equilibrium (the first loading included; during a
 // cycle jump the energies are frozen, so only a re-solve can pass it) the pairs at a bond energy
 // >= eps_c break, the most stretched calibration.bonds_per_iteration at a time, and the step is
@@ -232,6 +232,12 @@ double fit_rate_mm_per_cycle(const std::vector<FatigueRecord>& r, double from);
 
 // N at the first record with da >= x [m]; NaN if never reached.
 double cycles_at(const std::vector<FatigueRecord>& r, double x);
+// One standard deviation of log N for a life under c's loads, from fatigue.rate_spread (the
+// law's spread of log da/dN at the loads calibrate-fatigue fitted and predicted): linear in
+// lambda_bulk between the listed loads and beyond them, floored at the least listed; the
+// largest over the loads the life sees (lambda_bulk and every block's). NaN without a spread.
+// summary.json's cycles_to_failure_spread is N_f (exp(s) - 1).
+double life_log_spread(const Config& c);
 
 struct FatigueOutput {
   FatigueOutput() = default;

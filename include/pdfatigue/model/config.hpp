@@ -92,6 +92,7 @@ struct SolverConfig {
   // cost at least this [s]; negative: the cost of kHardAdrResolves adr re-solves
   // (solver_tangent.cpp). Not a scene key: the tests set 0 to reach it on small sheets.
   double hand_over_from_s = -1.0;
+  double continuation_min_cut = 1.0 / 64.0;  // the smallest cut, as a fraction of the first
 };
 
 struct OutputConfig {
@@ -139,6 +140,9 @@ struct FatigueConfig {
   bool break_inverted = true;         // a bond no equilibrium keeps in a plane-stress state breaks
   FatigueStop stop = FatigueStop::target;
   double eps_c = 0.0;                 // fast fracture: bonds at eps >= eps_c break at once [J/m^3]; 0 = off
+  // The law's uncertainty, as calibrate-fatigue writes it: (lambda_bulk, one standard deviation
+  // of log da/dN) at the loads it fitted and predicted; [] = unknown (fatigue.hpp, life_spread).
+  std::vector<std::array<double, 2>> rate_spread;
 };
 
 struct Config {
