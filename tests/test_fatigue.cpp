@@ -375,14 +375,24 @@ TEST_CASE("fatigue: a life's spread from the law's (fatigue.rate_spread)") {
   CHECK(pdf::life_log_spread(c) == doctest::Approx(0.01));
   c.loading.lambda_bulk = 1.625;  // between two loads: linear
   CHECK(pdf::life_log_spread(c) == doctest::Approx(0.015));
-  c.loading.lambda_bulk = 1.70;  // beyond the last: extrapolated
+  c.loading.lambda_bulk = 1.70;  // beyond the last: growing at the end segment's rate
   CHECK(pdf::life_log_spread(c) == doctest::Approx(0.03));
   c.loading.lambda_bulk = 1.50;
   CHECK(pdf::life_log_spread(c) == doctest::Approx(0.07));
+  // A table peaked in the middle (a predicted load between two fitted ones): beyond the ends
+  // the spread still grows.
+  c.fatigue.rate_spread = {{1.55, 0.0023}, {1.60, 0.0089}, {1.65, 0.0092}};
+  c.loading.lambda_bulk = 1.50;
+  CHECK(pdf::life_log_spread(c) == doctest::Approx(0.0023 + 0.0066));
+  c.loading.lambda_bulk = 1.75;
+  CHECK(pdf::life_log_spread(c) == doctest::Approx(0.0092 + 0.0006));
+  // A load listed twice counts with its larger spread.
+  c.fatigue.rate_spread = {{1.55, 0.01}, {1.60, 0.02}, {1.60, 0.04}, {1.65, 0.01}};
+  c.loading.lambda_bulk = 1.60;
+  CHECK(pdf::life_log_spread(c) == doctest::Approx(0.04));
+  // Blocks: the largest over the loads.
   c.fatigue.rate_spread = {{1.55, 0.01}, {1.65, 0.03}};
-  c.loading.lambda_bulk = 1.40;  // extrapolated below the least: floored there
-  CHECK(pdf::life_log_spread(c) == doctest::Approx(0.01));
-  c.loading.lambda_bulk = 1.55;  // blocks: the largest over the loads
+  c.loading.lambda_bulk = 1.55;
   c.loading.blocks = {{1.55, 500}, {1.65, 500}};
   CHECK(pdf::life_log_spread(c) == doctest::Approx(0.03));
 }

@@ -78,18 +78,26 @@ const char* stop_name(StopReason r) {
 }
 
 double life_log_spread(const Config& c) {
-  auto pts = c.fatigue.rate_spread;
-  if (pts.empty()) return NAN;
-  std::sort(pts.begin(), pts.end());
-  double least = INFINITY;
-  for (const auto& p : pts) least = std::min(least, p[1]);
+  if (c.fatigue.rate_spread.empty()) return NAN;
+  // The listed loads in order, a load listed twice with its larger spread.
+  std::vector<std::array<double, 2>> pts;
+  auto sorted = c.fatigue.rate_spread;
+  std::sort(sorted.begin(), sorted.end());
+  for (const auto& p : sorted) {
+    if (!pts.empty() && pts.back()[0] == p[0]) pts.back()[1] = std::max(pts.back()[1], p[1]);
+    else pts.push_back(p);
+  }
   auto at = [&](double l) {
     if (pts.size() == 1) return pts[0][1];
     std::size_t k = 0;
     while (k + 2 < pts.size() && l > pts[k + 1][0]) ++k;
     const auto &a = pts[k], &b = pts[k + 1];
-    const double s = b[0] > a[0] ? a[1] + (b[1] - a[1]) * (l - a[0]) / (b[0] - a[0]) : std::max(a[1], b[1]);
-    return std::max(s, least);
+    const double slope = (b[1] - a[1]) / (b[0] - a[0]);
+    // Beyond the listed loads the spread only grows (the law is extrapolated there), at the
+    // end segment's rate of change.
+    if (l < a[0]) return a[1] + std::abs(slope) * (a[0] - l);
+    if (l > b[0]) return b[1] + std::abs(slope) * (l - b[0]);
+    return a[1] + slope * (l - a[0]);
   };
   double s = at(c.loading.lambda_bulk);
   for (const auto& b : c.loading.blocks) s = std::max(s, at(b[0]));

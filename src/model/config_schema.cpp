@@ -139,8 +139,9 @@ std::vector<KeySpec> schema(Config& c) {
            "broken bonds out in this many cuts from the last equilibrium (each cut solved, a "
            "failing cut halved); the end state is the same, only the path differs; 0: off"),
       num("solver", "continuation_min_cut", &s.continuation_min_cut, 1e-6, 1, false, "-",
-          "fatigue: a failing cut is halved down to this fraction of the first cut; below it the "
-          "continuation has found no equilibrium, and the bond to blame tears (fatigue.break_inverted)"),
+          "fatigue: a failing cut is halved while it stays at or above this fraction of the first "
+          "cut (1/64: six halvings); then the continuation has found no equilibrium, and the bond "
+          "to blame tears (fatigue.break_inverted)"),
       flag("output", "vtu", &o.vtu, "write VTU snapshots and a .pvd collection"),
       inum("output", "every", &o.every, 1, 1000000, "a VTU every k fatigue steps"),
       flag("output", "stress", &o.stress,
@@ -185,7 +186,7 @@ std::vector<KeySpec> schema(Config& c) {
       KeySpec{"fatigue", "rate_spread", &fa.rate_spread, 1.0, 10.0, false, {}, "-, -",
               "the law's uncertainty as [lambda_bulk, spread] pairs, the spread one standard deviation "
               "of log da/dN (calibrate-fatigue writes them); a life then has a spread, interpolated "
-              "in lambda_bulk (the largest over the blocks); [] = none",
+              "in lambda_bulk, growing beyond the listed loads, the largest over the blocks; [] = none",
               0.0, 10.0, false},
       num("fatigue", "eps_inf", &fa.eps_inf, 0, 1e9, false, "J/m^3",
           "fatigue limit: bonds at eps <= eps_inf never lose life (`pdfatigue calibrate` "

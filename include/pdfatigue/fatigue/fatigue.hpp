@@ -233,9 +233,11 @@ double fit_rate_mm_per_cycle(const std::vector<FatigueRecord>& r, double from);
 // N at the first record with da >= x [m]; NaN if never reached.
 double cycles_at(const std::vector<FatigueRecord>& r, double x);
 // One standard deviation of log N for a life under c's loads, from fatigue.rate_spread (the
-// law's spread of log da/dN at the loads calibrate-fatigue fitted and predicted): linear in
-// lambda_bulk between the listed loads and beyond them, floored at the least listed; the
-// largest over the loads the life sees (lambda_bulk and every block's). NaN without a spread.
+// law's spread of log da/dN at the loads calibrate-fatigue fitted and predicted; a load listed
+// twice counts with its larger spread): linear in lambda_bulk between the listed loads, and
+// beyond them growing at the end segment's rate of change whatever its sign (the law is
+// extrapolated there); the largest over the loads the life sees (lambda_bulk and every
+// block's). NaN without a spread.
 // summary.json's cycles_to_failure_spread is N_f (exp(s) - 1).
 double life_log_spread(const Config& c);
 
