@@ -372,8 +372,19 @@ class PowerLawFitter {
     return true;
   }
 
-  PowerLawFit finish(const SmoothModel& m, double B, double spread) {
-    const std::size_t k = nearest(B);
+  // Accepts the evaluation (of the scene's own notch) nearest the model's best B, which agrees
+  // with the model within the roughness: its B, and A from its own rates, so that the fit's final
+  // runs repeat an evaluation instead of running a B the fit has not seen, where the rate can
+  // jump (another bond breaking first) by more than the roughness measured at B0 (200 x 40 at a
+  // fixed horizon: a fit load 7 % off, docs/validation.md).
+  PowerLawFit finish(const SmoothModel& m, double B_model, double spread) {
+    std::size_t k = nearest(B_model);
+    for (std::size_t j = 0; j < h().size(); ++j)
+      if (h()[j].shift == 0 && (h()[k].shift != 0 || std::abs(h()[j].B - B_model) < std::abs(h()[k].B - B_model))) k = j;
+    const FitEvaluation& e = h()[k];
+    bool grows = e.shift == 0;
+    for (const double r : e.rates) grows = grows && r > 0.0;
+    const double B = grows ? e.B : B_model;
     // Two loads fix A and B exactly: the model must reach the measured rate ratio (more loads
     // leave the data's own misfit, which is reported).
     if (n_ == 2) {
@@ -391,7 +402,7 @@ class PowerLawFitter {
     fit_.B_spread = spread;
     double mean = 0.0, slope = 0.0, var = 0.0;
     for (std::size_t i = 0; i < n_; ++i) {
-      mean += (y_[i] - m.value(i, B)) / static_cast<double>(n_);
+      mean += (y_[i] - (grows ? std::log(e.rates[i]) : m.value(i, B))) / static_cast<double>(n_);
       slope += m.slope(i, B) / static_cast<double>(n_);
       var += fit_.roughness[i] * fit_.roughness[i] / static_cast<double>(n_ * n_);
     }
