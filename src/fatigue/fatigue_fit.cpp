@@ -200,7 +200,7 @@ namespace {
 //      over [B_min, B_max]) is evaluated next, until it moves by less than the larger of
 //      tolerance x B and half its spread, inside the range evaluated.
 //   4. Accepted when the evaluation nearest B matches every fit load within the larger of
-//      3 sigma_i and the tolerance (A at its best); the spread of B is sqrt(sum c_i^2 sigma_i^2)
+//      3 sigma_i and the tolerance, at that evaluation's B (finish); the spread of B is sqrt(sum c_i^2 sigma_i^2)
 //      / sum c_i^2 with c_i the model's slopes less their mean, that of log A follows.
 class PowerLawFitter {
  public:

@@ -22,7 +22,8 @@
 //      best B is evaluated next until it settles within the larger of calibration.fit_tolerance
 //      x B and half its spread;
 //   3. accepted when the evaluation nearest the model's B matches every fit load within the
-//      larger of 3 sigma_i and the tolerance; A in closed form from the model at B.
+//      larger of 3 sigma_i and the tolerance; B is that evaluation's (of the scene's own notch)
+//      and A in closed form from its rates, so the final runs repeat a run the fit has seen.
 // B's spread is sqrt(sum_i c_i^2 sigma_i^2) / sum_i c_i^2 (c_i: the model's slopes ds_i/dB less
 // their mean), log A's sqrt(sum sigma_i^2 / n^2 + (mean slope x B's spread)^2): one standard
 // deviation each, from the roughness alone. One evaluation = one fatigue run per fit load, run
