@@ -473,7 +473,6 @@ nlohmann::json broken_by_cause(const std::vector<FatigueRecord>& r) {
   return {{"fatigue", fat}, {"fast_fracture", fast}, {"torn", torn}, {"fragment", frag}};
 }
 
-
 // [min, max] of G per step over the records that have one (nulls without).
 nlohmann::json g_range(const std::vector<FatigueRecord>& r) {
   double lo = INFINITY, hi = -INFINITY;

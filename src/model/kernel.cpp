@@ -212,9 +212,9 @@ void point_stress_fields(const Model& m, std::vector<Mat2>& P, std::vector<doubl
   }
 }
 
-// Per point in parallel (a fine static split: the points' costs differ), then summed as
-// BlockSum does (the same blocks, each from zero in point order, then the blocks in order), so
-// the total has BlockSum's bits on any thread count.
+// Per point in parallel (a fine static split: the points' costs differ; BlockSum's 2048-point
+// blocks gave one of two threads two of the paper grid's three), then summed by block_sum: the
+// same bits on any thread count.
 double sheet_strain_energy(const Model& m) {
   const Bonds& B = m.bonds;
   const std::size_t n = m.points();
@@ -240,13 +240,7 @@ double sheet_strain_energy(const Model& m) {
       if (cnt > 0) v[i] = m.cloud.volume[i] * w / cnt;
     }
   }
-  double total = 0.0;
-  for (std::size_t b = 0; b < n; b += BlockSum<1>::kBlock) {
-    double acc = 0.0;
-    for (std::size_t i = b; i < std::min(n, b + BlockSum<1>::kBlock); ++i) acc += v[i];
-    total += acc;
-  }
-  return total;
+  return block_sum(v);
 }
 
 Mat2 mean_deformation(const Model& m, double fx0, double fx1, double fy0, double fy1) {

@@ -141,7 +141,7 @@ struct FatigueConfig {
   FatigueStop stop = FatigueStop::target;
   double eps_c = 0.0;                 // fast fracture: bonds at eps >= eps_c break at once [J/m^3]; 0 = off
   // The law's uncertainty, as calibrate-fatigue writes it: (lambda_bulk, one standard deviation
-  // of log da/dN) at the loads it fitted and predicted; [] = unknown (fatigue.hpp, life_spread).
+  // of log da/dN) at the loads it fitted and predicted; [] = unknown (fatigue.hpp, life_log_spread).
   std::vector<std::array<double, 2>> rate_spread;
 };
 

@@ -2,6 +2,7 @@
 // not depend on the number of threads (an OpenMP reduction's order does).
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstddef>
 #include <vector>
@@ -35,5 +36,18 @@ class BlockSum {
   std::size_t n_;
   std::vector<std::array<double, K>> parts_;
 };
+
+// The sum of per-point values computed beforehand (in parallel, by any split), in BlockSum's
+// blocks and order: the same bits as BlockSum<1> adding v[i] at point i.
+inline double block_sum(const std::vector<double>& v) {
+  const std::size_t n = v.size(), block = BlockSum<1>::kBlock;
+  double total = 0.0;
+  for (std::size_t b = 0; b < n; b += block) {
+    double acc = 0.0;
+    for (std::size_t i = b; i < std::min(n, b + block); ++i) acc += v[i];
+    total += acc;
+  }
+  return total;
+}
 
 }  // namespace pdf
