@@ -138,7 +138,7 @@ std::vector<CheckpointSection> run_sections(const RunParts& s, double& wall_offs
          bytes::Reader r{p, end};
          if (r.str() != scene_identity(m.cfg))
            throw std::runtime_error("it was written for a different scene (only fatigue.target_crack_extension, "
-                                    "max_cycles, max_steps, stop and [output] may change on resume)");
+                                    "max_cycles, max_steps, stop, rate_spread and [output] may change on resume)");
          if (r.pod<std::uint64_t>() != m.points() || r.pod<std::uint64_t>() != m.bonds.size())
            throw std::runtime_error("it does not match the model's size");
        }},
