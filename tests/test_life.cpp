@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <vector>
 
 #include "pdfatigue/fatigue/fatigue.hpp"
@@ -56,6 +57,95 @@ TEST_CASE("separation is found on the break of the last force-carrying bond that
   // The reaction is gone once the pieces hang from their grips (below 1 % of the intact sheet's).
   const double r1 = pdf::solve_with_recovery(m, m.u, m.cfg.loading.lambda_bulk, 0, restarts).reaction_force;
   CHECK(std::abs(r1) < 0.01 * r0);
+}
+
+namespace {
+// Force-carrying pairs (separation.hpp's links) with one end in `in` and the other not.
+std::vector<std::uint32_t> links_across(const pdf::Model& m, const std::function<bool(std::uint32_t)>& in) {
+  std::vector<std::uint32_t> out;
+  for (std::uint32_t e = 0; e < m.bonds.size(); ++e) {
+    const std::uint32_t i = m.bonds.nbr[m.bonds.rev[e]], j = m.bonds.nbr[e];
+    if (e < m.bonds.rev[e] && in(i) != in(j) && m.bs.intact[e] && (m.bs.active[e] || m.bs.active[m.bonds.rev[e]]))
+      out.push_back(e);
+  }
+  return out;
+}
+}  // namespace
+
+TEST_CASE("grips joined through one or two force-carrying pairs only are severed (a hinge), through three not") {
+  pdf::Model m = pdf::build_model(small_notched_sheet());
+  const double y0 = m.cfg.crack_line_y();
+  auto below = [&](std::uint32_t i) { return m.cloud.X[i].y() < y0; };
+  std::vector<std::pair<double, std::uint32_t>> across;
+  for (const std::uint32_t e : links_across(m, below)) {
+    const std::uint32_t i = m.bonds.nbr[m.bonds.rev[e]], j = m.bonds.nbr[e];
+    across.push_back({0.5 * (m.cloud.X[i].x() + m.cloud.X[j].x()), e});
+  }
+  std::sort(across.begin(), across.end());
+  bool seen_severed = false;
+  for (const auto& [x, e] : across) {
+    pdf::break_bond(m, e);
+    pdf::refresh_shapes(m);
+    const std::size_t left = links_across(m, below).size();
+    const pdf::GripLinks g = pdf::grip_links(m, 2);
+    if (left == 0) {
+      CHECK(!g.joined);
+      break;
+    }
+    REQUIRE(g.joined);
+    if (left <= 2) {
+      seen_severed = true;
+      CHECK(g.severing == links_across(m, below));
+      // one link fewer than it hangs on: joined
+      CHECK(pdf::grip_links(m, static_cast<int>(left) - 1).severing.empty());
+    } else {
+      CHECK(g.severing.empty());
+    }
+  }
+  CHECK(seen_severed);
+}
+
+TEST_CASE("a piece that hangs on one or two force-carrying pairs is cut free; on three it stays") {
+  for (int keep = 1; keep <= 3; ++keep) {
+    CAPTURE(keep);
+    pdf::Config c = small_notched_sheet();
+    c.geometry.notch_length = 0.0;
+    pdf::Model m = pdf::build_model(c);
+    // A box at x = 12-16 mm, y = 1-3 mm cut out of the sheet but for its `keep` shortest pairs to the rest.
+    auto in = [&](std::uint32_t i) {
+      const auto& X = m.cloud.X[i];
+      return X.x() > 0.012 && X.x() < 0.016 && X.y() > 0.001 && X.y() < 0.003;
+    };
+    std::vector<std::pair<double, std::uint32_t>> cut;
+    for (const std::uint32_t e : links_across(m, in)) cut.push_back({m.bonds.xi[e].norm(), e});
+    std::sort(cut.begin(), cut.end());
+    REQUIRE(cut.size() > 10);
+    for (std::size_t k = keep; k < cut.size(); ++k) pdf::break_bond(m, cut[k].second);
+    pdf::refresh_shapes(m);
+    const std::size_t left = links_across(m, in).size();
+    REQUIRE(left == static_cast<std::size_t>(keep));  // the kept pairs still carry force
+    std::size_t inside = 0;
+    for (std::uint32_t i = 0; i < m.points(); ++i) inside += in(i);
+    const pdf::GripLinks g = pdf::grip_links(m, 2);
+    CHECK(g.joined);
+    CHECK(g.severing.empty());
+    if (keep <= 2) {
+      CHECK(g.hinged == inside);
+      CHECK(g.cut_free.size() == inside);
+      for (const std::uint32_t i : g.cut_free) CHECK(in(i));
+    } else {
+      CHECK(g.cut_free.empty());
+    }
+    CHECK(pdf::grip_links(m, 0).cut_free.empty());  // off: joined to the sheet, so not cut free
+    if (keep <= 2) {  // and as fragments they leave the solve, which converges
+      pdf::make_fragments(m, g.cut_free);
+      pdf::refresh_shapes(m);
+      CHECK(links_across(m, in).empty());
+      int restarts = 0;
+      const auto s = pdf::solve_with_recovery(m, m.u, m.cfg.loading.lambda_bulk, 0, restarts);
+      CHECK(s.residual <= m.cfg.solver.tolerance);
+    }
+  }
 }
 
 TEST_CASE("material cut free by notches leaves the solve and the solve converges") {

@@ -268,13 +268,21 @@ class FatigueLoop {
     load_from_ = run_.records.size();  // this step's record is the first at the new load
   }
 
-  // After bonds broke: the material cut free from both grips becomes fragments (separation.hpp),
-  // repeated while cutting them frees more. False when the grips are no longer joined.
+  // After bonds broke: the material cut free from both grips, or hanging on a hinge, becomes
+  // fragments (separation.hpp), repeated while cutting them frees more. False when the grips are
+  // no longer joined, or joined by a hinge only (whose links then break).
   bool links(FatigueRecord& r) {
     for (;;) {
       refresh_shapes(m_);
       const GripLinks g = grip_links(m_);
       if (!g.joined) return false;
+      if (!g.severing.empty()) {
+        st_.cut(m_, g.severing);
+        r.bonds_broken_fragment += static_cast<int>(g.severing.size());
+        r.bonds_broken += static_cast<int>(g.severing.size());
+        refresh_shapes(m_);
+        return false;
+      }
       if (g.cut_free.empty()) return true;
       const std::vector<std::uint32_t> cut = make_fragments(m_, g.cut_free);
       st_.cut(m_, cut);

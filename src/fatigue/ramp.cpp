@@ -61,6 +61,12 @@ class Ramp {
       refresh_shapes(m_);
       const GripLinks g = grip_links(m_);
       if (!g.joined) return false;
+      if (!g.severing.empty()) {
+        st_.cut(m_, g.severing);
+        if (l) l->pairs_fragment += static_cast<int>(g.severing.size());
+        refresh_shapes(m_);
+        return false;
+      }
       if (g.cut_free.empty()) return true;
       const auto cut = make_fragments(m_, g.cut_free);
       st_.cut(m_, cut);

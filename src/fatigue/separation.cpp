@@ -2,7 +2,9 @@
 #include "pdfatigue/fatigue/separation.hpp"
 
 #include <algorithm>
+#include <array>
 #include <numeric>
+#include <utility>
 
 namespace pdf {
 
@@ -20,9 +22,116 @@ struct UnionFind {
     if (a != b) parent[std::max(a, b)] = std::min(a, b);
   }
 };
+
+std::uint64_t splitmix64(std::uint64_t x) {
+  x += 0x9e3779b97f4a7c15ull;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ull;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebull;
+  return x ^ (x >> 31);
+}
+
+// A link of the graph: between two nodes, the lower bond index of its pair.
+struct Link {
+  std::uint32_t a, b, bond;
+};
+
+// The cuts of at most two links in the connected graph of `links` over `nodes` nodes, from a
+// spanning tree rooted at `root` (grip_links' comment). Calls region(lo, hi, lo2, hi2, cut) for
+// each minimal piece such a cut isolates: the nodes at preorder positions [lo, hi) less
+// [lo2, hi2), with `cut` its links; order[p] is the node at preorder position p.
+struct Cuts {
+  std::vector<std::uint32_t> order, tin, tout;
+};
+template <class Region>
+Cuts small_cuts(std::size_t nodes, const std::vector<Link>& links, std::uint32_t root, int max_links, Region&& region) {
+  // Adjacency (CSR, links in the order given, so the tree is deterministic).
+  std::vector<std::uint32_t> start(nodes + 1, 0), adj(2 * links.size());
+  for (const Link& l : links) ++start[l.a + 1], ++start[l.b + 1];
+  std::partial_sum(start.begin(), start.end(), start.begin());
+  {
+    std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
+    for (std::uint32_t k = 0; k < links.size(); ++k) adj[fill[links[k].a]++] = k, adj[fill[links[k].b]++] = k;
+  }
+  constexpr std::uint32_t none = ~0u;
+  Cuts c;
+  c.tin.assign(nodes, none);
+  c.tout.assign(nodes, none);
+  std::vector<std::uint32_t> up(nodes, none);  // the tree link to the parent
+  std::vector<std::uint32_t> next(nodes);      // DFS cursor into adj
+  std::vector<std::uint32_t> stack{root};
+  c.tin[root] = 0;
+  c.order.push_back(root);
+  next[root] = start[root];
+  std::vector<char> tree(links.size(), 0);
+  while (!stack.empty()) {
+    const std::uint32_t v = stack.back();
+    if (next[v] == start[v + 1]) {
+      c.tout[v] = static_cast<std::uint32_t>(c.order.size());
+      stack.pop_back();
+      continue;
+    }
+    const std::uint32_t k = adj[next[v]++];
+    const std::uint32_t w = links[k].a == v ? links[k].b : links[k].a;
+    if (c.tin[w] != none) continue;
+    tree[k] = 1;
+    up[w] = k;
+    c.tin[w] = static_cast<std::uint32_t>(c.order.size());
+    c.order.push_back(w);
+    next[w] = start[w];
+    stack.push_back(w);
+  }
+  // XOR labels: each non-tree link a random 64-bit label, added to both ends; the label of the
+  // tree link above v is the XOR over v's subtree, that of the non-tree links leaving it.
+  std::vector<std::uint64_t> lab(nodes, 0);
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> keyed;  // (label, link) of non-tree links
+  for (std::uint32_t k = 0; k < links.size(); ++k) {
+    if (tree[k] || c.tin[links[k].a] == none) continue;
+    const std::uint64_t r = splitmix64(links[k].bond) | 1u;
+    lab[links[k].a] ^= r;
+    lab[links[k].b] ^= r;
+    keyed.push_back({r, k});
+  }
+  for (std::size_t p = c.order.size(); p-- > 1;) {
+    const std::uint32_t v = c.order[p];
+    const Link& l = links[up[v]];
+    lab[l.a == v ? l.b : l.a] ^= lab[v];
+  }
+  // Tree links by label; a link's node is its lower end (the child).
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> tl;  // (label, child node), by label then depth
+  for (std::size_t p = 1; p < c.order.size(); ++p) {
+    const std::uint32_t v = c.order[p];
+    if (lab[v] == 0) {
+      region(c.tin[v], c.tout[v], 0u, 0u, std::vector<std::uint32_t>{links[up[v]].bond});
+      continue;
+    }
+    if (max_links >= 2) tl.push_back({lab[v], v});
+  }
+  if (max_links < 2) return c;
+  std::sort(tl.begin(), tl.end(), [&](const auto& x, const auto& y) {
+    return x.first != y.first ? x.first < y.first : c.tin[x.second] < c.tin[y.second];
+  });
+  std::sort(keyed.begin(), keyed.end());
+  for (std::size_t g = 0; g < tl.size();) {
+    std::size_t h = g;
+    while (h < tl.size() && tl[h].first == tl[g].first) ++h;
+    // Tree links with one label lie on one path from the root: consecutive ones cut out the piece between them.
+    for (std::size_t q = g; q + 1 < h; ++q) {
+      const std::uint32_t v = tl[q].second, w = tl[q + 1].second;
+      region(c.tin[v], c.tout[v], c.tin[w], c.tout[w], std::vector<std::uint32_t>{links[up[v]].bond, links[up[w]].bond});
+    }
+    // The deepest with the one non-tree link of that label, if there is one.
+    const auto f = std::lower_bound(keyed.begin(), keyed.end(), std::make_pair(tl[g].first, 0u));
+    if (f != keyed.end() && f->first == tl[g].first) {
+      const std::uint32_t v = tl[h - 1].second;
+      region(c.tin[v], c.tout[v], 0u, 0u, std::vector<std::uint32_t>{links[up[v]].bond, links[f->second].bond});
+    }
+    g = h;
+  }
+  return c;
+}
 }  // namespace
 
-GripLinks grip_links(const Model& m) {
+GripLinks grip_links(const Model& m, int hinge_links) {
   const std::size_t n = m.points();
   const Bonds& B = m.bonds;
   // Nodes: the points, then one node per grip (n: bottom, n + 1: top).
@@ -34,23 +143,63 @@ GripLinks grip_links(const Model& m) {
       default: return i;
     }
   };
+  std::vector<Link> links;
   for (std::uint32_t i = 0; i < n; ++i) {
     if (m.cloud.kind[i] == PointKind::fragment) continue;
     for (std::uint32_t e = B.offset[i]; e < B.offset[i + 1]; ++e) {
       const std::uint32_t j = B.nbr[e];
       if (j < i || m.cloud.kind[j] == PointKind::fragment || !m.bs.intact[e]) continue;
-      if (m.bs.active[e] || m.bs.active[B.rev[e]]) uf.join(node(i), node(j));
+      if (!m.bs.active[e] && !m.bs.active[B.rev[e]]) continue;
+      const std::uint32_t a = node(i), b = node(j);
+      if (a == b) continue;  // within one grip
+      uf.join(a, b);
+      links.push_back({a, b, e});
     }
   }
   GripLinks g;
   const std::uint32_t bot = uf.find(static_cast<std::uint32_t>(n)), top = uf.find(static_cast<std::uint32_t>(n + 1));
   g.joined = bot == top;
+  std::vector<char> hinged(n + 2, 0);
+  if (g.joined && hinge_links > 0) {
+    // The grips' piece: its links, renumbered to the nodes of that piece.
+    std::vector<std::uint32_t> id(n + 2, ~0u), back;
+    for (std::uint32_t v = 0; v < n + 2; ++v)
+      if (uf.find(v) == bot) id[v] = static_cast<std::uint32_t>(back.size()), back.push_back(v);
+    std::vector<Link> piece;
+    for (const Link& l : links)
+      if (id[l.a] != ~0u) piece.push_back({id[l.a], id[l.b], l.bond});
+    const std::uint32_t top_id = id[n + 1];
+    std::vector<std::array<std::uint32_t, 4>> regions;
+    std::vector<std::vector<std::uint32_t>> region_cut;
+    const Cuts cuts = small_cuts(back.size(), piece, id[n], hinge_links,
+                      [&](std::uint32_t lo, std::uint32_t hi, std::uint32_t lo2, std::uint32_t hi2, std::vector<std::uint32_t> cut) {
+                        regions.push_back({lo, hi, lo2, hi2});
+                        region_cut.push_back(std::move(cut));
+                      });
+    for (std::size_t r = 0; r < regions.size(); ++r) {
+      const auto [lo, hi, lo2, hi2] = regions[r];
+      const std::uint32_t t = cuts.tin[top_id];
+      if (t >= lo && t < hi && !(t >= lo2 && t < hi2)) {
+        // The cut parts the grips: the sheet hangs on these links.
+        g.severing.insert(g.severing.end(), region_cut[r].begin(), region_cut[r].end());
+        continue;
+      }
+      for (std::uint32_t p = lo; p < hi; ++p) {
+        if (p == lo2) p = hi2;
+        if (p >= hi) break;
+        hinged[back[cuts.order[p]]] = 1;
+      }
+    }
+    std::sort(g.severing.begin(), g.severing.end());
+    g.severing.erase(std::unique(g.severing.begin(), g.severing.end()), g.severing.end());
+  }
   for (std::uint32_t i = 0; i < n; ++i) {
     if (!m.is_free(i)) continue;
     const std::uint32_t r = uf.find(i);
     g.bottom += r == bot;
     g.top += r == top;
-    if (r != bot && r != top) g.cut_free.push_back(i);
+    if ((r != bot && r != top) || hinged[i]) g.cut_free.push_back(i);
+    g.hinged += hinged[i];
   }
   return g;
 }

@@ -209,6 +209,10 @@ std::vector<KeySpec> schema(Config& c) {
            "one whose F has det F <= 0 (a thin ligament turned inside out), else the most stretched "
            "phase-II bond (the ligament cannot carry the load); the step is solved again (at most 512 "
            "per step, counted as torn); false: the run stops with the solver's error"),
+      inum("fatigue", "hinge_links", &fa.hinge_links, 0, 2,
+           "a region that hangs on at most this many force-carrying bond pairs (a hinge) is cut free "
+           "like a fragment, and grips joined through no more than this many pairs are separated "
+           "(those pairs break, counted as fragment); 0 = only material joined to neither grip"),
       choice("fatigue", "stop", &fa.stop, {{FatigueStop::target, "target"}, {FatigueStop::separation, "separation"}},
              "target: stop at target_crack_extension; separation: run the whole life, until the sheet "
              "separates or breaks by fast fracture (target_crack_extension is then no stop)"),

@@ -30,8 +30,10 @@
 // of it is unchanged, and without it such a run stops with the solver's error.
 // The end of a life (separation.hpp): after every step's breaking (and every torn bond) the bonds
 // that carry force are checked for a path joining the two grips. Material joined to neither grip
-// becomes a fragment (out of the solve, its last ties cut: bonds_broken_fragment). When no path
-// is left the sheet is in two pieces: one bounded relaxation lets the pieces hang from their
+// becomes a fragment (out of the solve, its last ties cut: bonds_broken_fragment), and so does a
+// piece that hangs on a hinge of at most fatigue.hinge_links pairs. When no path is left, or the
+// grips are joined through such a hinge only (its pairs break, counted as fragment), the sheet
+// is in two pieces: one bounded relaxation lets the pieces hang from their
 // grips, the step is recorded and the run ends "separated" with cycles_to_failure = N. A re-solve
 // that finds no equilibrium, even by continuation, tears the bond to blame (the one with
 // det F <= 0, without a continuation; else the most stretched phase-II pair) and solves again,

@@ -8,6 +8,17 @@
 //   - joined: the bottom and the top grip are in one piece;
 //   - cut free: free points joined to neither grip. Once the grips are no longer joined, the
 //     points joined to only one of them are not (they are what the sheet is in two pieces).
+// Hinges (fatigue.hinge_links = k, 1 or 2; 0 = none): a piece of the grips' piece that at most k
+// links join to the rest hangs on a hinge that cannot carry it (it would fold about the last
+// bond). If the piece holds a grip, the grips are joined through those k links only: they are
+// `severing`, and the caller breaks them (the sheet has separated: their force is a few bonds'
+// of the thousands that carried the load). Otherwise its free points are cut free like a
+// fragment. The cuts come from one spanning tree: every non-tree link gets a random 64-bit
+// label (a hash of its bond index, so the result is deterministic), a tree link the XOR of the
+// labels of the non-tree links that leave the subtree below it; a tree link of label 0 is a
+// bridge, two tree links of one label, or a tree link and the non-tree link of its label, are a
+// cut of two (cycle-space sampling, Pritchard and Thurimella 2011; a false cut needs a 64-bit
+// collision). O(links log links).
 // Fragments: cut-free points leave the solve (PointKind::fragment: held where they are, like a
 // grip, but carrying no load and reported as such in the VTU point_kind), and every intact bond
 // between a fragment and a point still in the solve breaks, so a fragment neither moves, drifts
@@ -24,12 +35,16 @@ namespace pdf {
 
 struct GripLinks {
   bool joined = true;                // a path of force-carrying bonds joins the two grips
-  std::vector<std::uint32_t> cut_free;  // free points joined to neither grip, ascending
+  std::vector<std::uint32_t> cut_free;  // free points joined to neither grip, or by a hinge only, ascending
+  std::size_t hinged = 0;               // of cut_free, the points of hinged pieces
+  std::vector<std::uint32_t> severing;  // the links (lower bond of each pair) of a hinge between the grips, ascending
   std::size_t bottom = 0, top = 0;   // free points joined to the bottom and to the top grip
 };
 
-// The links of the model's current bond state (refresh_shapes() first, so activity is current).
-GripLinks grip_links(const Model& m);
+// The links of the model's current bond state (refresh_shapes() first, so activity is current),
+// with hinges of at most `hinge_links` links; the first form takes the scene's fatigue.hinge_links.
+GripLinks grip_links(const Model& m, int hinge_links);
+inline GripLinks grip_links(const Model& m) { return grip_links(m, m.cfg.fatigue.hinge_links); }
 
 // Makes `points` fragments and breaks every intact bond between one of them and a point still in
 // the solve. Returns those bonds (the lower index of each pair), ascending.

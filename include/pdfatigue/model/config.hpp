@@ -138,6 +138,7 @@ struct FatigueConfig {
   int max_steps = 100000;             // fatigue steps before the run stops ("max_steps")
   double fit_from = 0.002;            // da/dN is fitted over da >= fit_from [m]
   bool break_inverted = true;         // a bond no equilibrium keeps in a plane-stress state breaks
+  int hinge_links = 2;                // a region joined to the rest by at most this many links is cut free (separation.hpp)
   FatigueStop stop = FatigueStop::target;
   double eps_c = 0.0;                 // fast fracture: bonds at eps >= eps_c break at once [J/m^3]; 0 = off
   // The law's uncertainty, as calibrate-fatigue writes it: (lambda_bulk, one standard deviation
