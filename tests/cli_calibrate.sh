@@ -22,6 +22,9 @@ refused calibration.loads --set "calibration.loads=[1.30,1.55,1.65]"
 refused calibration.experiment --set "calibration.experiment=[[1.55,-1e-3],[1.65,2e-3]]"
 refused calibration.experiment --set "calibration.experiment=[[1.30,1e-4],[1.55,1e-3],[1.65,2e-3]]"
 refused calibration.experiment --set "calibration.experiment=[[1.55,2e-3],[1.65,1e-3]]"  # rates falling with the load
+refused calibration.fit_eps_inf --set calibration.fit_eps_inf=true  # three unknowns from two loads
+refused calibration.fit_eps_inf --set calibration.fit_eps_inf=true --set "calibration.fit_loads=[1.55,1.6,1.65]" \
+  --set fatigue.eps_inf=0
 "$exe" calibrate-all "$src/input/missing.toml" --out "$tmp/bad" 2>"$tmp/err"
 [ $? -eq 2 ] && grep -q "missing.toml" "$tmp/err" && [ ! -e "$tmp/bad" ] || fail "calibrate-all of a missing scene"
 

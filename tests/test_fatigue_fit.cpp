@@ -200,6 +200,84 @@ TEST_CASE("fit: a rate ratio that wiggles with B (not monotone near the root) is
   CHECK(std::abs(f.B - B_true) <= 3.0 * f.B_spread);
 }
 
+TEST_CASE("eps_inf fit: a threshold that generated the rates is recovered from a start 30 % off, smooth and rough") {
+  // Rates per unit A (t_i - eps_inf)^B at tip energies t_i, a load at or below eps_inf arresting
+  // (the simulator throws, as simulated_rates does); data from eps_inf = 7000 J/m^3, B = 0.6. The
+  // start, 4900 J/m^3, is what a static study that misjudges the threshold would give.
+  const double A_true = 2e-5, B_true = 0.6, e_true = 7000.0;
+  const std::vector<double> t = {9000.0, 12000.0, 16000.0, 21000.0};
+  std::vector<double> measured;
+  for (const double ti : t) measured.push_back(A_true * std::pow(ti - e_true, B_true));
+  for (const double rho : {0.0, 0.01}) {
+    CAPTURE(rho);
+    int calls = 0;
+    auto sim = [&](double B, double e, int shift) {
+      ++calls;
+      std::vector<double> r;
+      for (std::size_t i = 0; i < t.size(); ++i) {
+        if (t[i] <= e) throw pdf::SolverError("arrested");
+        r.push_back(1e-6 * std::pow(t[i] - e, B) * std::exp(rho * normal_noise(B + 1e-3 * e, shift, i, 7)));
+      }
+      return r;
+    };
+    pdf::FitControl ctl;
+    ctl.a_trial = 1e-6;
+    ctl.B0 = 1.0;
+    const pdf::ThresholdFit f = pdf::fit_power_law_threshold(sim, measured, ctl, 4900.0, 9800.0);  // [0, 2 x start]
+    REQUIRE(f.start_fitted);
+    CHECK(f.scan.front().eps_inf == 4900.0);
+    // The static start leaves a misfit the fitted threshold removes.
+    CHECK(f.scan.front().misfit > 10.0 * f.fit.history[static_cast<std::size_t>(f.fit.best)].misfit + 1e-6);
+    CHECK(f.at_start.B > B_true * 1.05);  // a threshold too low is taken up by a larger B
+    if (rho == 0.0) {
+      CHECK(std::abs(f.eps_inf - e_true) <= 0.02 * e_true);
+      CHECK(std::abs(f.fit.B - B_true) <= 0.02 * B_true);
+      CHECK(std::abs(std::log(f.fit.A / A_true)) <= 0.1);
+    } else {
+      CHECK(f.eps_inf_spread > 0.0);
+      CHECK(std::abs(f.eps_inf - e_true) <= 3.0 * f.eps_inf_spread);
+      CHECK(f.eps_inf_spread < 0.2 * e_true);
+      CHECK(std::abs(f.fit.B - B_true) <= 3.0 * f.fit.B_spread + 0.05 * B_true);
+    }
+    MESSAGE("rho " << rho << ": eps_inf " << f.eps_inf << " +- " << f.eps_inf_spread << ", B " << f.fit.B << " +- "
+                   << f.fit.B_spread << " (start: B " << f.at_start.B << "), " << calls << " evaluations");
+  }
+}
+
+TEST_CASE("eps_inf fit: trials above the lowest load's tip energy count as no fit; none that fits is reported") {
+  // The true threshold near the top of the range: the golden sections pass it, meet loads that
+  // arrest, and come back.
+  const std::vector<double> t = {9000.0, 12000.0, 16000.0};
+  std::vector<double> measured;
+  for (const double ti : t) measured.push_back(2e-5 * std::pow(ti - 8000.0, 0.6));
+  int arrested = 0;
+  auto sim = [&](double B, double e, int) {
+    std::vector<double> r;
+    for (const double ti : t) {
+      if (ti <= e) ++arrested, throw pdf::SolverError("arrested");
+      r.push_back(1e-6 * std::pow(ti - e, B));
+    }
+    return r;
+  };
+  pdf::FitControl ctl;
+  ctl.a_trial = 1e-6;
+  const pdf::ThresholdFit f = pdf::fit_power_law_threshold(sim, measured, ctl, 6000.0, 12000.0, 12);
+  CHECK(arrested > 0);
+  CHECK(std::abs(f.eps_inf - 8000.0) <= 0.02 * 8000.0);
+}
+
+TEST_CASE("eps_inf fit: no threshold in range gives a fit, and the failures are reported") {
+  auto sim = [](double, double, int) -> std::vector<double> { throw pdf::SolverError("arrested at 1.5"); };
+  pdf::FitControl ctl;
+  try {
+    pdf::fit_power_law_threshold(sim, {1e-3, 2e-3, 3e-3}, ctl, 5000.0, 10000.0, 4);
+    FAIL("returned");
+  } catch (const pdf::SolverError& e) {
+    CHECK(has(e.what(), "no eps_inf in [0, 10000]"));
+    CHECK(has(e.what(), "arrested at 1.5"));
+  }
+}
+
 TEST_CASE("fit input: the default data are Eq. 4 at calibration.loads; bad input is refused naming the key") {
   const auto c = pdf::load_scene_from_string("", "scene.toml");
   const auto data = pdf::experiment_data(c);
@@ -234,6 +312,10 @@ TEST_CASE("fit input: the default data are Eq. 4 at calibration.loads; bad input
   CHECK(has(e, "calibration.fit_extension"));
   e = fit_input_error({"geometry.notch_length=0"});
   CHECK(has(e, "geometry.notch_length"));
+  e = fit_input_error({"calibration.fit_eps_inf=true"});  // eps_inf, A and B from two loads
+  CHECK(has(e, "calibration.fit_eps_inf"));
+  CHECK(has(e, "at least three"));
+  CHECK(fit_input_error({"calibration.fit_eps_inf=true", "calibration.fit_loads=[1.55,1.60,1.65]"}).empty());
   // Rates that are not positive are refused by the schema already.
   try {
     pdf::load_scene_from_string("[calibration]\nexperiment = [[1.55, 0.0], [1.65, 1e-3]]\n", "scene.toml");

@@ -284,7 +284,27 @@ nlohmann::json fit_json(const Config& cfg, const FatigueFitResult& r, const std:
   j["rate_roughness"] = r.fit.roughness;
   j["spread_note"] = "A_spread: of log A; B_spread: of B; rate_roughness and dadN_simulated_spread: of log da/dN, "
                      "over runs with the notch tip shifted by 0, 1/3 and 2/3 dx";
-  j["eps_inf"] = cfg.fatigue.eps_inf;
+  j["eps_inf"] = r.eps_inf;
+  if (r.threshold) {
+    // Both ways side by side: the law at the static eps_inf, and eps_inf fitted with A and B.
+    const ThresholdFit& t = *r.threshold;
+    nlohmann::json scan = nlohmann::json::array();
+    for (const auto& e : t.scan) {
+      scan.push_back({{"eps_inf", e.eps_inf}, {"A", e.A}, {"B", e.B}});
+      scan.back()["misfit"] = std::isfinite(e.misfit) ? nlohmann::json(e.misfit) : nlohmann::json(nullptr);
+      if (!e.failure.empty()) scan.back()["failure"] = e.failure;
+    }
+    const auto misfit_at = [](const PowerLawFit& f) {
+      return f.history.empty() ? nlohmann::json(nullptr) : nlohmann::json(f.history[static_cast<std::size_t>(f.best)].misfit);
+    };
+    j["eps_inf_fit"] = {
+        {"static", {{"eps_inf", t.eps_start}, {"fitted", t.start_fitted}, {"A", t.at_start.A}, {"B", t.at_start.B},
+                    {"B_spread", t.at_start.B_spread}, {"misfit", misfit_at(t.at_start)}}},
+        {"fitted", {{"eps_inf", t.eps_inf}, {"eps_inf_spread", t.eps_inf_spread}, {"A", t.fit.A}, {"B", t.fit.B},
+                    {"B_spread", t.fit.B_spread}, {"misfit", misfit_at(t.fit)}}},
+        {"misfit_note", "sum over the fit loads of the squared log residual (A at its best for each B)"},
+        {"scan", scan}};
+  }
   j["grid"] = {{"nx", cfg.geometry.nx}, {"ny", cfg.geometry.ny}, {"dx_m", cfg.dx()},
                {"horizon_factor", cfg.peridynamics.horizon_factor}, {"horizon_m", cfg.delta()}};
   j["rate_window_mm"] = {1e3 * cfg.fatigue.fit_from, 1e3 * cfg.calibration.fit_extension};
@@ -301,6 +321,7 @@ nlohmann::json fit_json(const Config& cfg, const FatigueFitResult& r, const std:
 std::string calibrated_toml(const Config& cfg, const FatigueFitResult& r, const std::string& command,
                             const fs::path& file) {
   Config fitted = cfg;
+  fitted.fatigue.eps_inf = r.eps_inf;
   fitted.fatigue.A = r.fit.A;
   fitted.fatigue.B = r.fit.B;
   fitted.fatigue.enabled = true;
@@ -314,13 +335,14 @@ std::string calibrated_toml(const Config& cfg, const FatigueFitResult& r, const 
                          l.fit ? "fit" : "predicted", l.measured, l.simulated);
   const std::string header = fmt::format(
       "# Written by pdfatigue {} {} from {}: the scene with the fatigue law fitted to the measured\n"
-      "# rates at calibration.fit_loads (A = {:.6g} (J/m^3)^-B per cycle, B = {:.6g}, eps_inf = {:.6g} J/m^3;\n"
+      "# rates at calibration.fit_loads (A = {:.6g} (J/m^3)^-B per cycle, B = {:.6g}, eps_inf = {:.6g} J/m^3{};\n"
       "# rates over {:g} <= da <= {:g} mm on the {} x {} grid). `pdfatigue run` takes it as it is.\n{}",
-      kVersion, command, cfg.source, r.fit.A, r.fit.B, cfg.fatigue.eps_inf, 1e3 * cfg.fatigue.fit_from,
+      kVersion, command, cfg.source, r.fit.A, r.fit.B, r.eps_inf, r.threshold ? ", fitted with them" : "",
+      1e3 * cfg.fatigue.fit_from,
       1e3 * cfg.calibration.fit_extension, cfg.geometry.nx, cfg.geometry.ny, loads);
   const std::string toml = scene_toml(fitted, header);
   const Config back = load_scene_from_string(toml, file.string());
-  if (back.fatigue.A != r.fit.A || back.fatigue.B != r.fit.B || back.fatigue.eps_inf != cfg.fatigue.eps_inf ||
+  if (back.fatigue.A != r.fit.A || back.fatigue.B != r.fit.B || back.fatigue.eps_inf != r.eps_inf ||
       back.fatigue.rate_spread != fitted.fatigue.rate_spread)
     throw std::logic_error("calibrated.toml does not read back to the fitted law");
   return toml;
@@ -350,7 +372,10 @@ nlohmann::json fit_command(const Config& cfg, const SceneCommand& opt, const std
       fmt::print(stderr, "  fit: B = {:.5f}{}, da/dN at A = {:.4g}:{}  ({:.1f} s)\n", B,
                  shift ? fmt::format(" (notch shift {})", shift) : "", cfg.fatigue.A, text, seconds);
     };
-  const FatigueFitResult r = fit_fatigue_law(cfg, opt.out, progress);
+  ThresholdProgress threshold_progress;
+  if (!opt.quiet)
+    threshold_progress = [](double e) { fmt::print(stderr, "  eps_inf fit: trying eps_inf = {:.5g} J/m^3\n", e); };
+  const FatigueFitResult r = fit_fatigue_law(cfg, opt.out, progress, threshold_progress);
   nlohmann::json j = fit_json(cfg, r, command);
   j.update(extra);
   j["wall_s"] = since(t0);
@@ -363,15 +388,28 @@ nlohmann::json fit_command(const Config& cfg, const SceneCommand& opt, const std
       table += fmt::format("  {:11.4f}  {:9}  {:12.4e}  {:12.4e}  {:+7.2f} % +- {:.2f} %\n", l.lambda_bulk,
                            l.fit ? "fit" : "predicted", l.measured, l.simulated, 1e2 * (l.simulated / l.measured - 1.0),
                            1e2 * std::expm1(l.spread));
-    fmt::print("{}: fatigue law fitted at lambda_bulk [{}] on the {} x {} grid (eps_inf {:.4g} J/m^3):\n"
+    fmt::print("{}: fatigue law fitted at lambda_bulk [{}] on the {} x {} grid (eps_inf {}):\n"
                "  A = {:.6g} (J/m^3)^-B per cycle ({:.6g} per (kJ/m^3)^B) +- {:.1f} %, B = {:.5f} +- {:.5f} ({:.1f} %; A and B are "
                "correlated: A alone is uncertain through B, the rates at the fit loads are not); "
                "{} evaluations, {} fatigue runs, wall {:.1f} s\n"
                "  lambda_bulk  role       da/dN exp.   da/dN model   error (+- one spread of the model)\n{}  -> {}\n",
                cfg.source, fmt::join(cfg.calibration.fit_loads, ", "), cfg.geometry.nx, cfg.geometry.ny,
-               cfg.fatigue.eps_inf, r.fit.A, j["A_per_kJ_per_m3"].get<double>(), 1e2 * std::expm1(r.fit.log_A_spread),
+               r.threshold ? fmt::format("{:.4g} +- {:.2g} J/m^3 fitted", r.eps_inf, r.threshold->eps_inf_spread)
+                           : fmt::format("{:.4g} J/m^3", r.eps_inf),
+               r.fit.A, j["A_per_kJ_per_m3"].get<double>(), 1e2 * std::expm1(r.fit.log_A_spread),
                r.fit.B, r.fit.B_spread, 1e2 * r.fit.B_spread / r.fit.B, r.fit.history.size(), r.runs,
                j["wall_s"].get<double>(), table, (opt.out / "calibrated.toml").string());
+    if (r.threshold) {
+      const ThresholdFit& t = *r.threshold;
+      const auto line = [](const char* what, double e, const PowerLawFit& f, bool ok) {
+        if (!ok) return fmt::format("  {:<22} eps_inf {:9.4g} J/m^3: no fit of A and B\n", what, e);
+        return fmt::format("  {:<22} eps_inf {:9.4g} J/m^3: A = {:.5g}, B = {:.5f} +- {:.5f}, misfit {:.3e}\n", what, e,
+                           f.A, f.B, f.B_spread, f.history[static_cast<std::size_t>(f.best)].misfit);
+      };
+      fmt::print("  both ways (misfit: sum of squared log residuals at the fit loads; {} trial eps_inf):\n{}{}", t.scan.size(),
+                 line("static (the scene's)", t.eps_start, t.at_start, t.start_fitted),
+                 line("fitted (calibrated.toml)", t.eps_inf, t.fit, true));
+    }
   }
   return j;
 }
@@ -381,6 +419,7 @@ nlohmann::json calibrate_fatigue(const SceneCommand& opt) {
   const auto t0 = Clock::now();
   const Config cfg = load_calibration_scene(opt, "calibrate-fatigue", false);
   check_fit_input(cfg);
+  check_threshold_start(cfg);
   prepare_output_dir(opt.out);
   return fit_command(cfg, opt, "calibrate-fatigue", t0, nlohmann::json::object());
 }

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <numeric>
 
+#include <Eigen/Dense>
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
@@ -113,6 +114,10 @@ void check_fit_input(const Config& c) {
       throw InputError(fmt::format("{}: key calibration.fit_loads = {} holds the load {:g}, which has no data; "
                                    "accepted: loads of {} ({})", src, fl_text, fl[i], data_key, loads_text(data)));
   }
+  if (cal.fit_eps_inf && fl.size() < 3)
+    throw InputError(fmt::format("{}: key calibration.fit_eps_inf = true fits eps_inf, A and B, but calibration.fit_loads = "
+                                 "{} has {} loads; accepted: at least three fit loads, each with data in {} (loads {})",
+                                 src, fl_text, fl.size(), data_key, loads_text(data)));
   const double ligament = c.geometry.length - c.geometry.notch_length;
   if (cal.fit_extension > ligament)
     throw InputError(fmt::format("{}: key calibration.fit_extension = {:g} m is longer than the ligament; "
@@ -213,8 +218,13 @@ class PowerLawFitter {
   PowerLawFit fit() {
     const double B0 = std::clamp(ctl_.B0, ctl_.B_min, ctl_.B_max);
     const int shifts = fit_.shifts = std::max(1, ctl_.shifts);
-    for (int k = 0; k < shifts; ++k) evaluate(B0, k);
-    roughness(shifts);
+    if (ctl_.roughness.size() == n_) {
+      evaluate(B0, 0);
+      fit_.roughness = ctl_.roughness;
+    } else {
+      for (int k = 0; k < shifts; ++k) evaluate(B0, k);
+      roughness(shifts);
+    }
     const double B1 = clamp_step(B0, 0.5 * B0);
     evaluate(B1 < B0 ? B1 : clamp_step(B0, 2.0 * B0), 0);
     double previous = NAN, Bc = B0;
@@ -433,6 +443,88 @@ PowerLawFit fit_power_law(const std::function<std::vector<double>(double)>& simu
   return PowerLawFitter([&](double B, int) { return simulate(B); }, measured, one).fit();
 }
 
+ThresholdFit fit_power_law_threshold(const ThresholdSimulator& simulate, const std::vector<double>& measured,
+                                     const FitControl& ctl, double eps_start, double eps_max, int outer) {
+  ThresholdFit out;
+  out.eps_start = eps_start;
+  FitControl c = ctl;
+  std::vector<PowerLawFit> fits;  // per scan entry (empty where it failed)
+  auto at = [&](double e) -> double {
+    ThresholdEvaluation t;
+    t.eps_inf = e;
+    PowerLawFit f;
+    try {
+      f = fit_power_law([&](double B, int shift) { return simulate(B, e, shift); }, measured, c);
+      t.misfit = f.history[static_cast<std::size_t>(f.best)].misfit;
+      t.A = f.A;
+      t.B = f.B;
+      if (c.roughness.empty()) c.roughness = f.roughness;  // measured once
+      c.B0 = f.B;  // the next fit starts here
+    } catch (const SolverError& x) {
+      t.failure = x.what();
+    }
+    out.scan.push_back(t);
+    fits.push_back(f);
+    return t.misfit;
+  };
+  at(eps_start);
+  out.start_fitted = std::isfinite(out.scan[0].misfit);
+  out.at_start = fits[0];
+  // Golden sections over [0, eps_max].
+  const double g = 0.5 * (std::sqrt(5.0) - 1.0);
+  double a = 0.0, b = eps_max;
+  double x1 = b - g * (b - a), x2 = a + g * (b - a);
+  double f1 = at(x1), f2 = at(x2);
+  for (int k = 2; k < outer; ++k) {
+    if (f1 <= f2) {
+      b = x2, x2 = x1, f2 = f1;
+      x1 = b - g * (b - a);
+      f1 = at(x1);
+    } else {
+      a = x1, x1 = x2, f1 = f2;
+      x2 = a + g * (b - a);
+      f2 = at(x2);
+    }
+  }
+  std::size_t best = 0;
+  for (std::size_t k = 1; k < out.scan.size(); ++k)
+    if (out.scan[k].misfit < out.scan[best].misfit) best = k;
+  if (!std::isfinite(out.scan[best].misfit)) {
+    std::string why;
+    for (const auto& t : out.scan) why += fmt::format("\n  eps_inf {:.5g}: {}", t.eps_inf, t.failure);
+    throw SolverError(fmt::format("eps_inf fit: no eps_inf in [0, {:.5g}] J/m^3 gives a fit of A and B:{}", eps_max, why));
+  }
+  out.eps_inf = out.scan[best].eps_inf;
+  out.fit = fits[best];
+  // The curvature: a least-squares parabola through the (up to) five evaluations nearest the best.
+  std::vector<std::size_t> near;
+  for (std::size_t k = 0; k < out.scan.size(); ++k)
+    if (std::isfinite(out.scan[k].misfit)) near.push_back(k);
+  std::sort(near.begin(), near.end(), [&](std::size_t p, std::size_t q) {
+    return std::abs(out.scan[p].eps_inf - out.eps_inf) < std::abs(out.scan[q].eps_inf - out.eps_inf);
+  });
+  if (near.size() > 5) near.resize(5);
+  double half = 0.5 * (b - a);
+  double spread = half;
+  if (near.size() >= 3) {
+    // misfit = c0 + c1 d + c2 d^2 with d = eps - eps_best, by the normal equations.
+    double S[5] = {0, 0, 0, 0, 0}, T[3] = {0, 0, 0};
+    for (const std::size_t k : near) {
+      const double d = (out.scan[k].eps_inf - out.eps_inf) / eps_max, y = out.scan[k].misfit;
+      double p = 1.0;
+      for (int q = 0; q < 5; ++q) S[q] += p, p *= d;
+      T[0] += y, T[1] += y * d, T[2] += y * d * d;
+    }
+    const Eigen::Matrix3d M{{S[0], S[1], S[2]}, {S[1], S[2], S[3]}, {S[2], S[3], S[4]}};
+    const Eigen::Vector3d coef = M.fullPivLu().solve(Eigen::Vector3d(T[0], T[1], T[2]));
+    double var = 0.0;
+    for (const double r : out.fit.roughness) var += r * r / static_cast<double>(out.fit.roughness.size());
+    if (coef[2] > 0.0 && var > 0.0) spread = std::max(spread, eps_max * std::sqrt(var / coef[2]));
+  }
+  out.eps_inf_spread = spread;
+  return out;
+}
+
 std::vector<double> simulated_rates(const Config& c, const std::vector<double>& loads, double A, double B,
                                     const std::vector<fs::path>& dirs, bool arrest_is_zero, double shift) {
   const int n = static_cast<int>(loads.size());
@@ -504,7 +596,16 @@ double prediction_variance(const std::vector<double>& fit_loads, const PowerLawF
 }
 }  // namespace
 
-FatigueFitResult fit_fatigue_law(const Config& cfg, const fs::path& runs_dir, const FitProgress& progress) {
+void check_threshold_start(const Config& c) {
+  if (c.calibration.fit_eps_inf && !(c.fatigue.eps_inf > 0.0))
+    throw InputError(fmt::format("{}: key calibration.fit_eps_inf = true searches eps_inf in [0, 2 x fatigue.eps_inf], "
+                                 "but fatigue.eps_inf = {:g}; accepted: fatigue.eps_inf > 0 (calibrate writes one)",
+                                 c.source, c.fatigue.eps_inf));
+}
+
+FatigueFitResult fit_fatigue_law(const Config& scene, const fs::path& runs_dir, const FitProgress& progress,
+                                 const ThresholdProgress& threshold_progress) {
+  Config cfg = scene;
   const auto& cal = cfg.calibration;
   const std::vector<RatePoint> data = experiment_data(cfg);
   std::vector<double> measured;
@@ -522,7 +623,31 @@ FatigueFitResult fit_fatigue_law(const Config& cfg, const fs::path& runs_dir, co
     if (progress) progress(B, shift, r, std::chrono::duration<double>(Clock::now() - t).count());
     return r;
   };
-  out.fit = fit_power_law(simulate, measured, ctl);
+  if (cal.fit_eps_inf) {
+    check_threshold_start(cfg);
+    const double e0 = cfg.fatigue.eps_inf;
+    // Up to twice the static value, below eps_c (fast fracture must stay above the threshold).
+    double e_max = 2.0 * e0;
+    if (cfg.fatigue.eps_c > 0.0) e_max = std::min(e_max, 0.999 * cfg.fatigue.eps_c);
+    double trial = NAN;
+    auto sim = [&](double B, double e, int shift) {
+      if (threshold_progress && !(trial == e)) threshold_progress(e);
+      trial = e;
+      Config c = cfg;
+      c.fatigue.eps_inf = e;
+      const auto t = Clock::now();
+      std::vector<double> r = simulated_rates(c, cal.fit_loads, ctl.a_trial, B, {}, false, shift * shift_dx);
+      out.runs += static_cast<int>(r.size());
+      if (progress) progress(B, shift, r, std::chrono::duration<double>(Clock::now() - t).count());
+      return r;
+    };
+    out.threshold = fit_power_law_threshold(sim, measured, ctl, e0, e_max);
+    cfg.fatigue.eps_inf = out.threshold->eps_inf;
+    out.fit = out.threshold->fit;
+  } else {
+    out.fit = fit_power_law(simulate, measured, ctl);
+  }
+  out.eps_inf = cfg.fatigue.eps_inf;
   // Final runs with the fitted law at every load with data: the fit loads (a check of A's closed
   // form) and the predictions, these also at the notch shifts for their own roughness.
   std::vector<double> loads, predicted;

@@ -174,6 +174,10 @@ std::vector<KeySpec> schema(Config& c) {
       num("calibration", "fit_extension", &cal.fit_extension, 0, 10, true, "m",
           "calibrate-fatigue: each fatigue run of the fit grows the crack this far; its da/dN is "
           "the slope over da >= fatigue.fit_from"),
+      flag("calibration", "fit_eps_inf", &cal.fit_eps_inf,
+           "calibrate-fatigue and calibrate-all fit eps_inf with A and B (a search over eps_inf in [0, 2 x the "
+           "scene's or the crack-tip study's], each with its own fit of A and B) and report it beside the law at "
+           "the static eps_inf; needs at least three calibration.fit_loads"),
       num("calibration", "fit_tolerance", &cal.fit_tolerance, 1e-6, 0.1, false, "-",
           "calibrate-fatigue: the fit stops once B moves by less than this share of B (or half its "
           "spread); the floor of the match at the fit loads (beside 3 x the rates' roughness)"),

@@ -30,11 +30,14 @@
 // side by side (side_by_side.hpp); every run is deterministic on any thread count, so the fit
 // is too.
 //
-// eps_inf stays the scene's (the static crack-tip threshold, `calibrate` or calibrate-all).
+// eps_inf stays the scene's (the static crack-tip threshold, `calibrate` or calibrate-all), unless
+// calibration.fit_eps_inf: then fit_power_law_threshold searches eps_inf too (its comment).
 #pragma once
 
+#include <cmath>
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -61,6 +64,10 @@ std::vector<RatePoint> experiment_data(const Config& c);
 // ligament, no notch.
 void check_fit_input(const Config& c);
 
+// With calibration.fit_eps_inf, the start of the search (fatigue.eps_inf) must be positive:
+// InputError naming both keys otherwise. calibrate-all sets it from its crack-tip study first.
+void check_threshold_start(const Config& c);
+
 // One evaluation of the fit: B, the simulated rates at the fit loads with A = a_trial, the
 // sum of squares of the log misfit (A at its best for this B).
 struct FitEvaluation {
@@ -86,6 +93,8 @@ struct FitControl {
   int shifts = 3;           // notch shifts at B0 that measure the roughness (1: none, sigma = 0)
   int max_evaluations = 16;
   double B_min = 0.02, B_max = 10.0;
+  // Known roughness sigma_i (one per fit load): no shifted evaluations, the first is at B0 alone.
+  std::vector<double> roughness;
 };
 // The fit itself, on any simulator: simulate(B, shift) returns the rates at the fit loads for
 // A = a_trial with the notch shifted by shift/shifts of dx. Throws SolverError if the rates do
@@ -97,6 +106,31 @@ PowerLawFit fit_power_law(const std::function<std::vector<double>(double B, int 
 // The same with a simulator that has no shifts (sigma = 0: the tolerance alone is the match).
 PowerLawFit fit_power_law(const std::function<std::vector<double>(double B)>& simulate,
                           const std::vector<double>& measured, const FitControl& ctl);
+
+// eps_inf as data (calibration.fit_eps_inf, at least three fit loads): the rates per unit A
+// depend on B and eps_inf, so for each trial eps_inf the fit above gives B, A and the misfit left
+// (the sum of squared log residuals at the fit loads); eps_inf minimises that misfit, by golden
+// sections over [0, eps_max] (`outer` evaluations after the one at eps_start, each fit warm
+// started at the last B, the roughness measured once, at the first eps_inf that fits). An
+// eps_inf at which the fit fails (a fit load arrests: eps_inf above its tip energy; no B fits)
+// counts as an infinite misfit. eps_inf's spread: from the curvature k of a parabola through the
+// best evaluations, sqrt(mean sigma_i^2 / k) (the eps_inf at which the misfit rises by one
+// roughness squared), at least the final bracket's half width.
+struct ThresholdEvaluation {
+  double eps_inf = 0.0, misfit = INFINITY, A = 0.0, B = 0.0;  // misfit infinite where the fit failed
+  std::string failure;                                           // why, then
+};
+struct ThresholdFit {
+  double eps_start = 0.0;           // the scene's (static) eps_inf
+  PowerLawFit at_start;             // the fit there (empty history if it failed)
+  bool start_fitted = false;
+  double eps_inf = 0.0, eps_inf_spread = 0.0;
+  PowerLawFit fit;                  // the fit at eps_inf
+  std::vector<ThresholdEvaluation> scan;  // in order of evaluation, the start first
+};
+using ThresholdSimulator = std::function<std::vector<double>(double B, double eps_inf, int shift)>;
+ThresholdFit fit_power_law_threshold(const ThresholdSimulator& simulate, const std::vector<double>& measured,
+                                     const FitControl& ctl, double eps_start, double eps_max, int outer = 10);
 
 // The scene's simulated da/dN [mm/cycle] at each load for the fatigue law (A, B): one fatigue
 // run of calibration.fit_extension per load, side by side, with no files unless `dirs` names a
@@ -127,12 +161,16 @@ struct FitLoad {
 };
 struct FatigueFitResult {
   PowerLawFit fit;
+  double eps_inf = 0.0;            // of the law: the scene's, or fitted (threshold)
+  std::optional<ThresholdFit> threshold;  // with calibration.fit_eps_inf
   std::vector<FitLoad> loads;  // every load with data, by load
   double a_trial = 0.0;
   int runs = 0;                // fatigue runs in all
 };
 using FitProgress = std::function<void(double B, int shift, const std::vector<double>& rates, double seconds)>;
-FatigueFitResult fit_fatigue_law(const Config& c, const std::filesystem::path& runs_dir, const FitProgress& progress = {});
+using ThresholdProgress = std::function<void(double eps_inf)>;  // a new trial eps_inf
+FatigueFitResult fit_fatigue_law(const Config& c, const std::filesystem::path& runs_dir, const FitProgress& progress = {},
+                                 const ThresholdProgress& threshold_progress = {});
 
 // eps_inf of the scene's grid: the crack-tip energy (tip_energy) of the crack-tip study at the
 // threshold load (threshold_load). Throws SolverError naming the load if the study fails.

@@ -116,6 +116,7 @@ struct CalibrationConfig {
                                                   // empty: Eq. 4 at `loads`
   std::vector<double> fit_loads = {1.55, 1.65};   // loads A and B are fitted at; others predicted
   double fit_extension = 0.006;      // each fit run grows the crack this far [m]
+  bool fit_eps_inf = false;          // eps_inf fitted with A and B (at least three fit loads)
   double fit_tolerance = 5e-3;       // the fit stops once B is bracketed within, or the rates
                                      // matched within, this share
 };
