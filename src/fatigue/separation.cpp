@@ -96,21 +96,44 @@ Cuts small_cuts(std::size_t nodes, const std::vector<Link>& links, std::uint32_t
     const Link& l = links[up[v]];
     lab[l.a == v ? l.b : l.a] ^= lab[v];
   }
-  // Tree links by label; a link's node is its lower end (the child).
-  std::vector<std::pair<std::uint64_t, std::uint32_t>> tl;  // (label, child node), by label then depth
+  // Bridges: tree links of label 0.
   for (std::size_t p = 1; p < c.order.size(); ++p) {
     const std::uint32_t v = c.order[p];
-    if (lab[v] == 0) {
-      region(c.tin[v], c.tout[v], 0u, 0u, std::vector<std::uint32_t>{links[up[v]].bond});
-      continue;
-    }
-    if (max_links >= 2) tl.push_back({lab[v], v});
+    if (lab[v] == 0) region(c.tin[v], c.tout[v], 0u, 0u, std::vector<std::uint32_t>{links[up[v]].bond});
   }
   if (max_links < 2) return c;
-  std::sort(tl.begin(), tl.end(), [&](const auto& x, const auto& y) {
-    return x.first != y.first ? x.first < y.first : c.tin[x.second] < c.tin[y.second];
-  });
-  std::sort(keyed.begin(), keyed.end());
+  // Cuts of two: a label shared by two tree links, or by a tree link and a non-tree link. The
+  // tree labels go into an open-addressing table (labels are random, so their low bits index
+  // it); the few labels found twice are then gathered, their tree links in preorder.
+  std::size_t cap = 16;
+  while (cap < 2 * c.order.size()) cap <<= 1;
+  std::vector<std::uint64_t> key(cap, 0);
+  auto slot = [&](std::uint64_t L) {
+    std::size_t k = L & (cap - 1);
+    while (key[k] != 0 && key[k] != L) k = (k + 1) & (cap - 1);
+    return k;
+  };
+  std::vector<std::uint64_t> special;                          // labels of some cut of two
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> paired;  // (label, non-tree link) matching a tree label
+  for (std::size_t p = 1; p < c.order.size(); ++p) {
+    const std::uint64_t L = lab[c.order[p]];
+    if (L == 0) continue;
+    const std::size_t k = slot(L);
+    if (key[k] == L) special.push_back(L);
+    key[k] = L;
+  }
+  for (const auto& [r, k] : keyed)
+    if (key[slot(r)] == r) special.push_back(r), paired.push_back({r, k});
+  if (special.empty()) return c;
+  std::sort(special.begin(), special.end());
+  special.erase(std::unique(special.begin(), special.end()), special.end());
+  std::sort(paired.begin(), paired.end());
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> tl;  // (label, child node) in preorder within a label
+  for (std::size_t p = 1; p < c.order.size(); ++p) {
+    const std::uint32_t v = c.order[p];
+    if (lab[v] != 0 && std::binary_search(special.begin(), special.end(), lab[v])) tl.push_back({lab[v], v});
+  }
+  std::stable_sort(tl.begin(), tl.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
   for (std::size_t g = 0; g < tl.size();) {
     std::size_t h = g;
     while (h < tl.size() && tl[h].first == tl[g].first) ++h;
@@ -120,8 +143,8 @@ Cuts small_cuts(std::size_t nodes, const std::vector<Link>& links, std::uint32_t
       region(c.tin[v], c.tout[v], c.tin[w], c.tout[w], std::vector<std::uint32_t>{links[up[v]].bond, links[up[w]].bond});
     }
     // The deepest with the one non-tree link of that label, if there is one.
-    const auto f = std::lower_bound(keyed.begin(), keyed.end(), std::make_pair(tl[g].first, 0u));
-    if (f != keyed.end() && f->first == tl[g].first) {
+    const auto f = std::lower_bound(paired.begin(), paired.end(), std::make_pair(tl[g].first, 0u));
+    if (f != paired.end() && f->first == tl[g].first) {
       const std::uint32_t v = tl[h - 1].second;
       region(c.tin[v], c.tout[v], 0u, 0u, std::vector<std::uint32_t>{links[up[v]].bond, links[f->second].bond});
     }
@@ -161,21 +184,16 @@ GripLinks grip_links(const Model& m, int hinge_links) {
   g.joined = bot == top;
   std::vector<char> hinged(n + 2, 0);
   if (g.joined && hinge_links > 0) {
-    // The grips' piece: its links, renumbered to the nodes of that piece.
-    std::vector<std::uint32_t> id(n + 2, ~0u), back;
-    for (std::uint32_t v = 0; v < n + 2; ++v)
-      if (uf.find(v) == bot) id[v] = static_cast<std::uint32_t>(back.size()), back.push_back(v);
-    std::vector<Link> piece;
-    for (const Link& l : links)
-      if (id[l.a] != ~0u) piece.push_back({id[l.a], id[l.b], l.bond});
-    const std::uint32_t top_id = id[n + 1];
+    // The spanning tree from the bottom grip reaches the grips' piece only.
     std::vector<std::array<std::uint32_t, 4>> regions;
     std::vector<std::vector<std::uint32_t>> region_cut;
-    const Cuts cuts = small_cuts(back.size(), piece, id[n], hinge_links,
-                      [&](std::uint32_t lo, std::uint32_t hi, std::uint32_t lo2, std::uint32_t hi2, std::vector<std::uint32_t> cut) {
-                        regions.push_back({lo, hi, lo2, hi2});
-                        region_cut.push_back(std::move(cut));
-                      });
+    const Cuts cuts = small_cuts(n + 2, links, static_cast<std::uint32_t>(n), hinge_links,
+                                 [&](std::uint32_t lo, std::uint32_t hi, std::uint32_t lo2, std::uint32_t hi2,
+                                     std::vector<std::uint32_t> cut) {
+                                   regions.push_back({lo, hi, lo2, hi2});
+                                   region_cut.push_back(std::move(cut));
+                                 });
+    const std::uint32_t top_id = static_cast<std::uint32_t>(n + 1);
     for (std::size_t r = 0; r < regions.size(); ++r) {
       const auto [lo, hi, lo2, hi2] = regions[r];
       const std::uint32_t t = cuts.tin[top_id];
@@ -187,7 +205,7 @@ GripLinks grip_links(const Model& m, int hinge_links) {
       for (std::uint32_t p = lo; p < hi; ++p) {
         if (p == lo2) p = hi2;
         if (p >= hi) break;
-        hinged[back[cuts.order[p]]] = 1;
+        hinged[cuts.order[p]] = 1;
       }
     }
     std::sort(g.severing.begin(), g.severing.end());

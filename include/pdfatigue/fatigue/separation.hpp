@@ -18,7 +18,8 @@
 // labels of the non-tree links that leave the subtree below it; a tree link of label 0 is a
 // bridge, two tree links of one label, or a tree link and the non-tree link of its label, are a
 // cut of two (cycle-space sampling, Pritchard and Thurimella 2011; a false cut needs a 64-bit
-// collision). O(links log links).
+// collision). O(links): the tree labels in a hash table, the few shared ones sorted (cost:
+// docs/decisions.md, "Hinges").
 // Fragments: cut-free points leave the solve (PointKind::fragment: held where they are, like a
 // grip, but carrying no load and reported as such in the VTU point_kind), and every intact bond
 // between a fragment and a point still in the solve breaks, so a fragment neither moves, drifts
