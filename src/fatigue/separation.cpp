@@ -211,11 +211,13 @@ GripLinks grip_links(const Model& m, int hinge_links) {
     std::sort(g.severing.begin(), g.severing.end());
     g.severing.erase(std::unique(g.severing.begin(), g.severing.end()), g.severing.end());
   }
+  g.side.assign(n, 0);
   for (std::uint32_t i = 0; i < n; ++i) {
     if (!m.is_free(i)) continue;
     const std::uint32_t r = uf.find(i);
     g.bottom += r == bot;
     g.top += r == top;
+    g.side[i] = static_cast<std::uint8_t>((r == bot ? 1 : 0) | (r == top ? 2 : 0));
     if ((r != bot && r != top) || hinged[i]) g.cut_free.push_back(i);
     g.hinged += hinged[i];
   }

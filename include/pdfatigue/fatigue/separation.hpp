@@ -40,6 +40,9 @@ struct GripLinks {
   std::size_t hinged = 0;               // of cut_free, the points of hinged pieces
   std::vector<std::uint32_t> severing;  // the links (lower bond of each pair) of a hinge between the grips, ascending
   std::size_t bottom = 0, top = 0;   // free points joined to the bottom and to the top grip
+  // Per point: 1 a free point joined to the bottom grip only, 2 to the top only, 3 to both (the
+  // grips joined), 0 neither (and every point that is not free).
+  std::vector<std::uint8_t> side;
 };
 
 // The links of the model's current bond state (refresh_shapes() first, so activity is current),
