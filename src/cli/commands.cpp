@@ -33,7 +33,7 @@ void check_carries_load(Model& m) {
   const std::string keys = fmt::format("peridynamics.horizon_factor = {:g}, peridynamics.min_shape_rcond = {:g}, "
                                        "peridynamics.min_family_fraction = {:g}",
                                        p.horizon_factor, p.min_shape_rcond, p.min_family_fraction);
-  if (!grip_links(m).joined) {
+  if (!grip_links(m, 0).joined) {  // joined at all (hinges do not matter here)
     std::size_t active = 0;
     for (const std::uint8_t a : m.bs.active) active += a;
     if (active == 0)
