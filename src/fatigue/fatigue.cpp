@@ -370,23 +370,8 @@ class FatigueLoop {
       r.bonds_broken_fragment += static_cast<int>(cut.size());
       r.bonds_broken += static_cast<int>(cut.size());
     }
-    // The start: each piece moved rigidly with the innermost row of its grip, the state it
-    // relaxes towards (hanging from one grip, nothing else loads it); from the last equilibrium
-    // instead, the pieces' retraction is one large nonlinear step, which took up to 5,000
-    // iterations and 25-30 s on the paper's sheet and often failed (docs/decisions.md).
-    Vec2 ub = Vec2::Zero(), ut = Vec2::Zero();
-    double yb = -INFINITY, yt = INFINITY;
-    for (std::size_t i = 0; i < m_.points(); ++i) {
-      const double y = m_.cloud.X[i].y();
-      if (m_.cloud.kind[i] == PointKind::grip_bottom && y > yb) yb = y, ub = m_.u[i];
-      if (m_.cloud.kind[i] == PointKind::grip_top && y < yt) yt = y, ut = m_.u[i];
-    }
-    const GripLinks pieces = grip_links(m_, 0);
-    std::vector<Vec2> start = m_.u;
-    for (std::size_t i = 0; i < m_.points(); ++i) {
-      if (pieces.side[i] == 1) start[i] = ub;
-      if (pieces.side[i] == 2) start[i] = ut;
-    }
+    // From each piece moved with its grip (separation.hpp), not from the last equilibrium.
+    const std::vector<Vec2> start = pieces_with_grips(m_);
     m_.u = start;
     SolverConfig o = solver_.options();
     o.max_iterations = 5000;

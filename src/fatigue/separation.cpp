@@ -2,6 +2,7 @@
 #include "pdfatigue/fatigue/separation.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <array>
 #include <numeric>
 #include <utility>
@@ -238,6 +239,23 @@ std::vector<std::uint32_t> make_fragments(Model& m, const std::vector<std::uint3
     m.v[i].setZero();
   }
   return cut;
+}
+
+std::vector<Vec2> pieces_with_grips(const Model& m) {
+  Vec2 ub = Vec2::Zero(), ut = Vec2::Zero();
+  double yb = -INFINITY, yt = INFINITY;
+  for (std::size_t i = 0; i < m.points(); ++i) {
+    const double y = m.cloud.X[i].y();
+    if (m.cloud.kind[i] == PointKind::grip_bottom && y > yb) yb = y, ub = m.u[i];
+    if (m.cloud.kind[i] == PointKind::grip_top && y < yt) yt = y, ut = m.u[i];
+  }
+  const GripLinks pieces = grip_links(m, 0);
+  std::vector<Vec2> start = m.u;
+  for (std::size_t i = 0; i < m.points(); ++i) {
+    if (pieces.side[i] == 1) start[i] = ub;
+    if (pieces.side[i] == 2) start[i] = ut;
+  }
+  return start;
 }
 
 std::size_t count_fragments(const Model& m) {

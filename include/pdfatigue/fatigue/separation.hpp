@@ -54,6 +54,13 @@ inline GripLinks grip_links(const Model& m) { return grip_links(m, m.cfg.fatigue
 // the solve. Returns those bonds (the lower index of each pair), ascending.
 std::vector<std::uint32_t> make_fragments(Model& m, const std::vector<std::uint32_t>& points);
 
+// The start of the relaxation that shows a separated sheet's pieces apart: m.u with every free
+// point of a piece that hangs from one grip moved rigidly with that grip's innermost row, the
+// state the piece relaxes towards (nothing but its grip loads it). From the last equilibrium
+// instead, the retraction is one large nonlinear step (docs/decisions.md, "The separated pieces
+// start from their grips").
+std::vector<Vec2> pieces_with_grips(const Model& m);
+
 // The points that are fragments.
 std::size_t count_fragments(const Model& m);
 
