@@ -66,6 +66,7 @@ add_library(pdfcore
   src/fatigue/calibration.cpp
   src/fatigue/side_by_side.cpp
   src/fatigue/fatigue_fit.cpp
+  src/fatigue/threshold_fit.cpp
   src/fatigue/fatigue.cpp
   src/fatigue/fatigue_state.cpp
   src/fatigue/run_files.cpp

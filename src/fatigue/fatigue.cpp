@@ -277,20 +277,22 @@ class FatigueLoop {
       const GripLinks g = grip_links(m_);
       if (!g.joined) return false;
       if (!g.severing.empty()) {
-        st_.cut(m_, g.severing);
-        r.bonds_broken_fragment += static_cast<int>(g.severing.size());
-        r.bonds_broken += static_cast<int>(g.severing.size());
+        cut(r, g.severing);
         refresh_shapes(m_);
         return false;
       }
       if (g.cut_free.empty()) return true;
-      const std::vector<std::uint32_t> cut = make_fragments(m_, g.cut_free);
-      st_.cut(m_, cut);
-      r.bonds_broken_fragment += static_cast<int>(cut.size());
-      r.bonds_broken += static_cast<int>(cut.size());
+      cut(r, make_fragments(m_, g.cut_free));
       solver_.chord.reset();  // the unknowns changed: chord factorises afresh
       u_eq_ = m_.u;
     }
+  }
+
+  // Pairs broken to take material out of the solve (fragments, hinges): counted as fragment.
+  void cut(FatigueRecord& r, const std::vector<std::uint32_t>& pairs) {
+    st_.cut(m_, pairs);
+    r.bonds_broken_fragment += static_cast<int>(pairs.size());
+    r.bonds_broken += static_cast<int>(pairs.size());
   }
 
   // The re-solve from the last equilibrium, by continuation if it fails (solver.hpp). When no
@@ -362,14 +364,7 @@ class FatigueLoop {
   // The sheet is in two pieces: the pieces each hang from their grip; one bounded relaxation
   // shows them apart (the last equilibrium stays if it does not converge). The life ends here.
   void separate(FatigueRecord& r) {
-    const GripLinks g = grip_links(m_);
-    std::vector<std::uint32_t> loose = g.cut_free;
-    if (!loose.empty()) {
-      const auto cut = make_fragments(m_, loose);
-      st_.cut(m_, cut);
-      r.bonds_broken_fragment += static_cast<int>(cut.size());
-      r.bonds_broken += static_cast<int>(cut.size());
-    }
+    if (const GripLinks g = grip_links(m_); !g.cut_free.empty()) cut(r, make_fragments(m_, g.cut_free));
     // From each piece moved with its grip (separation.hpp), not from the last equilibrium.
     const std::vector<Vec2> start = pieces_with_grips(m_);
     m_.u = start;

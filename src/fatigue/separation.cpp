@@ -36,16 +36,15 @@ struct Link {
   std::uint32_t a, b, bond;
 };
 
-// The cuts of at most two links in the connected graph of `links` over `nodes` nodes, from a
-// spanning tree rooted at `root` (grip_links' comment). Calls region(lo, hi, lo2, hi2, cut) for
-// each minimal piece such a cut isolates: the nodes at preorder positions [lo, hi) less
-// [lo2, hi2), with `cut` its links; order[p] is the node at preorder position p.
-struct Cuts {
-  std::vector<std::uint32_t> order, tin, tout;
+// A spanning tree of the links reachable from `root`, by depth-first search over an adjacency
+// in the links' order (so the tree is deterministic): preorder `order`, each node's preorder
+// interval [tin, tout) (its subtree), the tree link above it (`up`) and which links are tree links.
+struct Tree {
+  static constexpr std::uint32_t none = ~0u;
+  std::vector<std::uint32_t> order, tin, tout, up;
+  std::vector<char> is_tree;
 };
-template <class Region>
-Cuts small_cuts(std::size_t nodes, const std::vector<Link>& links, std::uint32_t root, int max_links, Region&& region) {
-  // Adjacency (CSR, links in the order given, so the tree is deterministic).
+Tree spanning_tree(std::size_t nodes, const std::vector<Link>& links, std::uint32_t root) {
   std::vector<std::uint32_t> start(nodes + 1, 0), adj(2 * links.size());
   for (const Link& l : links) ++start[l.a + 1], ++start[l.b + 1];
   std::partial_sum(start.begin(), start.end(), start.begin());
@@ -53,50 +52,68 @@ Cuts small_cuts(std::size_t nodes, const std::vector<Link>& links, std::uint32_t
     std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
     for (std::uint32_t k = 0; k < links.size(); ++k) adj[fill[links[k].a]++] = k, adj[fill[links[k].b]++] = k;
   }
-  constexpr std::uint32_t none = ~0u;
-  Cuts c;
-  c.tin.assign(nodes, none);
-  c.tout.assign(nodes, none);
-  std::vector<std::uint32_t> up(nodes, none);  // the tree link to the parent
-  std::vector<std::uint32_t> next(nodes);      // DFS cursor into adj
+  Tree t;
+  t.tin.assign(nodes, Tree::none);
+  t.tout.assign(nodes, Tree::none);
+  t.up.assign(nodes, Tree::none);
+  t.is_tree.assign(links.size(), 0);
+  std::vector<std::uint32_t> next(nodes);  // DFS cursor into adj
   std::vector<std::uint32_t> stack{root};
-  c.tin[root] = 0;
-  c.order.push_back(root);
+  t.tin[root] = 0;
+  t.order.push_back(root);
   next[root] = start[root];
-  std::vector<char> tree(links.size(), 0);
   while (!stack.empty()) {
     const std::uint32_t v = stack.back();
     if (next[v] == start[v + 1]) {
-      c.tout[v] = static_cast<std::uint32_t>(c.order.size());
+      t.tout[v] = static_cast<std::uint32_t>(t.order.size());
       stack.pop_back();
       continue;
     }
     const std::uint32_t k = adj[next[v]++];
     const std::uint32_t w = links[k].a == v ? links[k].b : links[k].a;
-    if (c.tin[w] != none) continue;
-    tree[k] = 1;
-    up[w] = k;
-    c.tin[w] = static_cast<std::uint32_t>(c.order.size());
-    c.order.push_back(w);
+    if (t.tin[w] != Tree::none) continue;
+    t.is_tree[k] = 1;
+    t.up[w] = k;
+    t.tin[w] = static_cast<std::uint32_t>(t.order.size());
+    t.order.push_back(w);
     next[w] = start[w];
     stack.push_back(w);
   }
-  // XOR labels: each non-tree link a random 64-bit label, added to both ends; the label of the
-  // tree link above v is the XOR over v's subtree, that of the non-tree links leaving it.
-  std::vector<std::uint64_t> lab(nodes, 0);
-  std::vector<std::pair<std::uint64_t, std::uint32_t>> keyed;  // (label, link) of non-tree links
+  return t;
+}
+
+// XOR labels: each non-tree link of the tree's piece a random 64-bit label (a hash of its bond),
+// added to both ends; a node's label is then summed over its subtree, so it is the label of the
+// tree link above it: the XOR of the non-tree links leaving the subtree. `keyed` returns the
+// non-tree links' (label, link).
+std::vector<std::uint64_t> xor_labels(const Tree& t, const std::vector<Link>& links,
+                                      std::vector<std::pair<std::uint64_t, std::uint32_t>>& keyed) {
+  std::vector<std::uint64_t> lab(t.tin.size(), 0);
   for (std::uint32_t k = 0; k < links.size(); ++k) {
-    if (tree[k] || c.tin[links[k].a] == none) continue;
+    if (t.is_tree[k] || t.tin[links[k].a] == Tree::none) continue;
     const std::uint64_t r = splitmix64(links[k].bond) | 1u;
     lab[links[k].a] ^= r;
     lab[links[k].b] ^= r;
     keyed.push_back({r, k});
   }
-  for (std::size_t p = c.order.size(); p-- > 1;) {
-    const std::uint32_t v = c.order[p];
-    const Link& l = links[up[v]];
+  for (std::size_t p = t.order.size(); p-- > 1;) {
+    const std::uint32_t v = t.order[p];
+    const Link& l = links[t.up[v]];
     lab[l.a == v ? l.b : l.a] ^= lab[v];
   }
+  return lab;
+}
+
+// The cuts of at most `max_links` (1 or 2) links in the piece of `links` that holds `root`
+// (grip_links' comment). Calls region(lo, hi, lo2, hi2, cut) for each minimal piece such a cut
+// isolates: the nodes at preorder positions [lo, hi) less [lo2, hi2), with `cut` its links;
+// the returned tree's order[p] is the node at preorder position p.
+template <class Region>
+Tree small_cuts(std::size_t nodes, const std::vector<Link>& links, std::uint32_t root, int max_links, Region&& region) {
+  Tree c = spanning_tree(nodes, links, root);
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> keyed;
+  const std::vector<std::uint64_t> lab = xor_labels(c, links, keyed);
+  const std::vector<std::uint32_t>& up = c.up;
   // Bridges: tree links of label 0.
   for (std::size_t p = 1; p < c.order.size(); ++p) {
     const std::uint32_t v = c.order[p];
@@ -188,7 +205,7 @@ GripLinks grip_links(const Model& m, int hinge_links) {
     // The spanning tree from the bottom grip reaches the grips' piece only.
     std::vector<std::array<std::uint32_t, 4>> regions;
     std::vector<std::vector<std::uint32_t>> region_cut;
-    const Cuts cuts = small_cuts(n + 2, links, static_cast<std::uint32_t>(n), hinge_links,
+    const Tree cuts = small_cuts(n + 2, links, static_cast<std::uint32_t>(n), hinge_links,
                                  [&](std::uint32_t lo, std::uint32_t hi, std::uint32_t lo2, std::uint32_t hi2,
                                      std::vector<std::uint32_t> cut) {
                                    regions.push_back({lo, hi, lo2, hi2});
