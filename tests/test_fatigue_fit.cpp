@@ -200,6 +200,51 @@ TEST_CASE("fit: a rate ratio that wiggles with B (not monotone near the root) is
   CHECK(std::abs(f.B - B_true) <= 3.0 * f.B_spread);
 }
 
+TEST_CASE("fit: where the scene's own notch grows persistently faster, the fit averages over the shifts") {
+  // The rate at the first load depends on the notch's phase on the lattice, not on B: +3 % for the
+  // scene's notch, -1.5 % for the notches shifted by 1/3 and 2/3 dx (their mean: the law's rate),
+  // plus a small roughness that is drawn anew for every B. One run per evaluation gives B a spread
+  // above 10 % and a B biased by the scene's +3 % (0.03 / log(d_2 / d_1) ~ 0.1); averaged over the
+  // shifts the bias goes and the spread falls by sqrt(3).
+  const double A_true = 2e-5, B_true = 0.6;
+  const std::vector<double> d = {6660.0, 8870.0};
+  const double phase[3] = {0.03, -0.015, -0.015};
+  auto sim = [&](double B, int shift) {
+    const double z0 = 0.002 * normal_noise(B, shift, 0, 7), z1 = 0.002 * normal_noise(B, shift, 1, 7);
+    return std::vector<double>{1e-6 * std::pow(d[0], B) * std::exp(phase[shift] + z0),
+                               1e-6 * std::pow(d[1], B) * std::exp(z1)};
+  };
+  const std::vector<double> measured = {A_true * std::pow(d[0], B_true), A_true * std::pow(d[1], B_true)};
+  pdf::FitControl ctl;
+  ctl.a_trial = 1e-6;
+  ctl.B0 = 0.93;
+  const pdf::PowerLawFit f = pdf::fit_power_law(sim, measured, ctl);
+  CAPTURE(f.B);
+  CAPTURE(f.B_spread);
+  CAPTURE(f.log_A_spread);
+  CHECK(f.averaged == 3);
+  CHECK(std::abs(f.B - B_true) < 0.02);
+  CHECK(std::abs(f.B - B_true) <= 3.0 * f.B_spread);
+  CHECK(f.B_spread < 0.10 * f.B);
+  CHECK(f.rate_sigma(0) == doctest::Approx(f.roughness[0] / std::sqrt(3.0)));
+  CHECK(std::abs(std::log(f.A / A_true)) <= 3.0 * f.log_A_spread);
+  // Every accepted point has its three shifts in the history.
+  int at_B = 0;
+  for (const auto& e : f.history) at_B += e.B == f.B;
+  CHECK(at_B >= 3);
+  // Never averaging: the scene's notch biases B by about 0.1 (the check that the averaging is what
+  // removes it).
+  ctl.average = 1;
+  const pdf::PowerLawFit one = pdf::fit_power_law(sim, measured, ctl);
+  CHECK(one.averaged == 1);
+  CHECK(one.B_spread > 0.10 * one.B);
+  CHECK(std::abs(one.B - B_true) > 0.05);
+  // A spread target this loose never averages.
+  ctl.average = 0;
+  ctl.max_B_spread = 1.0;
+  CHECK(pdf::fit_power_law(sim, measured, ctl).averaged == 1);
+}
+
 TEST_CASE("eps_inf fit: a threshold that generated the rates is recovered from a start 30 % off, smooth and rough") {
   // Rates per unit A (t_i - eps_inf)^B at tip energies t_i, a load at or below eps_inf arresting
   // (the simulator throws, as simulated_rates does); data from eps_inf = 7000 J/m^3, B = 0.6. The

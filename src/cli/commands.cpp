@@ -282,8 +282,11 @@ nlohmann::json fit_json(const Config& cfg, const FatigueFitResult& r, const std:
   j["A_spread"] = r.fit.log_A_spread;
   j["B_spread"] = r.fit.B_spread;
   j["rate_roughness"] = r.fit.roughness;
-  j["spread_note"] = "A_spread: of log A; B_spread: of B; rate_roughness and dadN_simulated_spread: of log da/dN, "
-                     "over runs with the notch tip shifted by 0, 1/3 and 2/3 dx";
+  j["rates_averaged_over_shifts"] = r.fit.averaged;
+  j["spread_note"] = "A_spread: of log A; B_spread: of B; rate_roughness (of one run) and dadN_simulated_spread: of "
+                     "log da/dN, over runs with the notch tip shifted by 0, 1/3 and 2/3 dx; where "
+                     "rates_averaged_over_shifts > 1 (B's spread from one run above calibration.max_B_spread), each "
+                     "rate is the mean log rate over the shifts, its roughness rate_roughness / sqrt(shifts)";
   j["eps_inf"] = r.eps_inf;
   if (r.threshold) {
     // Both ways side by side: the law at the static eps_inf, and eps_inf fitted with A and B.
@@ -295,7 +298,7 @@ nlohmann::json fit_json(const Config& cfg, const FatigueFitResult& r, const std:
       if (!e.failure.empty()) scan.back()["failure"] = e.failure;
     }
     const auto misfit_at = [](const PowerLawFit& f) {
-      return f.history.empty() ? nlohmann::json(nullptr) : nlohmann::json(f.history[static_cast<std::size_t>(f.best)].misfit);
+      return f.history.empty() ? nlohmann::json(nullptr) : nlohmann::json(f.misfit);
     };
     j["eps_inf_fit"] = {
         {"static", {{"eps_inf", t.eps_start}, {"fitted", t.start_fitted}, {"A", t.at_start.A}, {"B", t.at_start.B},
@@ -391,20 +394,24 @@ nlohmann::json fit_command(const Config& cfg, const SceneCommand& opt, const std
     fmt::print("{}: fatigue law fitted at lambda_bulk [{}] on the {} x {} grid (eps_inf {}):\n"
                "  A = {:.6g} (J/m^3)^-B per cycle ({:.6g} per (kJ/m^3)^B) +- {:.1f} %, B = {:.5f} +- {:.5f} ({:.1f} %; A and B are "
                "correlated: A alone is uncertain through B, the rates at the fit loads are not); "
-               "{} evaluations, {} fatigue runs, wall {:.1f} s\n"
+               "{} evaluations, {} fatigue runs{}, wall {:.1f} s\n"
                "  lambda_bulk  role       da/dN exp.   da/dN model   error (+- one spread of the model)\n{}  -> {}\n",
                cfg.source, fmt::join(cfg.calibration.fit_loads, ", "), cfg.geometry.nx, cfg.geometry.ny,
                r.threshold ? fmt::format("{:.4g} +- {:.2g} J/m^3 fitted", r.eps_inf, r.threshold->eps_inf_spread)
                            : fmt::format("{:.4g} J/m^3", r.eps_inf),
                r.fit.A, j["A_per_kJ_per_m3"].get<double>(), 1e2 * std::expm1(r.fit.log_A_spread),
                r.fit.B, r.fit.B_spread, 1e2 * r.fit.B_spread / r.fit.B, r.fit.history.size(), r.runs,
+               r.fit.averaged > 1 ? fmt::format(" (rates averaged over {} notch shifts: one run's roughness gave B a "
+                                                "spread above calibration.max_B_spread = {:g})",
+                                                r.fit.averaged, cfg.calibration.max_B_spread)
+                                  : "",
                j["wall_s"].get<double>(), table, (opt.out / "calibrated.toml").string());
     if (r.threshold) {
       const ThresholdFit& t = *r.threshold;
       const auto line = [](const char* what, double e, const PowerLawFit& f, bool ok) {
         if (!ok) return fmt::format("  {:<22} eps_inf {:9.4g} J/m^3: no fit of A and B\n", what, e);
         return fmt::format("  {:<22} eps_inf {:9.4g} J/m^3: A = {:.5g}, B = {:.5f} +- {:.5f}, misfit {:.3e}\n", what, e,
-                           f.A, f.B, f.B_spread, f.history[static_cast<std::size_t>(f.best)].misfit);
+                           f.A, f.B, f.B_spread, f.misfit);
       };
       fmt::print("  both ways (misfit: sum of squared log residuals at the fit loads; {} trial eps_inf):\n{}{}", t.scan.size(),
                  line("static (the scene's)", t.eps_start, t.at_start, t.start_fitted),

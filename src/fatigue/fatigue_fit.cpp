@@ -217,23 +217,33 @@ class PowerLawFitter {
   PowerLawFit fit() {
     const double B0 = std::clamp(ctl_.B0, ctl_.B_min, ctl_.B_max);
     const int shifts = fit_.shifts = std::max(1, ctl_.shifts);
-    if (ctl_.roughness.size() == n_) {
+    avg_ = ctl_.average >= 2 ? shifts : 1;
+    if (ctl_.roughness.size() == n_ && avg_ == 1) {
       evaluate(B0, 0);
       fit_.roughness = ctl_.roughness;
     } else {
-      for (int k = 0; k < shifts; ++k) evaluate(B0, k);
+      evaluate_point(B0, shifts);
       roughness(shifts);
     }
     const double B1 = clamp_step(B0, 0.5 * B0);
-    evaluate(B1 < B0 ? B1 : clamp_step(B0, 2.0 * B0), 0);
+    evaluate_point(B1 < B0 ? B1 : clamp_step(B0, 2.0 * B0), avg_);
     double previous = NAN, Bc = B0;
     for (;;) {
+      update_points();
       // The spread from an unweighted line sets the width of the weighted one.
-      const double spread0 = B_spread(smooth_model(h(), n_, Bc, 0.0), Bc);
-      const SmoothModel m = smooth_model(h(), n_, Bc, std::max(3.0 * spread0, 10.0 * ctl_.tolerance * Bc));
+      const double spread0 = B_spread(smooth_model(pts_, n_, Bc, 0.0), Bc);
+      const SmoothModel m = smooth_model(pts_, n_, Bc, std::max(3.0 * spread0, 10.0 * ctl_.tolerance * Bc));
       const double B = best_B(m);
       const double spread = B_spread(m, B);
       Bc = B;
+      // Too rough for one run per point: from here every point averages over the shifts (the
+      // last evaluation's B completed, so that the model has two points to start from).
+      if (avg_ == 1 && ctl_.average == 0 && shifts >= 2 && spread > ctl_.max_B_spread * B) {
+        avg_ = shifts;
+        complete_point(h().back().B, avg_);
+        previous = NAN;
+        continue;
+      }
       const double lo = min_B(), hi = max_B();
       const double close = std::max(ctl_.tolerance * B, 0.5 * spread);
       const bool inside = B >= lo - close && B <= hi + close;
@@ -244,10 +254,10 @@ class PowerLawFitter {
       // Settled: B moved less than `close` since the last model (or lands on an evaluation), inside
       // the range evaluated, and the evaluation nearest it agrees with the model.
       const bool settled = std::isfinite(previous) && (std::abs(B - previous) <= close || nearest_distance(B) <= close);
-      if (inside && settled && agrees(h()[nearest(B)], m, B)) return finish(m, B, spread);
+      if (inside && settled && agrees(pts_[nearest(B)], m, B)) return finish(m, B, spread);
       previous = B;
       // The model's B, at most a factor 2 from the evaluation nearest it.
-      evaluate(clamp_step(h()[nearest(B)].B, B), 0);
+      evaluate_point(clamp_step(pts_[nearest(B)].B, B), avg_);
     }
   }
 
@@ -261,11 +271,31 @@ class PowerLawFitter {
     return t;
   }
 
+  // One point at B: its evaluations at the shifts 0 .. count - 1.
+  void evaluate_point(double B, int count) {
+    for (int k = 0; k < count; ++k) evaluate(B, k);
+  }
+  // The shifts 0 .. count - 1 that B does not have yet.
+  void complete_point(double B, int count) {
+    for (int k = 0; k < count; ++k) {
+      bool done = false;
+      for (const auto& e : h()) done = done || (e.B == B && e.shift == k);
+      if (!done) evaluate(B, k);
+    }
+  }
+
+  // A B and shift evaluated before are not run again (the runs are deterministic): the record
+  // is repeated, so that it weighs in the model again.
   const FitEvaluation& evaluate(double B, int shift) {
-    if (static_cast<int>(h().size()) >= ctl_.max_evaluations)
+    if (static_cast<int>(h().size()) >= ctl_.max_evaluations * avg_)
       throw SolverError(fmt::format("fatigue-law fit: B has not settled within {} evaluations ({} next B {:.5g}); "
                                     "raise calibration.fit_tolerance or lengthen calibration.fit_extension",
                                     ctl_.max_evaluations, history_text(), B));
+    for (std::size_t j = 0; j < h().size(); ++j)
+      if (h()[j].B == B && h()[j].shift == shift) {
+        h().push_back(FitEvaluation(h()[j]));
+        return h().back();
+      }
     FitEvaluation e;
     e.B = B;
     e.shift = shift;
@@ -281,38 +311,87 @@ class PowerLawFitter {
     return h().back();
   }
 
-  // sigma_i: the sample standard deviation of log rate over the shifted evaluations at B0.
+  // sigma_i: the sample standard deviation of log rate over the shifts of a B, pooled over every
+  // B that has them all (B0 alone until the fit averages).
   void roughness(int shifts) {
     fit_.roughness.assign(n_, 0.0);
     if (shifts < 2) return;
+    const std::vector<std::vector<std::size_t>> groups = complete_groups(shifts, true);
     for (std::size_t i = 0; i < n_; ++i) {
-      double mean = 0.0, ss = 0.0;
-      for (int k = 0; k < shifts; ++k) mean += std::log(h()[static_cast<std::size_t>(k)].rates[i]) / shifts;
-      for (int k = 0; k < shifts; ++k) {
-        const double d = std::log(h()[static_cast<std::size_t>(k)].rates[i]) - mean;
-        ss += d * d;
+      double ss = 0.0;
+      for (const auto& g : groups) {
+        double mean = 0.0;
+        for (const std::size_t k : g) mean += std::log(h()[k].rates[i]) / shifts;
+        for (const std::size_t k : g) {
+          const double d = std::log(h()[k].rates[i]) - mean;
+          ss += d * d;
+        }
       }
-      fit_.roughness[i] = std::sqrt(ss / (shifts - 1));
+      fit_.roughness[i] = std::sqrt(ss / (static_cast<double>(groups.size()) * (shifts - 1)));
     }
   }
 
+  // The evaluations (indices into history, by shift) of every B that has all `shifts` shifts, in
+  // the order of their evaluation at shift 0 (a B once if `unique`, else as often as repeated).
+  std::vector<std::vector<std::size_t>> complete_groups(int shifts, bool unique = false) const {
+    std::vector<std::vector<std::size_t>> groups;
+    for (std::size_t j = 0; j < h().size(); ++j) {
+      if (h()[j].shift != 0) continue;
+      bool seen = false;
+      for (std::size_t k = 0; k < j; ++k) seen = seen || (h()[k].B == h()[j].B && h()[k].shift == 0);
+      if (unique && seen) continue;
+      std::vector<std::size_t> g(static_cast<std::size_t>(shifts), h().size());
+      for (std::size_t k = 0; k < h().size(); ++k)
+        if (h()[k].B == h()[j].B && h()[k].shift < shifts) g[static_cast<std::size_t>(h()[k].shift)] = k;
+      if (std::find(g.begin(), g.end(), h().size()) == g.end()) groups.push_back(g);
+    }
+    return groups;
+  }
+
+  // The points the model goes through: every evaluation, or, averaging, one point per B with
+  // all the shifts, at their mean log rate (roughness pooled over them).
+  void update_points() {
+    if (avg_ == 1) {
+      pts_ = h();
+      return;
+    }
+    roughness(avg_);
+    pts_.clear();
+    for (const auto& g : complete_groups(avg_)) {
+      FitEvaluation p;
+      p.B = h()[g[0]].B;
+      p.rates.assign(n_, 0.0);
+      for (std::size_t i = 0; i < n_; ++i) {
+        double mean = 0.0;
+        for (const std::size_t k : g) mean += std::log(h()[k].rates[i]) / avg_;
+        p.rates[i] = std::exp(mean);
+      }
+      std::vector<double> res;
+      log_misfit(y_, p.rates, res);
+      for (const double r : res) p.misfit += r * r;
+      pts_.push_back(p);
+    }
+  }
+
+  double sigma(std::size_t i) const { return fit_.roughness[i] / std::sqrt(static_cast<double>(avg_)); }
+
   double min_B() const {
     double b = INFINITY;
-    for (const auto& e : h()) b = std::min(b, e.B);
+    for (const auto& e : pts_) b = std::min(b, e.B);
     return b;
   }
   double max_B() const {
     double b = -INFINITY;
-    for (const auto& e : h()) b = std::max(b, e.B);
+    for (const auto& e : pts_) b = std::max(b, e.B);
     return b;
   }
   std::size_t nearest(double B) const {
     std::size_t k = 0;
-    for (std::size_t j = 1; j < h().size(); ++j)
-      if (std::abs(h()[j].B - B) < std::abs(h()[k].B - B)) k = j;
+    for (std::size_t j = 1; j < pts_.size(); ++j)
+      if (std::abs(pts_[j].B - B) < std::abs(pts_[k].B - B)) k = j;
     return k;
   }
-  double nearest_distance(double B) const { return std::abs(h()[nearest(B)].B - B); }
+  double nearest_distance(double B) const { return std::abs(pts_[nearest(B)].B - B); }
 
   double clamp_step(double from, double to) const {
     return std::clamp(to, std::max(ctl_.B_min, 0.5 * from), std::min(ctl_.B_max, 2.0 * from));
@@ -330,7 +409,7 @@ class PowerLawFitter {
   // The minimum of the model misfit over [B_min, B_max]: a scan of 400 points in log B, then
   // golden sections around the best.
   double best_B(const SmoothModel& m) const {
-    const std::vector<double> c = relative_slopes(m, h()[0].B);
+    const std::vector<double> c = relative_slopes(m, pts_[0].B);
     double cc = 0.0;
     for (const double x : c) cc += x * x;
     if (!(cc > 1e-12))
@@ -359,12 +438,12 @@ class PowerLawFitter {
     double cc = 0.0, cs = 0.0;
     for (std::size_t i = 0; i < n_; ++i) {
       cc += c[i] * c[i];
-      cs += c[i] * c[i] * fit_.roughness[i] * fit_.roughness[i];
+      cs += c[i] * c[i] * sigma(i) * sigma(i);
     }
     return cc > 0.0 ? std::sqrt(cs) / cc : 0.0;
   }
 
-  double allowed(std::size_t i) const { return std::max(3.0 * fit_.roughness[i], std::log1p(ctl_.tolerance)); }
+  double allowed(std::size_t i) const { return std::max(3.0 * sigma(i), std::log1p(ctl_.tolerance)); }
 
   // The evaluation's log misfit at every fit load (A at its best) within allowed() of the
   // model's at B: the model describes the rates there.
@@ -388,9 +467,9 @@ class PowerLawFitter {
   // fixed horizon: a fit load 7 % off, docs/validation.md).
   PowerLawFit finish(const SmoothModel& m, double B_model, double spread) {
     std::size_t k = nearest(B_model);
-    for (std::size_t j = 0; j < h().size(); ++j)
-      if (h()[j].shift == 0 && (h()[k].shift != 0 || std::abs(h()[j].B - B_model) < std::abs(h()[k].B - B_model))) k = j;
-    const FitEvaluation& e = h()[k];
+    for (std::size_t j = 0; j < pts_.size(); ++j)
+      if (pts_[j].shift == 0 && (pts_[k].shift != 0 || std::abs(pts_[j].B - B_model) < std::abs(pts_[k].B - B_model))) k = j;
+    const FitEvaluation& e = pts_[k];
     bool grows = e.shift == 0;
     for (const double r : e.rates) grows = grows && r > 0.0;
     const double B = grows ? e.B : B_model;
@@ -406,14 +485,18 @@ class PowerLawFitter {
             "{:.2g} % off, more than three times their roughness and calibration.fit_tolerance = {:g} ({})", B,
             100.0 * std::abs(std::expm1(2.0 * r)), ctl_.tolerance, history_text()));
     }
-    fit_.best = static_cast<int>(k);
+    fit_.best = 0;
+    for (std::size_t j = 0; j < h().size(); ++j)
+      if (h()[j].B == e.B && h()[j].shift == 0) fit_.best = static_cast<int>(j);
+    fit_.misfit = e.misfit;
+    fit_.averaged = avg_;
     fit_.B = B;
     fit_.B_spread = spread;
     double mean = 0.0, slope = 0.0, var = 0.0;
     for (std::size_t i = 0; i < n_; ++i) {
       mean += (y_[i] - (grows ? std::log(e.rates[i]) : m.value(i, B))) / static_cast<double>(n_);
       slope += m.slope(i, B) / static_cast<double>(n_);
-      var += fit_.roughness[i] * fit_.roughness[i] / static_cast<double>(n_ * n_);
+      var += sigma(i) * sigma(i) / static_cast<double>(n_ * n_);
     }
     fit_.A = ctl_.a_trial * std::exp(mean);
     fit_.log_A_spread = std::sqrt(var + slope * slope * spread * spread);
@@ -427,6 +510,8 @@ class PowerLawFitter {
   const std::size_t n_;
   std::vector<double> y_;  // log of the measured rates
   PowerLawFit fit_;
+  int avg_ = 1;                     // shifts averaged per point
+  std::vector<FitEvaluation> pts_;  // the points of the model (update_points)
 };
 }  // namespace
 
@@ -506,7 +591,7 @@ double prediction_variance(const std::vector<double>& fit_loads, const PowerLawF
   double mean = 0.0, var = 0.0;
   for (std::size_t i = 0; i < n; ++i) {
     mean += f.slopes[i] / static_cast<double>(n);
-    var += f.roughness[i] * f.roughness[i] / static_cast<double>(n * n);
+    var += f.rate_sigma(i) * f.rate_sigma(i) / static_cast<double>(n * n);
   }
   const double dB = (slope - mean) * f.B_spread;
   return var + dB * dB;
@@ -532,6 +617,7 @@ FatigueFitResult fit_fatigue_law(const Config& scene, const fs::path& runs_dir, 
   ctl.a_trial = out.a_trial = cfg.fatigue.A;
   ctl.B0 = cfg.fatigue.B;
   ctl.tolerance = cal.fit_tolerance;
+  ctl.max_B_spread = cal.max_B_spread;
   const double shift_dx = 1.0 / ctl.shifts;
   auto simulate = [&](double B, int shift) {
     const auto t = Clock::now();
@@ -566,7 +652,9 @@ FatigueFitResult fit_fatigue_law(const Config& scene, const fs::path& runs_dir, 
   }
   out.eps_inf = cfg.fatigue.eps_inf;
   // Final runs with the fitted law at every load with data: the fit loads (a check of A's closed
-  // form) and the predictions, these also at the notch shifts for their own roughness.
+  // form) and the predictions, these also at the notch shifts for their own roughness (and the
+  // fit loads too where the fit averaged over the shifts: then every load's rate is their mean).
+  const bool averaged = out.fit.averaged > 1;
   std::vector<double> loads, predicted;
   std::vector<fs::path> dirs;
   for (const auto& d : data) {
@@ -574,7 +662,7 @@ FatigueFitResult fit_fatigue_law(const Config& scene, const fs::path& runs_dir, 
     if (!runs_dir.empty()) dirs.push_back(runs_dir / fmt::format("lambda_{:.4f}", d.lambda_bulk));
     bool is_fit = false;
     for (const double l : cal.fit_loads) is_fit = is_fit || same_load(l, d.lambda_bulk);
-    if (!is_fit) predicted.push_back(d.lambda_bulk);
+    if (!is_fit || averaged) predicted.push_back(d.lambda_bulk);
   }
   // The fit loads cannot arrest here (A does not change which bonds break); a prediction can.
   const std::vector<double> sim = simulated_rates(cfg, loads, out.fit.A, out.fit.B, dirs, true);
@@ -589,24 +677,33 @@ FatigueFitResult fit_fatigue_law(const Config& scene, const fs::path& runs_dir, 
     bool is_fit = false;
     for (const double l : cal.fit_loads) is_fit = is_fit || same_load(l, data[k].lambda_bulk);
     FitLoad fl{data[k].lambda_bulk, is_fit, data[k].dadN, sim[k], 0.0};
-    if (is_fit) {
+    if (is_fit && !averaged) {
       for (std::size_t i = 0; i < cal.fit_loads.size(); ++i)
         if (same_load(cal.fit_loads[i], data[k].lambda_bulk)) fl.spread = out.fit.roughness[i];
-    } else {
-      // Its roughness over the shifts (arrested runs aside), with log A's spread.
-      std::vector<double> logs;
-      if (sim[k] > 0.0) logs.push_back(std::log(sim[k]));
-      for (const auto& s : shifted)
-        if (s[p] > 0.0) logs.push_back(std::log(s[p]));
-      double var = 0.0;
-      if (logs.size() >= 2) {
-        double mean = 0.0;
-        for (const double x : logs) mean += x / static_cast<double>(logs.size());
-        for (const double x : logs) var += (x - mean) * (x - mean) / static_cast<double>(logs.size() - 1);
-      }
-      fl.spread = std::sqrt(var + prediction_variance(cal.fit_loads, out.fit, data[k].lambda_bulk));
-      ++p;
+      out.loads.push_back(fl);
+      continue;
     }
+    // Its roughness over the shifts (arrested runs aside), with log A's spread; averaged, the
+    // rate is the shifts' mean log rate (0 if one arrested) and its roughness sigma / sqrt(shifts).
+    std::vector<double> logs;
+    if (sim[k] > 0.0) logs.push_back(std::log(sim[k]));
+    for (const auto& s : shifted)
+      if (s[p] > 0.0) logs.push_back(std::log(s[p]));
+    double var = 0.0, mean = 0.0;
+    for (const double x : logs) mean += x / static_cast<double>(logs.size());
+    if (logs.size() >= 2)
+      for (const double x : logs) var += (x - mean) * (x - mean) / static_cast<double>(logs.size() - 1);
+    if (averaged) {
+      fl.simulated = logs.size() == shifted.size() + 1 ? std::exp(mean) : 0.0;
+      var /= static_cast<double>(logs.size());
+    }
+    if (is_fit) {
+      for (std::size_t i = 0; i < cal.fit_loads.size(); ++i)
+        if (same_load(cal.fit_loads[i], data[k].lambda_bulk)) fl.spread = out.fit.rate_sigma(i);
+    } else {
+      fl.spread = std::sqrt(var + prediction_variance(cal.fit_loads, out.fit, data[k].lambda_bulk));
+    }
+    ++p;
     out.loads.push_back(fl);
   }
   return out;

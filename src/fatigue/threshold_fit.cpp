@@ -25,10 +25,11 @@ ThresholdFit fit_power_law_threshold(const ThresholdSimulator& simulate, const s
     PowerLawFit f;
     try {
       f = fit_power_law([&](double B, int shift) { return simulate(B, e, shift); }, measured, c);
-      t.misfit = f.history[static_cast<std::size_t>(f.best)].misfit;
+      t.misfit = f.misfit;
       t.A = f.A;
       t.B = f.B;
       if (c.roughness.empty()) c.roughness = f.roughness;  // measured once
+      if (c.average == 0) c.average = f.averaged;          // decided once
       c.B0 = f.B;  // the next fit starts here
     } catch (const SolverError& x) {
       t.failure = x.what();
@@ -88,7 +89,8 @@ ThresholdFit fit_power_law_threshold(const ThresholdSimulator& simulate, const s
     const Eigen::Matrix3d M{{S[0], S[1], S[2]}, {S[1], S[2], S[3]}, {S[2], S[3], S[4]}};
     const Eigen::Vector3d coef = M.fullPivLu().solve(Eigen::Vector3d(T[0], T[1], T[2]));
     double var = 0.0;
-    for (const double r : out.fit.roughness) var += r * r / static_cast<double>(out.fit.roughness.size());
+    for (std::size_t i = 0; i < out.fit.roughness.size(); ++i)
+      var += out.fit.rate_sigma(i) * out.fit.rate_sigma(i) / static_cast<double>(out.fit.roughness.size());
     if (coef[2] > 0.0 && var > 0.0) spread = std::max(spread, eps_max * std::sqrt(var / coef[2]));
   }
   out.eps_inf_spread = spread;

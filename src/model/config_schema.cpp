@@ -181,6 +181,9 @@ std::vector<KeySpec> schema(Config& c) {
       num("calibration", "fit_tolerance", &cal.fit_tolerance, 1e-6, 0.1, false, "-",
           "calibrate-fatigue: the fit stops once B moves by less than this share of B (or half its "
           "spread); the floor of the match at the fit loads (beside 3 x the rates' roughness)"),
+      num("calibration", "max_B_spread", &cal.max_B_spread, 0, 1, true, "-",
+          "calibrate-fatigue: where B's spread from one run per evaluation exceeds this share of B, every "
+          "evaluation runs the three notch shifts and the fit uses their mean log rate (three times the runs)"),
       flag("fatigue", "enabled", &fa.enabled,
            "`run` performs the fatigue loop of Sec. 5.3 (otherwise one equilibrium solve)"),
       num("fatigue", "A", &fa.A, 0, 1e6, true, "(J/m^3)^-B per cycle",

@@ -26,7 +26,13 @@
 //      and A in closed form from its rates, so the final runs repeat a run the fit has seen.
 // B's spread is sqrt(sum_i c_i^2 sigma_i^2) / sum_i c_i^2 (c_i: the model's slopes ds_i/dB less
 // their mean), log A's sqrt(sum sigma_i^2 / n^2 + (mean slope x B's spread)^2): one standard
-// deviation each, from the roughness alone. One evaluation = one fatigue run per fit load, run
+// deviation each, from the roughness alone.
+// Where the lattice is rough (B's spread above calibration.max_B_spread x B with one run per
+// evaluation), the rate of the scene's own notch is not the gel's: a notch shifted by a third of
+// dx can grow a few per cent faster over the whole window (100 x 20: 7-9 % at 1.55, over a window
+// of 4 mm and of 8 mm alike). Then every evaluation runs all the shifts and the fit uses their
+// mean log rate (the rate averaged over the lattice's phases), whose roughness is sigma_i /
+// sqrt(shifts), sigma_i pooled over every evaluation's shifts. One evaluation = one fatigue run per fit load, run
 // side by side (side_by_side.hpp); every run is deterministic on any thread count, so the fit
 // is too.
 //
@@ -83,7 +89,11 @@ struct PowerLawFit {
   std::vector<double> roughness;  // per fit load: sigma_i, the spread of its log rate over the shifts
   std::vector<double> slopes;     // per fit load: the model's d log rate / dB at B
   int shifts = 1;                 // notch shifts at B0: evaluation shift k moved the notch k/shifts dx
-  int best = 0;                   // index into history: the evaluation nearest B
+  int averaged = 1;               // shifts averaged per point of the fit (1 or shifts)
+  int best = 0;                   // index into history: the evaluation (shift 0) nearest B
+  double misfit = 0.0;            // of the accepted point: sum of squared log misfits at the fit loads
+  // One standard deviation of the fitted (averaged) log rate at fit load i.
+  double rate_sigma(std::size_t i) const { return roughness[i] / std::sqrt(static_cast<double>(averaged)); }
   std::vector<FitEvaluation> history;
 };
 struct FitControl {
@@ -91,8 +101,12 @@ struct FitControl {
   double B0 = 1.0;          // start; the coarse bracket's second evaluation is at half (or twice) B0
   double tolerance = 5e-3;  // B settles within this share of B; the floor of the match at the fit loads
   int shifts = 3;           // notch shifts at B0 that measure the roughness (1: none, sigma = 0)
-  int max_evaluations = 16;
+  int max_evaluations = 16;  // points of the fit (an averaged point counts once)
   double B_min = 0.02, B_max = 10.0;
+  // Average every evaluation over the shifts: 0 = once B's spread exceeds max_B_spread x B,
+  // 1 = never, >= 2 = from the start.
+  int average = 0;
+  double max_B_spread = 0.10;
   // Known roughness sigma_i (one per fit load): no shifted evaluations, the first is at B0 alone.
   std::vector<double> roughness;
 };

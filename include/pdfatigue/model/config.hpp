@@ -119,6 +119,7 @@ struct CalibrationConfig {
   bool fit_eps_inf = false;          // eps_inf fitted with A and B (at least three fit loads)
   double fit_tolerance = 5e-3;       // the fit stops once B is bracketed within, or the rates
                                      // matched within, this share
+  double max_B_spread = 0.10;        // above this share of B, the fit averages over the notch shifts
 };
 
 // What ends a fatigue run besides failure, arrest, max_cycles and the end of a block history:
