@@ -40,6 +40,7 @@
 // calibration.fit_eps_inf: then fit_power_law_threshold searches eps_inf too (its comment).
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <functional>
@@ -60,8 +61,13 @@ struct RatePoint {
 };
 
 // The scene's measured rates: calibration.experiment, or Eq. 4 (corrected) at calibration.loads
-// when it is empty. Sorted by load.
+// when it is empty. Sorted by load (fit_input.cpp, with the checks below).
 std::vector<RatePoint> experiment_data(const Config& c);
+
+// Two loads are the same within round-off.
+inline bool same_load(double a, double b) { return std::abs(a - b) <= 1e-9 * std::max(1.0, std::abs(a)); }
+// The measured rate at `lambda` in `data`, or a negative number if there is none.
+double measured_at(const std::vector<RatePoint>& data, double lambda);
 
 // Refuses (InputError naming the file, the key and what is accepted) calibration input the fit
 // cannot use: fewer than two fit loads, a fit load twice or without data, data at or below the
