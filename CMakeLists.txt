@@ -111,6 +111,8 @@ add_executable(pdftests
   tests/test_band_auto.cpp
   tests/test_scenes.cpp)
 target_link_libraries(pdftests PRIVATE pdfcore doctest::doctest VTK::IOXML VTK::CommonCore VTK::CommonDataModel)
+# The solvers' private rules (src/solve/solver_detail.hpp) are tested on their own as well.
+target_include_directories(pdftests PRIVATE src)
 vtk_module_autoinit(TARGETS pdftests MODULES VTK::IOXML VTK::CommonCore VTK::CommonDataModel)
 target_compile_definitions(pdftests PRIVATE PDF_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 add_test(NAME pdftests COMMAND pdftests)

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <random>
 #include <string>
 
@@ -12,6 +13,7 @@
 #include "pdfatigue/model/kernel.hpp"
 #include "pdfatigue/solve/solver.hpp"
 #include "small_sheet.hpp"
+#include "solve/solver_detail.hpp"
 
 namespace {
 bool finite_state(const pdf::Model& m) {
@@ -169,6 +171,37 @@ TEST_CASE("stability: a step that oscillates at the limit is reported as stalled
   CHECK(restarts >= 1);
   CHECK(s.residual <= c.solver.tolerance);
   CHECK(finite_state(m2));
+}
+
+TEST_CASE("stability: a relaxation repeating every two iterations far above its best stalls at once") {
+  // RelaxationGuard on residual sequences: a neutral period-two oscillation at 48 x the best
+  // residual (inclined_notch_45's last ligament) is a stall after kNeutralIterations, not after
+  // solver.stall_iterations; one close to its best, or a slow but steady fall, is not.
+  pdf::SolverConfig opt;
+  opt.stall_iterations = 5000;
+  auto stalls_at = [&](const std::function<double(int)>& res) {
+    pdf::solver_detail::RelaxationGuard g(opt, 0);
+    for (int it = 1; it <= 4000; ++it) {
+      try {
+        g.check(it, res(it), false);
+      } catch (const pdf::SolverError& e) {
+        CHECK(std::string(e.what()).find("stalled") != std::string::npos);
+        return it;
+      }
+    }
+    return 0;
+  };
+  // Down to 1.6e-2 in 100 iterations, then up to about 0.78 and flapping between two values.
+  auto flapping = [](double base) {
+    return [base](int it) { return it <= 100 ? 0.7 * std::pow(0.0234, it / 100.0) : base * (it % 2 ? 1.0 : 1.004); };
+  };
+  const int at = stalls_at(flapping(0.78));
+  CHECK(at > 100 + pdf::solver_detail::kNeutralIterations - 5);
+  CHECK(at < 100 + pdf::solver_detail::kNeutralIterations + 5);
+  CHECK(stalls_at(flapping(0.1)) == 0);  // 6 x its best: left to the 1 % rule (after 5000)
+  // The same flapping with a 1 % amplitude between every second value: not neutral.
+  CHECK(stalls_at([](int it) { return it <= 100 ? 0.7 * std::pow(0.0234, it / 100.0) : 0.78 * (1.0 + 0.01 * (it % 4)); }) == 0);
+  CHECK(stalls_at([](int it) { return 0.7 * std::pow(0.999, it); }) == 0);  // a slow fall converges
 }
 
 TEST_CASE("continuation: fading bonds out ends where breaking them at once does; share 1 restores a bond bit for bit") {

@@ -48,6 +48,41 @@ Totals totals(Model& m, BlockSum<4>& sum) {
   o.reaction2 = t[1] * t[1] + t[2] * t[2];
   return o;
 }
+
+void RelaxationGuard::check(int it, double res, bool ramping) {
+  if (!ramping) {
+    best = std::min(best, res);
+    if (res < 0.99 * stall_ref) {
+      stall_ref = res;
+      stall_it = it;
+    }
+    neutral = res > 10.0 * best && std::abs(res - last[1]) <= 1e-3 * res ? neutral + 1 : 0;
+    last[1] = last[0];
+    last[0] = res;
+    if (neutral >= std::min(kNeutralIterations, opt.stall_iterations))
+      throw SolverError(fmt::format(
+          "solver stalled at iteration {}: the residual {:.3g}, {:.3g} times its best {:.3g}, has repeated "
+          "every two iterations for {} iterations (a step at the stability limit oscillates without "
+          "converging: try a larger solver.density_safety)",
+          it - 1, res, res / best, best, neutral));
+    if (it - stall_it >= opt.stall_iterations)
+      throw SolverError(fmt::format(
+          "solver stalled at iteration {}: the residual has not dropped by 1 % in "
+          "solver.stall_iterations = {} iterations (best {:.3g}; a step at the stability limit "
+          "oscillates without converging: try a larger solver.density_safety; or "
+          "solver.tolerance {:g} is below what round-off allows)",
+          it - 1, opt.stall_iterations, best, opt.tolerance));
+  }
+  if (res > opt.divergence_factor * best)
+    throw SolverError(fmt::format(
+        "solver diverged at iteration {}: residual {:.3g} is {:.3g} times its best value "
+        "{:.3g} (limit solver.divergence_factor = {:g}; try a larger solver.density_safety)",
+        it - 1, res, res / best, best, opt.divergence_factor));
+  if (it > opt.max_iterations + ramp)
+    throw SolverError(fmt::format(
+        "solver did not converge in solver.max_iterations = {} iterations: residual {:.3g} > "
+        "solver.tolerance {:g}", opt.max_iterations, res, opt.tolerance));
+}
 }  // namespace solver_detail
 
 namespace {
@@ -237,43 +272,6 @@ double grip_stretch(const Model& m, double fallback) {
     if (m.cloud.kind[i] == PointKind::grip_top) return 1.0 + m.u[i].y() / (m.cloud.X[i].y() - 0.5 * m.cfg.geometry.height);
   return fallback;
 }
-
-// The failure rules of a relaxation (solver.hpp): divergence against the best residual, a stall
-// of the best residual, the iteration cap. `check` throws SolverError when one is hit.
-struct RelaxationGuard {
-  const SolverConfig& opt;
-  int ramp;
-  double best = HUGE_VAL;
-  double stall_ref = HUGE_VAL;  // residual at the last 1 % gain on it, and that iteration
-  int stall_it;
-  RelaxationGuard(const SolverConfig& o, int r) : opt(o), ramp(r), stall_it(r) {}
-
-  void check(int it, double res, bool ramping) {
-    if (!ramping) {
-      best = std::min(best, res);
-      if (res < 0.99 * stall_ref) {
-        stall_ref = res;
-        stall_it = it;
-      }
-      if (it - stall_it >= opt.stall_iterations)
-        throw SolverError(fmt::format(
-            "solver stalled at iteration {}: the residual has not dropped by 1 % in "
-            "solver.stall_iterations = {} iterations (best {:.3g}; a step at the stability limit "
-            "oscillates without converging: try a larger solver.density_safety; or "
-            "solver.tolerance {:g} is below what round-off allows)",
-            it - 1, opt.stall_iterations, best, opt.tolerance));
-    }
-    if (res > opt.divergence_factor * best)
-      throw SolverError(fmt::format(
-          "solver diverged at iteration {}: residual {:.3g} is {:.3g} times its best value "
-          "{:.3g} (limit solver.divergence_factor = {:g}; try a larger solver.density_safety)",
-          it - 1, res, res / best, best, opt.divergence_factor));
-    if (it > opt.max_iterations + ramp)
-      throw SolverError(fmt::format(
-          "solver did not converge in solver.max_iterations = {} iterations: residual {:.3g} > "
-          "solver.tolerance {:g}", opt.max_iterations, res, opt.tolerance));
-  }
-};
 
 // PDF_TRACE's line for iteration `it`: residual, reaction, damping and the worst free point.
 void trace_relaxation(const Model& m, int it, double res, const Totals& t, double c, const std::vector<double>& rho) {

@@ -4,6 +4,7 @@
 
 #include <array>
 #include <chrono>
+#include <cmath>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -28,6 +29,29 @@ double force_scale(const Model& m, double reaction);
 
 // The message for bond b without a plane-stress state at iteration `it` of `method`.
 std::string no_state_message(const Model& m, std::uint32_t b, int it, const char* method);
+
+// The failure rules of a relaxation (solver.hpp): divergence against the best residual, a stall
+// of the best residual, the iteration cap. `check` throws SolverError when one is hit.
+// A stall is also found early where it shows as a neutral oscillation: the residual repeating
+// with period two (within 0.1 %) for kNeutralIterations iterations in a row while more than ten
+// times its best. Such a relaxation does not come back (a point at the stability limit flapping;
+// inclined_notch_45's last ligament at the right edge: 5,000 iterations at 48 x its best, 20 s);
+// the restart with twice the density that a stall leads to is then taken at once.
+constexpr int kNeutralIterations = 200;
+struct RelaxationGuard {
+  const SolverConfig& opt;
+  int ramp;
+  double best = HUGE_VAL;
+  double stall_ref = HUGE_VAL;  // residual at the last 1 % gain on it, and that iteration
+  int stall_it;
+  double last[2] = {NAN, NAN};  // the residuals of the two iterations before
+  int neutral = 0;              // iterations in a row of a neutral oscillation
+  RelaxationGuard(const SolverConfig& o, int r) : opt(o), ramp(r), stall_it(r) {}
+
+  // Throws SolverError when a rule is hit at iteration `it` (residual `res`; none while ramping
+  // but the divergence and the cap).
+  void check(int it, double res, bool ramping);
+};
 
 struct Totals {
   double residual2 = 0, reaction_y = 0, reaction2 = 0;
