@@ -329,8 +329,7 @@ class FatigueLoop {
       // Once a bond has torn in this step, the ligament is known to be failing: the solves that
       // follow go straight to adr from the last equilibrium, without density restarts.
       const bool tearing = fc_.break_inverted && r.bonds_broken_inverted > 0;
-      return solve_with_recovery(m_, solver_, u_eq_, lambda_, 0, r.restarts, tearing ? 0 : 3, tearing,
-                                 fc_.break_inverted);
+      return solve_with_recovery(m_, solver_, u_eq_, lambda_, 0, r.restarts, tearing ? 0 : 3, tearing);
     } catch (const SolverError& e) {
       // A bond without a plane-stress state tears at once (resolve): a continuation would only
       // find the same ligament inside out, at many solves' cost.

@@ -135,7 +135,7 @@ SolveResult evaluate_residual(Model& m) {
 }
 
 SolveResult solve_with_recovery(Model& m, SolverState& st, const std::vector<Vec2> u_eq, double lambda, int ramp,
-                                int& restarts, int max_restarts, bool auto_adr, bool inversion_ends) {
+                                int& restarts, int max_restarts, bool auto_adr) {
   SolverConfig opt = st.options();
   if (auto_adr && opt.method == SolverMethod::automatic) opt.method = SolverMethod::adr;
   int fallback = 0;         // 1 once auto's chord failed and adr took over
@@ -155,7 +155,6 @@ SolveResult solve_with_recovery(Model& m, SolverState& st, const std::vector<Vec
         continue;
       }
       if (uses_tangent(kind)) throw;  // no fictitious density to raise
-      if (inversion_ends && e.converging && e.bond != SolverError::kNoBond) throw;
       if (restarts - fallback == max_restarts)
         throw SolverError(fmt::format("{} (after {} restarts from the last equilibrium with up to "
                                       "{:g}x the fictitious density{})",
@@ -343,24 +342,20 @@ SolveResult relax(Model& m, const SolverConfig& opt, SolverMethod kind, double l
 
   SolveResult r;
   r.method = kind;
-  RelaxationGuard guard(opt, ramp);
-  double first = NAN;  // the residual of the first iteration after the ramp
   auto forces = [&](int it) {
     const auto tk = Clock::now();
     const ForceStatus fs = compute_forces(m);
     r.kernel_s += seconds_since(tk);
     r.bond_steps += active;
-    if (!fs.ok) {
-      SolverError e(no_state_message(m, fs.bad_bond, it, method_name(kind)) + " (try a larger solver.density_safety)",
-                    fs.bad_bond);
-      e.converging = guard.best <= 0.1 * first;
-      throw e;
-    }
+    if (!fs.ok)
+      throw SolverError(no_state_message(m, fs.bad_bond, it, method_name(kind)) +
+                        " (try a larger solver.density_safety)", fs.bad_bond);
   };
 
   forces(0);
   const char* trace_env = std::getenv("PDF_TRACE");
   const int trace = trace_env ? std::max(1, std::atoi(trace_env)) : 0;
+  RelaxationGuard guard(opt, ramp);
   double c_adr = 0.0;
   for (int it = 1;; ++it) {
     const Totals t = totals(m, sum);
@@ -372,7 +367,6 @@ SolveResult relax(Model& m, const SolverConfig& opt, SolverMethod kind, double l
       throw SolverError(fmt::format("solver diverged at iteration {}: NaN or Inf in the state", it - 1));
     if (trace && (it - 1) % trace == 0) trace_relaxation(m, it - 1, res, t, c_adr, rho);
     const bool ramping = it <= ramp;
-    if (!ramping && std::isnan(first)) first = res;
     if (ramping) apply_grips(m, lambda0 + (lambda - lambda0) * it / ramp, false);
     else if (res <= opt.tolerance) break;
     guard.check(it, res, ramping);

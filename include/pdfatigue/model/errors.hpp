@@ -21,9 +21,6 @@ struct SolverError : std::runtime_error {
   static constexpr std::uint32_t kNoBond = 0xffffffffu;
   explicit SolverError(const std::string& what, std::uint32_t b = kNoBond) : std::runtime_error(what), bond(b) {}
   std::uint32_t bond = kNoBond;
-  // A relaxation that had cut its residual tenfold when `bond` lost its state: its time step was
-  // stable, so what turned the bond inside out is the load, not the step.
-  bool converging = false;
 };
 
 // The machine failed the run: an output file could not be written (disk full, quota, I/O error)

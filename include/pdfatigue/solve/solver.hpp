@@ -167,13 +167,9 @@ SolveResult solve_initial(Model& m, SolverState& st, int* restarts = nullptr);
 // not counted against max_restarts; the next solve tries chord again). `auto_adr` makes auto
 // mean adr for this solve (the continuation's cuts: at the loads where a step needs them, adr
 // from the last equilibrium is the more robust of the two; perf/stress.sh at lambda 3.0).
-// `restarts` returns how many restarts the solve needed. `inversion_ends`: a relaxation that was
-// converging when a bond lost its plane-stress state (SolverError::converging) is not restarted:
-// a denser, slower relaxation turns the same ligament inside out (the fatigue loop tears the
-// bond instead, fatigue.break_inverted).
+// `restarts` returns how many restarts the solve needed.
 SolveResult solve_with_recovery(Model& m, SolverState& st, std::vector<Vec2> u_eq, double lambda, int ramp,
-                                int& restarts, int max_restarts = 3, bool auto_adr = false,
-                                bool inversion_ends = false);
+                                int& restarts, int max_restarts = 3, bool auto_adr = false);
 
 // One-off solves with a fresh SolverState of m.cfg.solver (nothing kept from or for other solves).
 SolveResult solve_equilibrium(Model& m, const SolverConfig& opt, double lambda, int ramp_iterations = 0);
