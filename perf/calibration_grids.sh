@@ -34,30 +34,33 @@ for line in open(walls):
     g, rc, w = line.split()
     wall[g] = (int(rc), float(w))
 csv = os.fdopen(3, "w")
-csv.write("grid,exit,eps_inf,B,B_spread,A,A_spread_log,error_1.60,spread_1.60,roughness_1.55,roughness_1.65,evaluations,wall_s\n")
+csv.write("grid,exit,eps_inf,B,B_spread,A,A_spread_log,error_1.60,spread_1.60,roughness_1.55,roughness_1.65,evaluations,averaged,wall_s\n")
 print(f"Produced by `perf/calibration_grids.sh` at commit {commit}: `calibrate-all input/fatigue_paper.toml` with its "
       "defaults (fit at 1.55 and 1.65, 1.60 predicted) per grid, 2 cores. Spreads: one standard deviation from the "
-      "simulated rate's roughness (its spread over notch shifts of 0, 1/3, 2/3 dx).\n")
-print("| grid | exit | eps_inf J/m^3 | B | B spread | error at 1.60 | roughness 1.55 / 1.65 | evaluations | wall s |")
-print("|---|---|---|---|---|---|---|---|---|")
+      "simulated rate's roughness (its spread over notch shifts of 0, 1/3, 2/3 dx, one run's). Averaged: the fit "
+      "used each B's mean log rate over the three shifts (B's spread from one run above calibration.max_B_spread).\n")
+print("| grid | exit | eps_inf J/m^3 | B | B spread | error at 1.60 | roughness 1.55 / 1.65 | evaluations | averaged | wall s |")
+print("|---|---|---|---|---|---|---|---|---|---|")
 for g in grids:
     rc, w = wall.get(g, (-1, float("nan")))
     f = os.path.join(out, g, "fatigue_fit.json")
     if rc != 0 or not os.path.exists(f):
         err = open(os.path.join(out, g + ".err")).read().strip().splitlines()
         msg = err[-1][:160] if err else ""
-        print(f"| {g} | {rc} | | | | | | | {w:.0f} |  {msg}")
-        csv.write(f"{g},{rc},,,,,,,,,,,{w:.1f}\n")
+        print(f"| {g} | {rc} | | | | | | | | {w:.0f} |  {msg}")
+        csv.write(f"{g},{rc},,,,,,,,,,,,{w:.1f}\n")
         continue
     j = json.load(open(f))
     p = [l for l in j["loads"] if l["role"] == "predicted"]
     e = p[0]["error"] if p else float("nan")
     sp = math.expm1(p[0]["dadN_simulated_spread"]) if p else float("nan")
     r = j["rate_roughness"]
+    avg = j.get("rates_averaged_over_shifts", 1)
     print(f"| {g} | 0 | {j['eps_inf']:.0f} | {j['B']:.4f} | {j['B_spread']:.4f} ({100*j['B_spread']/j['B']:.1f} %) | "
-          f"{100*e:+.2f} % +- {100*sp:.2f} % | {100*r[0]:.2f} / {100*r[1]:.2f} % | {j['evaluations']} | {w:.0f} |")
+          f"{100*e:+.2f} % +- {100*sp:.2f} % | {100*r[0]:.2f} / {100*r[1]:.2f} % | {j['evaluations']} | "
+          f"{'3 shifts' if avg > 1 else 'no'} | {w:.0f} |")
     csv.write(f"{g},0,{j['eps_inf']:.6g},{j['B']:.6g},{j['B_spread']:.6g},{j['A']:.6g},{j['A_spread']:.6g},{e:.6g},{sp:.6g},"
-              f"{r[0]:.6g},{r[1]:.6g},{j['evaluations']},{w:.1f}\n")
+              f"{r[0]:.6g},{r[1]:.6g},{j['evaluations']},{avg},{w:.1f}\n")
 PY
 rm -f "$out/walls.txt.$$"
 cat "$res/calibration_grids.md"
