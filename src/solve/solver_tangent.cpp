@@ -422,18 +422,13 @@ class ChordSolve {
 
   // Back to the best iterate with a fresh factor there and a new history; the
   // kMaxFreshFactors-th time ends the solve.
-  // A restart from the same best iterate as the last one would repeat it exactly (the same
-  // factor, an empty history): the solve ends there instead.
   void restart_with_fresh_factor(int it) {
     if (!patch_.empty() && max_fresh_ > 0) return drop_patch();
-    const bool repeat = fresh_ > 0 && best_ == best_at_fresh_;
-    if (fresh_ == max_fresh_ || repeat)
+    if (fresh_ == max_fresh_)
       throw SolverError(fmt::format(
           "solver (chord) did not converge at iteration {}: residual {:.3g} (best {:.3g}) after {} fresh "
-          "factorisations of the stiffness{}{}", it + 1, res_, best_, fresh_,
-          repeat ? ", the last from the best iterate, which has not improved since" : "",
+          "factorisations of the stiffness{}", it + 1, res_, best_, fresh_,
           std::isfinite(res_) ? "" : " (the last trial had a bond without a plane-stress state)"));
-    best_at_fresh_ = best_;
     u_ = u_best_;
     scatter(u_);
     res_ = evaluate_();
@@ -490,7 +485,6 @@ class ChordSolve {
   Eigen::VectorXd u_, g_, u_prev_, g_prev_, u_best_, u_start_;
   std::size_t carried_ = 0;  // the history pairs carried from the solves before
   double res_ = 0.0, best_ = 0.0;
-  double best_at_fresh_ = NAN;  // best_ at the last fresh factorisation within this solve
   double gain_ref_ = 0.0;  // the residual at the last halving of it (or the last factorisation)
   int since_ = 0, since_gain_ = 0, fresh_ = 0, max_fresh_ = kMaxFreshFactors;
 };
