@@ -156,6 +156,7 @@ TEST_CASE("fit: rough rates (a known roughness) give A and B within their report
     pdf::FitControl ctl;
     ctl.a_trial = 1e-6;
     ctl.B0 = 0.93;
+    ctl.average = 1;  // one run per evaluation: the roughness's own propagation
     const pdf::PowerLawFit f = pdf::fit_power_law(sim, measured, ctl);
     ++trials;
     REQUIRE(f.roughness.size() == 2);
@@ -226,7 +227,11 @@ TEST_CASE("fit: where the scene's own notch grows persistently faster, the fit a
   CHECK(std::abs(f.B - B_true) < 0.02);
   CHECK(std::abs(f.B - B_true) <= 3.0 * f.B_spread);
   CHECK(f.B_spread < 0.10 * f.B);
-  CHECK(f.rate_sigma(0) == doctest::Approx(f.roughness[0] / std::sqrt(3.0)));
+  // The accepted point: its shift-0 record in the history, its misfit the mean rates'.
+  REQUIRE(f.best >= 0);
+  CHECK(f.history[static_cast<std::size_t>(f.best)].B == f.B);
+  CHECK(f.history[static_cast<std::size_t>(f.best)].shift == 0);
+  CHECK(f.misfit < f.history[static_cast<std::size_t>(f.best)].misfit);  // the phase bias averaged out
   CHECK(std::abs(std::log(f.A / A_true)) <= 3.0 * f.log_A_spread);
   // Every accepted point has its three shifts in the history.
   int at_B = 0;
@@ -243,6 +248,12 @@ TEST_CASE("fit: where the scene's own notch grows persistently faster, the fit a
   ctl.average = 0;
   ctl.max_B_spread = 1.0;
   CHECK(pdf::fit_power_law(sim, measured, ctl).averaged == 1);
+  // With a known roughness (no shifts run at B0 at first) the averaging completes B0 too.
+  ctl.max_B_spread = 0.10;
+  ctl.roughness = one.roughness;
+  const pdf::PowerLawFit known = pdf::fit_power_law(sim, measured, ctl);
+  CHECK(known.averaged == 3);
+  CHECK(std::abs(known.B - B_true) < 0.02);
 }
 
 TEST_CASE("eps_inf fit: a threshold that generated the rates is recovered from a start 30 % off, smooth and rough") {
@@ -272,7 +283,7 @@ TEST_CASE("eps_inf fit: a threshold that generated the rates is recovered from a
     REQUIRE(f.start_fitted);
     CHECK(f.scan.front().eps_inf == 4900.0);
     // The static start leaves a misfit the fitted threshold removes.
-    CHECK(f.scan.front().misfit > 10.0 * f.fit.history[static_cast<std::size_t>(f.fit.best)].misfit + 1e-6);
+    CHECK(f.scan.front().misfit > 10.0 * f.fit.misfit + 1e-6);
     CHECK(f.at_start.B > B_true * 1.05);  // a threshold too low is taken up by a larger B
     if (rho == 0.0) {
       CHECK(std::abs(f.eps_inf - e_true) <= 0.02 * e_true);

@@ -195,9 +195,11 @@ TEST_CASE("stability: a relaxation repeating every two iterations far above its 
   auto flapping = [](double base) {
     return [base](int it) { return it <= 100 ? 0.7 * std::pow(0.0234, it / 100.0) : base * (it % 2 ? 1.0 : 1.004); };
   };
-  const int at = stalls_at(flapping(0.78));
-  CHECK(at > 100 + pdf::solver_detail::kNeutralIterations - 5);
-  CHECK(at < 100 + pdf::solver_detail::kNeutralIterations + 5);
+  // The first repeat is at iteration 103 (it compares with 101), the 200th at 302.
+  CHECK(stalls_at(flapping(0.78)) == 102 + pdf::solver_detail::kNeutralIterations);
+  // A residual drifting by 0.05 % every two iterations at 30 x its best counts as neutral too.
+  CHECK(stalls_at([](int it) { return it <= 100 ? 0.7 * std::pow(0.0234, it / 100.0) : 0.5 * std::pow(0.99975, it - 100); }) ==
+        102 + pdf::solver_detail::kNeutralIterations);
   CHECK(stalls_at(flapping(0.1)) == 0);  // 6 x its best: left to the 1 % rule (after 5000)
   // The same flapping with a 1 % amplitude between every second value: not neutral.
   CHECK(stalls_at([](int it) { return it <= 100 ? 0.7 * std::pow(0.0234, it / 100.0) : 0.78 * (1.0 + 0.01 * (it % 4)); }) == 0);

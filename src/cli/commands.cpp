@@ -330,8 +330,8 @@ std::string calibrated_toml(const Config& cfg, const FatigueFitResult& r, const 
   fitted.fatigue.enabled = true;
   fitted.fatigue.rate_spread.clear();
   for (const FitLoad& l : r.loads)
-    if (l.simulated > 0.0 && std::isfinite(l.spread) && l.spread <= 10.0)  // the key's range
-      fitted.fatigue.rate_spread.push_back({l.lambda_bulk, l.spread});
+    if (l.simulated > 0.0 && std::isfinite(l.run_spread) && l.run_spread <= 10.0)  // the key's range
+      fitted.fatigue.rate_spread.push_back({l.lambda_bulk, l.run_spread});
   std::string loads;
   for (const FitLoad& l : r.loads)
     loads += fmt::format("#   lambda_bulk {:g} ({}): experiment {:.4e}, model {:.4e} mm/cycle\n", l.lambda_bulk,

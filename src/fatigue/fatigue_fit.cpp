@@ -132,7 +132,9 @@ class PowerLawFitter {
       // last evaluation's B completed, so that the model has two points to start from).
       if (avg_ == 1 && ctl_.average == 0 && shifts >= 2 && spread > ctl_.max_B_spread * B) {
         avg_ = shifts;
-        complete_point(h().back().B, avg_);
+        const double last = h().back().B;
+        complete_point(h().front().B, avg_);  // B0 (a known roughness ran it at shift 0 alone)
+        complete_point(last, avg_);
         previous = NAN;
         continue;
       }
@@ -241,7 +243,8 @@ class PowerLawFitter {
   }
 
   // The points the model goes through: every evaluation, or, averaging, one point per B with
-  // all the shifts, at their mean log rate (roughness pooled over them).
+  // all the shifts (once, however often it was run), at their mean log rate (roughness pooled
+  // over them).
   void update_points() {
     if (avg_ == 1) {
       pts_ = h();
@@ -249,7 +252,7 @@ class PowerLawFitter {
     }
     roughness(avg_);
     pts_.clear();
-    for (const auto& g : complete_groups(avg_)) {
+    for (const auto& g : complete_groups(avg_, true)) {
       FitEvaluation p;
       p.B = h()[g[0]].B;
       p.rates.assign(n_, 0.0);
@@ -379,7 +382,10 @@ class PowerLawFitter {
     }
     fit_.best = 0;
     for (std::size_t j = 0; j < h().size(); ++j)
-      if (h()[j].B == e.B && h()[j].shift == 0) fit_.best = static_cast<int>(j);
+      if (h()[j].B == e.B && h()[j].shift == 0) {
+        fit_.best = static_cast<int>(j);
+        break;
+      }
     fit_.misfit = e.misfit;
     fit_.averaged = avg_;
     fit_.B = B;
@@ -561,10 +567,10 @@ FatigueFitResult fit_fatigue_law(const Config& scene, const fs::path& runs_dir, 
   for (std::size_t k = 0; k < data.size(); ++k) {
     bool is_fit = false;
     for (const double l : cal.fit_loads) is_fit = is_fit || same_load(l, data[k].lambda_bulk);
-    FitLoad fl{data[k].lambda_bulk, is_fit, data[k].dadN, sim[k], 0.0};
+    FitLoad fl{data[k].lambda_bulk, is_fit, data[k].dadN, sim[k], 0.0, 0.0};
     if (is_fit && !averaged) {
       for (std::size_t i = 0; i < cal.fit_loads.size(); ++i)
-        if (same_load(cal.fit_loads[i], data[k].lambda_bulk)) fl.spread = out.fit.roughness[i];
+        if (same_load(cal.fit_loads[i], data[k].lambda_bulk)) fl.spread = fl.run_spread = out.fit.roughness[i];
       out.loads.push_back(fl);
       continue;
     }
@@ -578,15 +584,21 @@ FatigueFitResult fit_fatigue_law(const Config& scene, const fs::path& runs_dir, 
     for (const double x : logs) mean += x / static_cast<double>(logs.size());
     if (logs.size() >= 2)
       for (const double x : logs) var += (x - mean) * (x - mean) / static_cast<double>(logs.size() - 1);
+    const double var_run = var;  // of one run's log rate
     if (averaged) {
       fl.simulated = logs.size() == shifted.size() + 1 ? std::exp(mean) : 0.0;
-      var /= static_cast<double>(logs.size());
+      if (!logs.empty()) var /= static_cast<double>(logs.size());
     }
     if (is_fit) {
       for (std::size_t i = 0; i < cal.fit_loads.size(); ++i)
-        if (same_load(cal.fit_loads[i], data[k].lambda_bulk)) fl.spread = out.fit.rate_sigma(i);
+        if (same_load(cal.fit_loads[i], data[k].lambda_bulk)) {
+          fl.spread = out.fit.rate_sigma(i);
+          fl.run_spread = out.fit.roughness[i];
+        }
     } else {
-      fl.spread = std::sqrt(var + prediction_variance(cal.fit_loads, out.fit, data[k].lambda_bulk));
+      const double pv = prediction_variance(cal.fit_loads, out.fit, data[k].lambda_bulk);
+      fl.spread = std::sqrt(var + pv);
+      fl.run_spread = std::sqrt(var_run + pv);
     }
     ++p;
     out.loads.push_back(fl);

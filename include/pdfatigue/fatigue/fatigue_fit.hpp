@@ -176,8 +176,12 @@ struct FitLoad {
   // One standard deviation of log simulated: a prediction's own roughness (its runs at the notch
   // shifts) with what the fit's uncertainty gives there (A and B correlated: the slope of log
   // rate in B at the load less the fit loads' mean, times B's spread, and the fit loads' mean
-  // roughness); a fit load's roughness.
+  // roughness); a fit load's roughness. Where the fit averaged over the notch shifts, `simulated`
+  // is the shifts' mean and `spread` that of the mean (one run's over sqrt(shifts)).
   double spread = 0.0;
+  // The same for one run of the scene's own notch (what a life run from calibrated.toml is):
+  // `spread` unless the fit averaged.
+  double run_spread = 0.0;
 };
 struct FatigueFitResult {
   PowerLawFit fit;
