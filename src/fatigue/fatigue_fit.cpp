@@ -182,9 +182,10 @@ class PowerLawFitter {
   // is repeated, so that it weighs in the model again.
   const FitEvaluation& evaluate(double B, int shift) {
     if (static_cast<int>(h().size()) >= ctl_.max_evaluations * avg_)
-      throw SolverError(fmt::format("fatigue-law fit: B has not settled within {} evaluations ({} next B {:.5g}); "
+      throw SolverError(fmt::format("fatigue-law fit: B has not settled within {} evaluations{} ({} next B {:.5g}); "
                                     "raise calibration.fit_tolerance or lengthen calibration.fit_extension",
-                                    ctl_.max_evaluations, history_text(), B));
+                                    h().size(), avg_ > 1 ? fmt::format(" (up to {} points averaged over {} notch shifts)", ctl_.max_evaluations, avg_) : "",
+                                    history_text(), B));
     for (std::size_t j = 0; j < h().size(); ++j)
       if (h()[j].B == B && h()[j].shift == shift) {
         h().push_back(FitEvaluation(h()[j]));
