@@ -197,10 +197,15 @@ TEST_CASE("stability: a relaxation repeating every two iterations far above its 
   };
   // The first repeat is at iteration 103 (it compares with 101), the 200th at 302.
   CHECK(stalls_at(flapping(0.78)) == 102 + pdf::solver_detail::kNeutralIterations);
-  // A residual drifting by 0.05 % every two iterations at 30 x its best counts as neutral too.
-  CHECK(stalls_at([](int it) { return it <= 100 ? 0.7 * std::pow(0.0234, it / 100.0) : 0.5 * std::pow(0.99975, it - 100); }) ==
-        102 + pdf::solver_detail::kNeutralIterations);
-  CHECK(stalls_at(flapping(0.1)) == 0);  // 6 x its best: left to the 1 % rule (after 5000)
+  // A residual drifting by 0.005 % every two iterations at 30 x its best counts as neutral too;
+  // by 0.05 % it does not.
+  auto drifting = [](double per_iteration) {
+    return [per_iteration](int it) { return it <= 100 ? 0.7 * std::pow(0.0234, it / 100.0) : 0.5 * std::pow(1.0 - per_iteration, it - 100); };
+  };
+  CHECK(stalls_at(drifting(2.5e-5)) == 102 + pdf::solver_detail::kNeutralIterations);
+  CHECK(stalls_at(drifting(2.5e-4)) == 0);
+  CHECK(stalls_at(flapping(0.03)) == 0);  // 1.8 x its best: left to the 1 % rule (after 5000)
+  CHECK(stalls_at(flapping(0.05)) == 102 + pdf::solver_detail::kNeutralIterations);  // 3 x its best
   // The same flapping with a 1 % amplitude between every second value: not neutral.
   CHECK(stalls_at([](int it) { return it <= 100 ? 0.7 * std::pow(0.0234, it / 100.0) : 0.78 * (1.0 + 0.01 * (it % 4)); }) == 0);
   CHECK(stalls_at([](int it) { return 0.7 * std::pow(0.999, it); }) == 0);  // a slow fall converges

@@ -133,8 +133,8 @@ std::vector<KeySpec> schema(Config& c) {
       inum("solver", "stall_iterations", &s.stall_iterations, 10, 100000000,
            "a solve whose best residual has not dropped by 1 % in this many iterations has "
            "stalled (a neutral oscillation of a step at the stability limit) and is treated as "
-           "a divergence; so has one whose residual, above 10 x its best, repeats every two "
-           "iterations within 0.1 % for 200 iterations in a row (or this many, if fewer)"),
+           "a divergence; so has one whose residual, above twice its best, repeats every two "
+           "iterations within 0.01 % for 200 iterations in a row (or this many, if fewer)"),
       inum("solver", "continuation_steps", &s.continuation_steps, 0, 1000,
            "fatigue: when a re-solve fails even after the density restarts, fade the step's "
            "broken bonds out in this many cuts from the last equilibrium (each cut solved, a "

@@ -56,7 +56,7 @@ void RelaxationGuard::check(int it, double res, bool ramping) {
       stall_ref = res;
       stall_it = it;
     }
-    neutral = res > 10.0 * best && std::abs(res - last[1]) <= 1e-3 * res ? neutral + 1 : 0;
+    neutral = res > 2.0 * best && std::abs(res - last[1]) <= 1e-4 * res ? neutral + 1 : 0;
     last[1] = last[0];
     last[0] = res;
     if (neutral >= std::min(kNeutralIterations, opt.stall_iterations))
