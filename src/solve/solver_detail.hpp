@@ -35,9 +35,8 @@ std::string no_state_message(const Model& m, std::uint32_t b, int it, const char
 // A stall is also found early where it shows as a neutral oscillation: the residual repeating
 // with period two (within 0.01 %) for kNeutralIterations iterations in a row while more than
 // twice its best. Such a relaxation does not come back (a point at the stability limit flapping,
-// or frozen with the damping at its cap: inclined_notch_45's last ligament, 5,000 iterations at
-// 48 x its best; lambda 2.75's, 4,700 at 3.4 x); the restart with twice the density that a stall
-// leads to is then taken at once.
+// or frozen with the damping at its cap; the traces are in docs/decisions.md, "Hard steps"); the
+// restart with twice the density that a stall leads to is then taken at once.
 constexpr int kNeutralIterations = 200;
 struct RelaxationGuard {
   const SolverConfig& opt;
