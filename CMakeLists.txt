@@ -68,6 +68,7 @@ add_library(pdfcore
   src/fatigue/fatigue_fit.cpp
   src/fatigue/threshold_fit.cpp
   src/fatigue/fit_input.cpp
+  src/fatigue/power_law_fit.cpp
   src/fatigue/fatigue.cpp
   src/fatigue/fatigue_state.cpp
   src/fatigue/run_files.cpp
