@@ -130,6 +130,10 @@ if mount -t tmpfs -o size=1200k tmpfs "$tmp/mnt" 2>/dev/null; then
     no_temps "$mnt/$v" "disk full ($v), resumed"
     rm -rf "${mnt:?}/$v"
   done
+  # A calibration's fatigue runs on a full disk: the machine's failure (exit 4), not the solver's.
+  mount -o remount,size=64k "$mnt" || fail "remount"
+  refused 4 "No space left on device" "$exe" calibrate-fatigue "$scene" --out "$mnt/cal" --quiet \
+    --set geometry.nx=100 --set geometry.ny=20 --set fatigue.eps_inf=4747.2
   umount "$mnt"; mnt=""
 else
   echo "faults: skipped the disk-full cases (mounting a tmpfs is not allowed here)"

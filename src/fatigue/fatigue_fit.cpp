@@ -62,6 +62,10 @@ std::vector<double> simulated_rates(const Config& c, const std::vector<double>& 
                                       1e3 * r.fatigue.fit_from, 1e3 * da));
     } catch (const InputError& e) {
       throw InputError(fmt::format("fatigue run at lambda_bulk {:g}: {}", lam, e.what()));
+    } catch (const MachineError&) {
+      throw;  // a full disk or no memory stays the machine's failure (exit 4), not the solver's
+    } catch (const Interrupted&) {
+      throw;
     } catch (const std::exception& e) {
       throw SolverError(fmt::format("fatigue run at lambda_bulk {:g} (A = {:.6g}, B = {:.6g}): {}", lam, A, B, e.what()));
     }
