@@ -254,9 +254,12 @@ void write_vtu(const fs::path& file, const Model& m, const SnapshotInfo& info) {
   vtkNew<vtkXMLUnstructuredGridWriter> w;
   w->WriteToOutputStringOn();
   w->SetInputData(grid);
-  w->SetDataModeToBinary();
-  w->SetCompressorTypeToZLib();
-  w->SetCompressionLevel(1);  // fastest zlib level
+  // Raw appended data, LZ4-compressed (ParaView 5.11 and VTK 9.1 read it): against base64
+  // inline data with zlib at level 1, the main job 8.0 s instead of 9.4 s on 2 threads and its
+  // 404 snapshots 101 MB instead of 88 MB (docs/performance.md, "The VTU snapshots").
+  w->SetDataModeToAppended();
+  w->EncodeAppendedDataOff();
+  w->SetCompressorTypeToLZ4();
   if (w->Write() != 1) throw std::runtime_error(fmt::format("VTK could not build {}", file.string()));
   const std::string xml = w->GetOutputString();
   write_file_atomic(file, [&](std::ostream& out) { out.write(xml.data(), static_cast<std::streamsize>(xml.size())); });
