@@ -24,14 +24,8 @@ bool active_across(const pdf::Model& m) {
   }
   return false;
 }
-}  // namespace
-
-TEST_CASE("separation is found on the break of the last force-carrying bond that joins the grips") {
-  pdf::Model m = pdf::build_model(small_notched_sheet());
-  int restarts = 0;
-  const double r0 = pdf::solve_with_recovery(m, m.u, m.cfg.loading.lambda_bulk, 0, restarts).reaction_force;
-  REQUIRE(r0 > 0.0);
-  // Every pair across the crack line, by the x of its midpoint: the notch extended bond by bond.
+// The intact pairs (lower bond of each) across the crack line, by the x of their midpoints.
+std::vector<std::uint32_t> pairs_across_crack_line(const pdf::Model& m) {
   const double y0 = m.cfg.crack_line_y();
   std::vector<std::pair<double, std::uint32_t>> across;
   for (std::uint32_t e = 0; e < m.bonds.size(); ++e) {
@@ -40,10 +34,23 @@ TEST_CASE("separation is found on the break of the last force-carrying bond that
       across.push_back({0.5 * (m.cloud.X[i].x() + m.cloud.X[j].x()), e});
   }
   std::sort(across.begin(), across.end());
+  std::vector<std::uint32_t> out;
+  for (const auto& [x, e] : across) out.push_back(e);
+  return out;
+}
+}  // namespace
+
+TEST_CASE("separation is found on the break of the last force-carrying bond that joins the grips") {
+  pdf::Model m = pdf::build_model(small_notched_sheet());
+  int restarts = 0;
+  const double r0 = pdf::solve_with_recovery(m, m.u, m.cfg.loading.lambda_bulk, 0, restarts).reaction_force;
+  REQUIRE(r0 > 0.0);
+  // Every pair across the crack line, by the x of its midpoint: the notch extended bond by bond.
+  const std::vector<std::uint32_t> across = pairs_across_crack_line(m);
   REQUIRE(across.size() > 100);
   std::size_t separated_at = across.size();
   for (std::size_t k = 0; k < across.size(); ++k) {
-    pdf::break_bond(m, across[k].second);
+    pdf::break_bond(m, across[k]);
     pdf::refresh_shapes(m);
     const bool joined = pdf::grip_links(m).joined;
     CHECK(joined == active_across(m));
@@ -264,5 +271,66 @@ TEST_CASE("torn ligaments (fatigue.break_inverted): the last ligament tears inst
   for (std::size_t k = 0; k < first; ++k) {
     CHECK(r2.records[k].cycles == r.records[k].cycles);
     CHECK(r2.records[k].da == r.records[k].da);
+  }
+}
+
+namespace {
+// Breaks `pairs` one by one and after each asks GripLinkCheck and grip_links, which must agree;
+// material cut free becomes fragments (as in the fatigue loop) and is asked again. Stops when the
+// grips part. Returns the check.
+pdf::GripLinkCheck agree_over(pdf::Model& m, const std::vector<std::uint32_t>& pairs) {
+  pdf::GripLinkCheck check;
+  auto same = [&]() {
+    pdf::refresh_shapes(m);
+    const pdf::GripLinks a = check(m), b = pdf::grip_links(m);
+    CHECK(a.joined == b.joined);
+    CHECK(a.cut_free == b.cut_free);
+    CHECK(a.severing == b.severing);
+    CHECK(a.hinged == b.hinged);
+    if (a.joined && a.severing.empty()) {
+      CHECK(a.bottom == b.bottom);
+      CHECK(a.side == b.side);
+    }
+    return a;
+  };
+  for (std::size_t k = 0; k <= pairs.size(); ++k) {
+    if (k > 0 && m.bs.intact[pairs[k - 1]]) pdf::break_bond(m, pairs[k - 1]);
+    pdf::GripLinks g = same();
+    while (g.joined && g.severing.empty() && !g.cut_free.empty()) {
+      pdf::make_fragments(m, g.cut_free);
+      g = same();
+    }
+    if (!g.joined || !g.severing.empty()) break;
+  }
+  return check;
+}
+}  // namespace
+
+TEST_CASE("GripLinkCheck gives grip_links' answer on every break and skips the search where nothing can change") {
+  SUBCASE("a crack across the sheet, bond by bond, to separation") {
+    pdf::Model m = pdf::build_model(small_notched_sheet());
+    const std::vector<std::uint32_t> pairs = pairs_across_crack_line(m);
+    const pdf::GripLinkCheck c = agree_over(m, pairs);
+    const pdf::GripLinks end = pdf::grip_links(m);
+    CHECK((!end.joined || !end.severing.empty()));  // it ran until the grips parted
+    CHECK(c.skipped() > pairs.size() / 2);    // most breaks need no search
+    CHECK(c.searches() >= 2);                 // the first, and where the grips part
+  }
+  SUBCASE("a box cut free link by link, in a scrambled order, until it hangs on a hinge") {
+    pdf::Config cfg = small_notched_sheet();
+    cfg.geometry.notch_length = 0.0;
+    pdf::Model m = pdf::build_model(cfg);
+    auto in = [&](std::uint32_t i) {
+      const auto& X = m.cloud.X[i];
+      return X.x() > 0.012 && X.x() < 0.016 && X.y() > 0.001 && X.y() < 0.003;
+    };
+    std::vector<std::uint32_t> pairs = links_across(m, in);
+    REQUIRE(pairs.size() > 10);
+    for (std::size_t k = 0; k < pairs.size(); ++k) std::swap(pairs[k], pairs[(k * 7919) % pairs.size()]);
+    const std::size_t before = pdf::count_fragments(m);
+    const pdf::GripLinkCheck c = agree_over(m, pairs);
+    CHECK(pdf::count_fragments(m) > before);  // the box left the solve on its hinge
+    CHECK(c.skipped() > 0);
+    CHECK(c.searches() >= 2);
   }
 }

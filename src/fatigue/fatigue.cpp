@@ -274,7 +274,7 @@ class FatigueLoop {
   bool links(FatigueRecord& r) {
     for (;;) {
       refresh_shapes(m_);
-      const GripLinks g = grip_links(m_);
+      const GripLinks g = grip_check_(m_);
       if (!g.joined) return false;
       if (!g.severing.empty()) {
         cut(r, g.severing);
@@ -454,6 +454,7 @@ class FatigueLoop {
   const Clock::time_point t0_ = Clock::now();
   FatigueState st_;
   CrackPaths cracks_;
+  GripLinkCheck grip_check_;  // links() after each break
   SolverState solver_;  // the re-solves' solver, kept from step to step (chord's factor)
   FatigueRun run_;
   RunFiles files_;

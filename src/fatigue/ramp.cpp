@@ -59,7 +59,7 @@ class Ramp {
   bool links(RampLevel* l) {
     for (;;) {
       refresh_shapes(m_);
-      const GripLinks g = grip_links(m_);
+      const GripLinks g = grip_check_(m_);
       if (!g.joined) return false;
       if (!g.severing.empty()) {
         st_.cut(m_, g.severing);
@@ -129,6 +129,7 @@ class Ramp {
   RampOptions o_;
   FatigueState st_;
   CrackPaths cracks_;
+  GripLinkCheck grip_check_;  // links() after each break
   SolverState solver_;
   std::vector<Vec2> u_eq_;
   RampResult res_;

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <array>
 #include <numeric>
+#include <unordered_map>
 #include <utility>
 
 namespace pdf {
@@ -239,6 +240,137 @@ GripLinks grip_links(const Model& m, int hinge_links) {
     if ((r != bot && r != top) || hinged[i]) g.cut_free.push_back(i);
     g.hinged += hinged[i];
   }
+  return g;
+}
+
+namespace {
+// The node of point i in the links' graph (grip_links): the point, or its grip's node.
+std::uint32_t link_node(const Model& m, std::uint32_t i) {
+  switch (m.cloud.kind[i]) {
+    case PointKind::grip_bottom: return static_cast<std::uint32_t>(m.points());
+    case PointKind::grip_top: return static_cast<std::uint32_t>(m.points() + 1);
+    default: return i;
+  }
+}
+
+// Per bond e of a pair (e the lower index, B.rev[e] > e): whether the pair is a link (grip_links'
+// rule: both ends in the solve, intact, active in one direction, not within one grip).
+std::vector<char> current_links(const Model& m) {
+  const Bonds& B = m.bonds;
+  std::vector<char> on(B.nbr.size(), 0);
+  for (std::uint32_t i = 0; i < m.points(); ++i) {
+    if (m.cloud.kind[i] == PointKind::fragment) continue;
+    for (std::uint32_t e = B.offset[i]; e < B.offset[i + 1]; ++e) {
+      const std::uint32_t j = B.nbr[e];
+      if (j < i || m.cloud.kind[j] == PointKind::fragment || !m.bs.intact[e]) continue;
+      if (!m.bs.active[e] && !m.bs.active[B.rev[e]]) continue;
+      on[e] = link_node(m, i) != link_node(m, j);
+    }
+  }
+  return on;
+}
+
+// Whether k link-disjoint paths join nodes a and b through the links `on` (augmenting paths by
+// breadth-first search, a unit capacity each way of each link). A grip node's neighbours are
+// those of all its points. False also when a search visits more than max_visits nodes.
+bool joined_k_ways(const Model& m, const std::vector<char>& on, std::uint32_t a, std::uint32_t b, int k,
+                   std::size_t max_visits) {
+  const Bonds& B = m.bonds;
+  const std::uint32_t n = static_cast<std::uint32_t>(m.points());
+  std::vector<std::uint32_t> grip_points[2];
+  auto points_of = [&](std::uint32_t v) -> std::pair<const std::uint32_t*, const std::uint32_t*> {
+    if (v < n) return {nullptr, nullptr};
+    auto& g = grip_points[v - n];
+    if (g.empty()) {
+      const PointKind kind = v == n ? PointKind::grip_bottom : PointKind::grip_top;
+      for (std::uint32_t i = 0; i < n; ++i)
+        if (m.cloud.kind[i] == kind) g.push_back(i);
+    }
+    return {g.data(), g.data() + g.size()};
+  };
+  // flow[e] for the pair's lower bond e: +1 from its lower-index point's node to the other's, -1 back.
+  std::unordered_map<std::uint32_t, int> flow;
+  for (int path = 0; path < k; ++path) {
+    std::unordered_map<std::uint32_t, std::pair<std::uint32_t, std::uint32_t>> from;  // node -> (node, pair)
+    std::vector<std::uint32_t> queue{a};
+    from[a] = {a, 0};
+    bool found = false;
+    for (std::size_t q = 0; q < queue.size() && !found; ++q) {
+      if (queue.size() > max_visits) return false;
+      const std::uint32_t v = queue[q];
+      auto visit_point = [&](std::uint32_t i) {
+        for (std::uint32_t e = B.offset[i]; e < B.offset[i + 1] && !found; ++e) {
+          const std::uint32_t lo = std::min(e, B.rev[e]);
+          if (!on[lo]) continue;
+          const std::uint32_t w = link_node(m, B.nbr[e]);
+          if (w == v || from.count(w)) continue;
+          // Flow along this link from v to w: +1 if v holds the pair's lower bond's point.
+          const int dir = e == lo ? 1 : -1;
+          const auto f = flow.find(lo);
+          if (f != flow.end() && f->second == dir) continue;  // saturated this way
+          from[w] = {v, e};
+          if (w == b) found = true;
+          else queue.push_back(w);
+        }
+      };
+      if (v < n) {
+        visit_point(v);
+      } else {
+        const auto [p0, p1] = points_of(v);
+        for (const std::uint32_t* p = p0; p != p1 && !found; ++p) visit_point(*p);
+      }
+    }
+    if (!found) return false;
+    for (std::uint32_t w = b; w != a;) {
+      const auto [v, e] = from[w];
+      const std::uint32_t lo = std::min(e, B.rev[e]);
+      int& f = flow[lo];
+      f += e == lo ? 1 : -1;
+      w = v;
+    }
+  }
+  return true;
+}
+}  // namespace
+
+GripLinks GripLinkCheck::operator()(const Model& m) {
+  const int k = m.cfg.fatigue.hinge_links;
+  std::vector<char> now = current_links(m);
+  if (clean_) {
+    std::vector<char> kept(now.size(), 0);
+    std::vector<std::uint32_t> lost;
+    for (std::size_t e = 0; e < now.size(); ++e) {
+      kept[e] = now[e] & link_[e];
+      if (link_[e] && !now[e]) lost.push_back(static_cast<std::uint32_t>(e));
+    }
+    bool same = true;
+    for (const std::uint32_t e : lost) {
+      // The pair's two points: e's owner and its neighbour.
+      const std::uint32_t owner = static_cast<std::uint32_t>(
+          std::upper_bound(m.bonds.offset.begin(), m.bonds.offset.end(), e) - m.bonds.offset.begin() - 1);
+      if (!joined_k_ways(m, kept, link_node(m, owner), link_node(m, m.bonds.nbr[e]), k + 1, kMaxVisits)) {
+        same = false;
+        break;
+      }
+    }
+    if (same) {
+      ++skipped_;
+      link_ = std::move(now);
+      GripLinks g;
+      g.side.assign(m.points(), 0);
+      for (std::uint32_t i = 0; i < m.points(); ++i)
+        if (m.is_free(i)) {
+          g.side[i] = 3;
+          ++g.bottom;
+          ++g.top;
+        }
+      return g;
+    }
+  }
+  ++searches_;
+  GripLinks g = grip_links(m, k);
+  clean_ = g.joined && g.cut_free.empty() && g.severing.empty();
+  if (clean_) link_ = std::move(now);
   return g;
 }
 

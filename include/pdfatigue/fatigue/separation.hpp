@@ -50,6 +50,28 @@ struct GripLinks {
 GripLinks grip_links(const Model& m, int hinge_links);
 inline GripLinks grip_links(const Model& m) { return grip_links(m, m.cfg.fatigue.hinge_links); }
 
+// grip_links after each break, without the full search where it cannot find anything. After a
+// search that found the grips joined with nothing cut free and no hinge, the links have no cut of
+// at most k = fatigue.hinge_links links. Of the links lost since (bonds broken or deactivated),
+// any new cut of at most k links must part the two ends of one of them (the cut and the lost
+// links crossing it parted the same sets before, with more than k links). So when every lost
+// link's ends are still joined by k + 1 link-disjoint paths through the links kept (a unit
+// max-flow, a few breadth-first searches near the break), the answer is the last one and the
+// search is skipped; otherwise, or when a search touches more than kMaxVisits nodes, grip_links
+// runs. The same answers as grip_links on every call (a test compares them over a crack's growth).
+class GripLinkCheck {
+ public:
+  GripLinks operator()(const Model& m);
+  std::size_t searches() const { return searches_; }  // full searches so far
+  std::size_t skipped() const { return skipped_; }
+  static constexpr std::size_t kMaxVisits = 4096;
+
+ private:
+  std::vector<char> link_;  // per bond (the lower of each pair): a link at the last clean search
+  bool clean_ = false;      // the last answer was joined, nothing cut free, no hinge
+  std::size_t searches_ = 0, skipped_ = 0;
+};
+
 // Makes `points` fragments and breaks every intact bond between one of them and a point still in
 // the solve. Returns those bonds (the lower index of each pair), ascending.
 std::vector<std::uint32_t> make_fragments(Model& m, const std::vector<std::uint32_t>& points);
