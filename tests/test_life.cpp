@@ -307,30 +307,36 @@ pdf::GripLinkCheck agree_over(pdf::Model& m, const std::vector<std::uint32_t>& p
 }  // namespace
 
 TEST_CASE("GripLinkCheck gives grip_links' answer on every break and skips the search where nothing can change") {
-  SUBCASE("a crack across the sheet, bond by bond, to separation") {
-    pdf::Model m = pdf::build_model(small_notched_sheet());
-    const std::vector<std::uint32_t> pairs = pairs_across_crack_line(m);
-    const pdf::GripLinkCheck c = agree_over(m, pairs);
-    const pdf::GripLinks end = pdf::grip_links(m);
-    CHECK((!end.joined || !end.severing.empty()));  // it ran until the grips parted
-    CHECK(c.skipped() > pairs.size() / 2);    // most breaks need no search
-    CHECK(c.searches() >= 2);                 // the first, and where the grips part
-  }
-  SUBCASE("a box cut free link by link, in a scrambled order, until it hangs on a hinge") {
-    pdf::Config cfg = small_notched_sheet();
-    cfg.geometry.notch_length = 0.0;
-    pdf::Model m = pdf::build_model(cfg);
-    auto in = [&](std::uint32_t i) {
-      const auto& X = m.cloud.X[i];
-      return X.x() > 0.012 && X.x() < 0.016 && X.y() > 0.001 && X.y() < 0.003;
-    };
-    std::vector<std::uint32_t> pairs = links_across(m, in);
-    REQUIRE(pairs.size() > 10);
-    for (std::size_t k = 0; k < pairs.size(); ++k) std::swap(pairs[k], pairs[(k * 7919) % pairs.size()]);
-    const std::size_t before = pdf::count_fragments(m);
-    const pdf::GripLinkCheck c = agree_over(m, pairs);
-    CHECK(pdf::count_fragments(m) > before);  // the box left the solve on its hinge
-    CHECK(c.skipped() > 0);
-    CHECK(c.searches() >= 2);
+  for (int hinge = 0; hinge <= 2; ++hinge) {  // fatigue.hinge_links
+    CAPTURE(hinge);
+    {  // a crack across the sheet, bond by bond, until the grips part
+      pdf::Config cfg = small_notched_sheet();
+      cfg.fatigue.hinge_links = hinge;
+      pdf::Model m = pdf::build_model(cfg);
+      const std::vector<std::uint32_t> pairs = pairs_across_crack_line(m);
+      const pdf::GripLinkCheck c = agree_over(m, pairs);
+      const pdf::GripLinks end = pdf::grip_links(m);
+      CHECK((!end.joined || !end.severing.empty()));  // it ran until the grips parted
+      CHECK(c.skipped() > pairs.size() / 2);          // most breaks need no search
+      CHECK(c.searches() >= 2);                       // the first, and where the grips part
+    }
+    {  // a box cut free link by link, in a scrambled order: on a hinge (k > 0) or when cut off
+      pdf::Config cfg = small_notched_sheet();
+      cfg.geometry.notch_length = 0.0;
+      cfg.fatigue.hinge_links = hinge;
+      pdf::Model m = pdf::build_model(cfg);
+      auto in = [&](std::uint32_t i) {
+        const auto& X = m.cloud.X[i];
+        return X.x() > 0.012 && X.x() < 0.016 && X.y() > 0.001 && X.y() < 0.003;
+      };
+      std::vector<std::uint32_t> pairs = links_across(m, in);
+      REQUIRE(pairs.size() > 10);
+      for (std::size_t k = 0; k < pairs.size(); ++k) std::swap(pairs[k], pairs[(k * 7919) % pairs.size()]);
+      const std::size_t before = pdf::count_fragments(m);
+      const pdf::GripLinkCheck c = agree_over(m, pairs);
+      CHECK(pdf::count_fragments(m) > before);  // the box left the solve
+      CHECK(c.skipped() > 0);
+      CHECK(c.searches() >= 2);
+    }
   }
 }

@@ -343,15 +343,12 @@ GripLinks GripLinkCheck::operator()(const Model& m) {
       kept[e] = now[e] & link_[e];
       if (link_[e] && !now[e]) lost.push_back(static_cast<std::uint32_t>(e));
     }
-    bool same = true;
-    for (const std::uint32_t e : lost) {
+    bool same = lost.size() <= kMaxLost;
+    for (std::size_t q = 0; q < lost.size() && same; ++q) {
+      const std::uint32_t e = lost[q];
       // The pair's two points: e's owner and its neighbour.
-      const std::uint32_t owner = static_cast<std::uint32_t>(
-          std::upper_bound(m.bonds.offset.begin(), m.bonds.offset.end(), e) - m.bonds.offset.begin() - 1);
-      if (!joined_k_ways(m, kept, link_node(m, owner), link_node(m, m.bonds.nbr[e]), k + 1, kMaxVisits)) {
-        same = false;
-        break;
-      }
+      const std::uint32_t owner = m.bonds.nbr[m.bonds.rev[e]];
+      same = joined_k_ways(m, kept, link_node(m, owner), link_node(m, m.bonds.nbr[e]), k + 1, kMaxVisits);
     }
     if (same) {
       ++skipped_;

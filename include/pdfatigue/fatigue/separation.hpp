@@ -57,14 +57,15 @@ inline GripLinks grip_links(const Model& m) { return grip_links(m, m.cfg.fatigue
 // links crossing it parted the same sets before, with more than k links). So when every lost
 // link's ends are still joined by k + 1 link-disjoint paths through the links kept (a unit
 // max-flow, a few breadth-first searches near the break), the answer is the last one and the
-// search is skipped; otherwise, or when a search touches more than kMaxVisits nodes, grip_links
+// search is skipped; otherwise, or when a search touches more than kMaxVisits nodes or more than
+// kMaxLost links were lost (an avalanche: the searches would cost more than grip_links), grip_links
 // runs. The same answers as grip_links on every call (a test compares them over a crack's growth).
 class GripLinkCheck {
  public:
   GripLinks operator()(const Model& m);
   std::size_t searches() const { return searches_; }  // full searches so far
   std::size_t skipped() const { return skipped_; }
-  static constexpr std::size_t kMaxVisits = 4096;
+  static constexpr std::size_t kMaxVisits = 4096, kMaxLost = 32;
 
  private:
   std::vector<char> link_;  // per bond (the lower of each pair): a link at the last clean search
