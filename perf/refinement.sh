@@ -12,7 +12,8 @@
 # FIXED_HORIZON_MM=1.005 keeps the horizon instead (the paper's delta; horizon_factor = delta / dx
 # per grid, e.g. 4.02 at 200 x 40 and 5.025 at 250 x 50): the refinement that asks whether the
 # fatigue constants belong to the gel. Its runs go to out/refinement_fixed/<grid> and its tables
-# to perf/results/refinement_fixed.{csv,md}.
+# to perf/results/refinement_fixed.{csv,md}. RESULT=NAME writes perf/results/NAME.{csv,md} instead
+# (a grid added to a table measured before, at its own commit).
 set -eu
 . "$(dirname "$0")/lib.sh"
 exe=$PDFATIGUE
@@ -23,6 +24,7 @@ scene=${SCENE:-input/fatigue_paper.toml}
 out=out/refinement
 name=refinement
 [ -n "${FIXED_HORIZON_MM:-}" ] && out=out/refinement_fixed && name=refinement_fixed
+name=${RESULT:-$name}
 res=perf/results
 mkdir -p $out $res
 py=$PY
