@@ -36,8 +36,13 @@ for g in $grids; do
   [ "$g" = 300x60 ] && tol=${TOL_300x60:-0.015}
   hf=3.015
   [ -n "${FIXED_HORIZON_MM:-}" ] && hf=$(awk "BEGIN{printf \"%.6g\", ${FIXED_HORIZON_MM} * $nx / 50}")
+  # The crack-tip study's iteration cap (calibration.max_iterations, 600) grows with the bonds a
+  # tip advance breaks, as (delta/dx)^2: at 250 x 50 with the paper's delta (5.025) 600 iterations
+  # took the tip 2.83 of its 5 mm.
+  its=$(awk "BEGIN{printf \"%d\", 600 * ($hf / 3.015)^2 + 0.5}")
   if $NICE "$exe" calibrate-all "$scene" --out "$d/cal" --quiet --set geometry.nx="$nx" --set geometry.ny="$ny" \
-      --set peridynamics.horizon_factor="$hf" --set calibration.fit_tolerance="$tol" 2> "$d.err"; then
+      --set peridynamics.horizon_factor="$hf" --set calibration.fit_tolerance="$tol" \
+      --set calibration.max_iterations="$its" 2> "$d.err"; then
     $NICE "$exe" run "$d/cal/calibrated.toml" --out "$d/run" --quiet --set output.vtu=false 2>> "$d.err" || true
   fi
 done

@@ -114,11 +114,11 @@ TEST_CASE("auto: chord when its band factor fits solver.chord_max_mb, adr when n
   pdf::Config c = small_notched_sheet();
   c.solver.method = pdf::SolverMethod::automatic;
   pdf::Model m = pdf::build_model(c);
-  // The factor size from the topology: on a grid, coupled points (two hops, within 2 delta =
-  // 6.03 dx) lie at most 6 columns apart, so both bandwidths are 2 * 6 * (free rows) + 1.
+  // The factor size from the topology: on a grid, coupled points (one hop, within delta =
+  // 3.015 dx) lie at most 3 columns apart, so both bandwidths are 2 * 3 * (free rows) + 1.
   std::size_t free = 0;
   for (std::size_t i = 0; i < m.points(); ++i) free += m.is_free(i);
-  const std::size_t rows = free / c.geometry.nx, n = 2 * free, band = 2 * 6 * rows + 1;
+  const std::size_t rows = free / c.geometry.nx, n = 2 * free, band = 2 * 3 * rows + 1;
   CHECK(free % c.geometry.nx == 0);
   // The band predicted from the grid; the factors are single precision, n (2 band + 1) floats,
   // plus the double-precision windows and the separator's Schur complements (split in two here:
@@ -210,8 +210,8 @@ TEST_CASE("auto follows its cost model: chord where it fits and is cheaper, adr 
   pdf::SolverState ts(tight);
   CHECK(pdf::resolve_method(m, ts, tight) == pdf::SolverMethod::adr);
   // The cost grows as n band^2 for chord's factorisation and as n for adr: chord on the paper's
-  // grid and, with the tip patch, up to 600 x 120; adr at 1200 x 240 (planned from the scene,
-  // nothing built; the margin tested directly, as the memory limit follows the machine).
+  // grid and up to 1200 x 240; adr at 2400 x 480 (planned from the scene, nothing built; the
+  // margin tested directly, as the memory limit follows the machine).
   pdf::Config paper;
   CHECK(pdf::auto_cost(paper).choice == pdf::SolverMethod::chord);
   pdf::Config mid = paper;
@@ -221,14 +221,16 @@ TEST_CASE("auto follows its cost model: chord where it fits and is cheaper, adr 
   mid.geometry.nx = 600;
   mid.geometry.ny = 120;
   CHECK(pdf::auto_cost(mid).chord_s <= 0.75 * pdf::auto_cost(mid).adr_s);
-  // Without the patch a re-solve takes about twice the iterations there: adr.
+  // Without the patch a re-solve takes more iterations there.
   pdf::Config unpatched = mid;
   unpatched.solver.chord_patch_hops = 0;
-  CHECK(pdf::auto_cost(unpatched).chord_s > 0.75 * pdf::auto_cost(unpatched).adr_s);
   CHECK(pdf::auto_cost(unpatched).chord_s > pdf::auto_cost(mid).chord_s);
+  mid.geometry.nx = 1200;
+  mid.geometry.ny = 240;
+  CHECK(pdf::auto_cost(mid).chord_s <= 0.75 * pdf::auto_cost(mid).adr_s);
   pdf::Config big = paper;
-  big.geometry.nx = 1200;
-  big.geometry.ny = 240;
+  big.geometry.nx = 2400;
+  big.geometry.ny = 480;
   const pdf::AutoCost b = pdf::auto_cost(big);
   CHECK(b.chord_s > b.adr_s);
   CHECK(b.choice == pdf::SolverMethod::adr);

@@ -300,6 +300,13 @@ TEST_CASE("chord with the tip patch: identical for 1 and 2 threads, fewer iterat
   CAPTURE(patched);
   CAPTURE(unpatched);
   CHECK(patched < 0.9 * unpatched);
+  // The patch relaxed on its own before each re-solve (solver.chord_local_steps = 1) saves
+  // global iterations: without it more a re-solve (at 600 x 120 to 0.5 mm, 3.61 against 2.34).
+  c.solver.chord_patch_hops = 2;
+  c.solver.chord_local_steps = 0;
+  const double global_only = iterations_per_resolve(run(c));
+  CAPTURE(global_only);
+  CHECK(patched < 0.9 * global_only);
 }
 
 namespace {
@@ -323,7 +330,7 @@ void check_chord_resume(bool patch, pdf::SolverMethod method = pdf::SolverMethod
   REQUIRE(steps >= 8);
   const TempDir tmp("resume_chord");
   const std::filesystem::path dir = tmp.path / "run";
-  int factor_carried = 0;
+  int factor_carried = 0, history_carried = 0;
   for (int stop = 2; stop < steps; stop += 3) {
     CAPTURE(stop);
     std::filesystem::remove_all(dir);
@@ -338,7 +345,9 @@ void check_chord_resume(bool patch, pdf::SolverMethod method = pdf::SolverMethod
     REQUIRE(part.records.back().step == stop);
     const auto carried = part.checkpoint_solver;
     factor_carried += carried.factor && carried.solves >= 1;  // mid-way through a factor's life
-    if (carried.factor && carried.solves >= 1) CHECK(carried.history > 0);  // with an Anderson history
+    // With an Anderson history (not every time: a solve of at most one iteration adds no pair,
+    // and with the patch's local step a re-solve can need none).
+    history_carried += carried.factor && carried.solves >= 1 && carried.history > 0;
     pdf::Model b = pdf::build_model(c);
     pdf::FatigueOutput from_stop{dir, true};
     from_stop.fail_resolve_at_step = fail_at;
@@ -352,6 +361,7 @@ void check_chord_resume(bool patch, pdf::SolverMethod method = pdf::SolverMethod
     }
   }
   CHECK(factor_carried >= 2);  // most stops fall inside a factor's life, not on a stale factor
+  CHECK(history_carried >= 1);
 }
 }  // namespace
 

@@ -1,6 +1,7 @@
 // Kernel: patch test (affine field reproduced exactly, no interior force) and the pre-notch.
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "pdfatigue/model/kernel.hpp"
@@ -15,6 +16,16 @@ pdf::Config small_sheet(int nx, int ny, double notch) {
   c.geometry.height = ny * 1e-3 / 3;
   c.geometry.notch_length = notch;
   return c;
+}
+
+// The notched 30 x 12 sheet under a non-affine field.
+pdf::Model nonaffine_sheet() {
+  pdf::Model m = pdf::build_model(small_sheet(30, 12, 0.004));
+  for (std::size_t i = 0; i < m.points(); ++i) {
+    const pdf::Vec2& X = m.cloud.X[i];
+    m.u[i] = pdf::Vec2(0.2 * X.x() + 30.0 * X.y() * X.y(), 0.6 * X.y() + 0.05 * std::sin(900.0 * X.x()) * X.y());
+  }
+  return m;
 }
 }  // namespace
 
@@ -83,12 +94,7 @@ TEST_CASE("the kernel's vectorised material law gives the scalar law's bits, fal
   // A non-affine field; half the bonds start from the previous evaluation's z (the batch path,
   // one Newton evaluation), the other half from z = 1 or a non-finite z (solve_plane_stress
   // iterates: the fallback). Every bond's t and z must equal the scalar law applied to its F.
-  pdf::Config c = small_sheet(30, 12, 0.004);
-  pdf::Model m = pdf::build_model(c);
-  for (std::size_t i = 0; i < m.points(); ++i) {
-    const pdf::Vec2& X = m.cloud.X[i];
-    m.u[i] = pdf::Vec2(0.2 * X.x() + 30.0 * X.y() * X.y(), 0.6 * X.y() + 0.05 * std::sin(900.0 * X.x()) * X.y());
-  }
+  pdf::Model m = nonaffine_sheet();
   REQUIRE(pdf::compute_forces(m).ok);  // z near the root everywhere
   m.u[7] *= 1.0001;                     // move the state a little, so the warm starts differ
   std::vector<double> z0 = m.bs.z;
@@ -121,4 +127,57 @@ TEST_CASE("the kernel's vectorised material law gives the scalar law's bits, fal
   CHECK(!fs.ok);
   REQUIRE(fs.bad_bond < m.bonds.size());
   CHECK(m.bs.t[fs.bad_bond] == pdf::Vec2::Zero());
+}
+
+namespace {
+// The points within `hops` family hops of `seed` (seed included), ascending.
+std::vector<std::uint32_t> hops_around(const pdf::Model& m, std::vector<std::uint32_t> set, int hops) {
+  std::vector<std::uint8_t> mark(m.points(), 0);
+  for (auto i : set) mark[i] = 1;
+  for (int h = 0; h < hops; ++h) {
+    const std::size_t end = set.size();
+    for (std::size_t k = 0; k < end; ++k)
+      for (std::uint32_t e = m.bonds.offset[set[k]]; e < m.bonds.offset[set[k] + 1]; ++e)
+        if (!mark[m.bonds.nbr[e]]) {
+          mark[m.bonds.nbr[e]] = 1;
+          set.push_back(m.bonds.nbr[e]);
+        }
+  }
+  std::sort(set.begin(), set.end());
+  return set;
+}
+}  // namespace
+
+TEST_CASE("forces of part of the sheet: after u moved on a set P, P and one family hop give every f") {
+  pdf::Model m = nonaffine_sheet();
+  for (int k = 0; k < 4; ++k) REQUIRE(pdf::compute_forces(m).ok);  // z settled at the root
+  // P: the points within 0.7 mm of the notch tip, moved.
+  std::vector<std::uint32_t> P;
+  const pdf::Vec2 tip(0.004, 0.002);
+  for (std::uint32_t i = 0; i < m.points(); ++i)
+    if ((m.cloud.X[i] - tip).norm() < 7e-4) P.push_back(i);
+  REQUIRE(P.size() > 10);
+  pdf::Model moved = m;
+  for (auto i : P) moved.u[i] += pdf::Vec2(2e-5 * std::cos(1.0 * i), 3e-5 * std::sin(2.0 * i));
+  pdf::Model full = moved;
+  REQUIRE(pdf::compute_forces(full).ok);
+  double scale = 0.0;
+  for (std::size_t i = 0; i < m.points(); ++i) scale = std::max(scale, full.f[i].norm());
+  auto worst = [&](const pdf::Model& a) {
+    double d = 0.0;
+    for (std::size_t i = 0; i < m.points(); ++i) d = std::max(d, (a.f[i] - full.f[i]).norm());
+    return d / scale;
+  };
+  const auto hop = hops_around(m, P, 1);
+  pdf::Model part = moved;
+  REQUIRE(pdf::compute_forces_of(part, hop, hop).ok);
+  CAPTURE(hop.size());
+  CHECK(hop.size() < m.points() / 4);
+  CHECK(worst(part) < 1e-12);
+  // P alone as owners or as rows misses forces that changed.
+  pdf::Model short_owners = moved, short_rows = moved;
+  REQUIRE(pdf::compute_forces_of(short_owners, P, hop).ok);
+  REQUIRE(pdf::compute_forces_of(short_rows, hop, P).ok);
+  CHECK(worst(short_owners) > 1e-6);
+  CHECK(worst(short_rows) > 1e-6);
 }

@@ -228,3 +228,4 @@ TEST_CASE("chord: refactorises once its solves' iterations beyond the fewest add
   CHECK(by_excess >= 1);  // the rule, not the 8-iteration cap, made a refactorisation
   CHECK(refactorised < 12);
 }
+

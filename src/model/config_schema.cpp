@@ -107,7 +107,7 @@ std::vector<KeySpec> schema(Config& c) {
              "(docs/performance.md: when each pays)"),
       num("solver", "chord_max_mb", &s.chord_max_mb, 0, 1e7, false, "MB",
           "auto: a cap on chord's band factor (single-precision factors, the double-precision rows "
-          "being eliminated and the separator's Schur blocks: 36 MB on the paper's grid, 246 MB at "
+          "being eliminated and the separator's Schur blocks: 16 MB on the paper's grid, 114 MB at "
           "300 x 60, growing as nx * ny^2); 0: no cap beyond solver.memory_fraction"),
       num("solver", "memory_fraction", &s.memory_fraction, 0, 0.8, true, "-",
           "auto: chord only when the model and its band factor together fit in this share of the "
@@ -117,6 +117,11 @@ std::vector<KeySpec> schema(Config& c) {
            "factor was made are solved with their current tangent in every iteration (a two-level "
            "preconditioner, docs/scaling.md); used where a chord iteration costs more than 10 ms "
            "(300 x 60 and finer on the paper's sheet); 0: off"),
+      inum("solver", "chord_local_steps", &s.chord_local_steps, 0, 8,
+           "chord with the tip patch: before a re-solve's first iteration the patch is relaxed "
+           "this many times on its own with the rest of the sheet held (the patch's tangent, then "
+           "the forces of the points within two hops of it), each step kept only if it lowers "
+           "the residual (docs/scaling.md); 0: off"),
       num("solver", "tolerance", &s.tolerance, 0, 1, true, "-",
           "stop when |net force on free points| <= tolerance * |grip reaction|"),
       inum("solver", "max_iterations", &s.max_iterations, 1, 100000000,

@@ -89,11 +89,63 @@ inline Mat2 to_mat(const Tensor2& T) {
   M << T.xx, T.xy, T.yx, T.yy;
   return M;
 }
+
+// Pass 1 for owner i: F, P and t of its active bonds (z warm-started from the last evaluation).
+// Returns the smallest bond without a plane-stress state (its t zero), or UINT32_MAX.
+inline std::uint32_t bond_pass(Model& m, const NeoHookean& mat, std::size_t i, Prefix& S, MaterialBatch& mb) {
+  const Bonds& B = m.bonds;
+  BondState& bs = m.bs;
+  std::uint32_t bad = std::numeric_limits<std::uint32_t>::max();
+  const std::uint32_t base = B.offset[i], end = B.offset[i + 1];
+  family_prefix(m, i, S);
+  int k = 0;
+  for (std::uint32_t e = base; e < end; ++e) {
+    if (!bs.active[e]) continue;
+    const Tensor2 F = deformation(B, bs, e, S);
+    mb.fxx[k] = F.xx;
+    mb.fxy[k] = F.xy;
+    mb.fyx[k] = F.yx;
+    mb.fyy[k] = F.yy;
+    mb.ax[k] = bs.a[e].x();
+    mb.ay[k] = bs.a[e].y();
+    mb.z[k] = bs.z[e];
+    mb.bond[k++] = e;
+  }
+  mb.n = k;
+  material_batch(mat, mb);
+  for (k = 0; k < mb.n; ++k) {
+    const std::uint32_t e = mb.bond[k];
+    if (mb.z[k] > 0.0) {
+      bs.z[e] = mb.z[k];
+      bs.t[e] = Vec2(mb.tx[k], mb.ty[k]);
+      continue;
+    }
+    const Tensor2 F = mb.F(k);
+    const double J = F.det();
+    const PlaneStressState st = solve_plane_stress(mat, J, F.squared_norm(), bs.z[e]);
+    if (st.status != MaterialStatus::ok) {
+      bs.t[e].setZero();
+      bad = std::min(bad, e);
+      continue;
+    }
+    bs.z[e] = st.z;
+    bs.t[e] = pk1_stress(mat, F, J, st.z) * bs.a[e];
+  }
+  return bad;
+}
+
+// Pass 2 for point i: f_i = sum_j (t_ij - t_ji) V_j.
+inline void point_pass(Model& m, std::size_t i) {
+  const Bonds& B = m.bonds;
+  const BondState& bs = m.bs;
+  Vec2 f = Vec2::Zero();
+  for (std::uint32_t e = B.offset[i]; e < B.offset[i + 1]; ++e)
+    f += (bs.t[e] - bs.t[B.rev[e]]) * m.cloud.volume[B.nbr[e]];
+  m.f[i] = f;
+}
 }  // namespace
 
 ForceStatus compute_forces(Model& m, ForceTiming* timing) {
-  const Bonds& B = m.bonds;
-  BondState& bs = m.bs;
   const std::size_t n = m.points();
   const NeoHookean mat = m.mat;
   std::uint32_t bad = std::numeric_limits<std::uint32_t>::max();
@@ -105,58 +157,37 @@ ForceStatus compute_forces(Model& m, ForceTiming* timing) {
     Prefix S;
     MaterialBatch mb;
 #pragma omp for schedule(static) reduction(min : bad)
-    for (std::size_t i = 0; i < n; ++i) {
-      const std::uint32_t base = B.offset[i], end = B.offset[i + 1];
-      family_prefix(m, i, S);
-      int k = 0;
-      for (std::uint32_t e = base; e < end; ++e) {
-        if (!bs.active[e]) continue;
-        const Tensor2 F = deformation(B, bs, e, S);
-        mb.fxx[k] = F.xx;
-        mb.fxy[k] = F.xy;
-        mb.fyx[k] = F.yx;
-        mb.fyy[k] = F.yy;
-        mb.ax[k] = bs.a[e].x();
-        mb.ay[k] = bs.a[e].y();
-        mb.z[k] = bs.z[e];
-        mb.bond[k++] = e;
-      }
-      mb.n = k;
-      material_batch(mat, mb);
-      for (k = 0; k < mb.n; ++k) {
-        const std::uint32_t e = mb.bond[k];
-        if (mb.z[k] > 0.0) {
-          bs.z[e] = mb.z[k];
-          bs.t[e] = Vec2(mb.tx[k], mb.ty[k]);
-          continue;
-        }
-        const Tensor2 F = mb.F(k);
-        const double J = F.det();
-        const PlaneStressState st = solve_plane_stress(mat, J, F.squared_norm(), bs.z[e]);
-        if (st.status != MaterialStatus::ok) {
-          bs.t[e].setZero();
-          bad = std::min(bad, e);
-          continue;
-        }
-        bs.z[e] = st.z;
-        bs.t[e] = pk1_stress(mat, F, J, st.z) * bs.a[e];
-      }
-    }
+    for (std::size_t i = 0; i < n; ++i) bad = std::min(bad, bond_pass(m, mat, i, S, mb));
     if (timing) {
 #pragma omp master
       t1 = omp_get_wtime();
     }
 #pragma omp for schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
-      Vec2 f = Vec2::Zero();
-      for (std::uint32_t e = B.offset[i]; e < B.offset[i + 1]; ++e)
-        f += (bs.t[e] - bs.t[B.rev[e]]) * m.cloud.volume[B.nbr[e]];
-      m.f[i] = f;
-    }
+    for (std::size_t i = 0; i < n; ++i) point_pass(m, i);
   }
   if (timing) {
     timing->bond_pass_s += t1 - t0;
     timing->point_pass_s += omp_get_wtime() - t1;
+  }
+  ForceStatus s;
+  s.ok = bad == std::numeric_limits<std::uint32_t>::max();
+  s.bad_bond = bad;
+  return s;
+}
+
+ForceStatus compute_forces_of(Model& m, const std::vector<std::uint32_t>& owners,
+                              const std::vector<std::uint32_t>& rows) {
+  const NeoHookean mat = m.mat;
+  const auto no = static_cast<std::ptrdiff_t>(owners.size()), nr = static_cast<std::ptrdiff_t>(rows.size());
+  std::uint32_t bad = std::numeric_limits<std::uint32_t>::max();
+#pragma omp parallel if (no > 2048)
+  {
+    Prefix S;
+    MaterialBatch mb;
+#pragma omp for schedule(static) reduction(min : bad)
+    for (std::ptrdiff_t k = 0; k < no; ++k) bad = std::min(bad, bond_pass(m, mat, owners[k], S, mb));
+#pragma omp for schedule(static)
+    for (std::ptrdiff_t k = 0; k < nr; ++k) point_pass(m, rows[k]);
   }
   ForceStatus s;
   s.ok = bad == std::numeric_limits<std::uint32_t>::max();

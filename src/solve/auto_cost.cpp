@@ -21,7 +21,7 @@ using namespace solver_detail;
 
 // The band ordering: free points by their grid column along the longer side of the sheet, then
 // by the coordinate across it; rank[i] is free point i's place (-1: held). The stiffness's
-// bandwidth is then set by the short side: 2 * (2 delta / dx = 6 columns) * 30 + 1 = 361 on the
+// bandwidth is then set by the short side: 2 * (delta / dx = 3 columns) * 30 + 1 = 181 on the
 // paper's grid.
 std::vector<int> solver_detail::band_ranks(const Model& m) {
   Eigen::Vector2d lo = m.cloud.X[0], hi = lo;
@@ -45,12 +45,12 @@ std::vector<int> solver_detail::band_ranks(const Model& m) {
 
 
 namespace {
-// chord's band on a grid scene before it is built: both bands 2 * (2 delta / dx columns) *
+// chord's band on a grid scene before it is built: both bands 2 * (delta / dx columns) *
 // (points across) + 1 over 2 nx ny unknowns (what chord_band finds on the built model).
 BandShape grid_band(const Config& c) {
   const auto n = static_cast<std::size_t>(2) * c.geometry.nx * c.geometry.ny;
   const auto band = static_cast<std::size_t>(
-      2 * static_cast<long>(std::floor(2.0 * c.peridynamics.horizon_factor + 1e-9)) * std::min(c.geometry.nx, c.geometry.ny) + 1);
+      2 * static_cast<long>(std::floor(c.peridynamics.horizon_factor + 1e-9)) * std::min(c.geometry.nx, c.geometry.ny) + 1);
   return {n, band};
 }
 
@@ -138,7 +138,7 @@ void check_memory(const Config& c) {
 }
 
 BandShape chord_band(const Model& m) {
-  // The stiffness couples free points within two family hops (tangent.hpp): the widest such
+  // The stiffness couples free points within one family hop (tangent.hpp): the widest such
   // pair in band order sets both bandwidths, as BandLU::analyse finds them.
   const std::vector<int> rank = band_ranks(m);
   const Bonds& B = m.bonds;
@@ -146,12 +146,8 @@ BandShape chord_band(const Model& m) {
   for (std::size_t i = 0; i < m.points(); ++i) {
     if (rank[i] < 0) continue;
     ++free;
-    for (std::uint32_t e = B.offset[i]; e < B.offset[i + 1]; ++e) {
-      const std::uint32_t j = B.nbr[e];
-      if (rank[j] >= 0) reach = std::max(reach, std::abs(rank[j] - rank[i]));
-      for (std::uint32_t f = B.offset[j]; f < B.offset[j + 1]; ++f)
-        if (rank[B.nbr[f]] >= 0) reach = std::max(reach, std::abs(rank[B.nbr[f]] - rank[i]));
-    }
+    for (std::uint32_t e = B.offset[i]; e < B.offset[i + 1]; ++e)
+      if (rank[B.nbr[e]] >= 0) reach = std::max(reach, std::abs(rank[B.nbr[e]] - rank[i]));
   }
   return {2 * static_cast<std::size_t>(free), 2 * static_cast<std::size_t>(reach) + 1};
 }

@@ -53,11 +53,12 @@ bool ChordPatch::build(const Model& m, Stiffness& S, const std::vector<std::uint
   auto [mark, set] = ends_broken_since(intact_factor, &near);
   grow(B, mark, set, hops);
   const std::size_t patch = set.size();
-  grow(B, mark, set, 2);  // the rows that couple to the patch
+  grow(B, mark, set, 1);  // the rows that couple to the patch (tangent.hpp: one family hop)
   std::vector<std::uint32_t> patch_points(set.begin(), set.begin() + patch), rows(set);
   std::sort(patch_points.begin(), patch_points.end());
   std::sort(rows.begin(), rows.end());
   if (!S.assemble_rows_of(m, rows)) return false;
+  rows_ = rows;
 
   const int nd = S.size();
   std::vector<int> ppos(nd, -1);
@@ -97,6 +98,14 @@ bool ChordPatch::build(const Model& m, Stiffness& S, const std::vector<std::uint
     return false;
   }
   return true;
+}
+
+void ChordPatch::local_step(const Eigen::VectorXd& f, Eigen::VectorXd& u) const {
+  const auto np = static_cast<Eigen::Index>(pdofs_.size());
+  Eigen::VectorXd fp(np);
+  for (Eigen::Index k = 0; k < np; ++k) fp[k] = f[pdofs_[k]];
+  const Eigen::VectorXd d = lu_.solve(fp);
+  for (Eigen::Index k = 0; k < np; ++k) u[pdofs_[k]] += d[k];
 }
 
 Eigen::VectorXd ChordPatch::apply(const BandLU& K0, const Eigen::VectorXd& f) const {

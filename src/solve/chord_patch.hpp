@@ -10,8 +10,11 @@
 // factorised by a sparse LU. The preconditioner is multiplicative (two-level Schwarz, the
 // patch before and after the global factor):
 //   d = K_PP^-1 f_P,  z = d + K0^-1 (f - K_:P d),  z_P += K_PP^-1 (f - K z)_P,
-// which is exact on the patch and K0's elsewhere. Everything is sequential or row by row, so
-// the result does not depend on the thread count.
+// which is exact on the patch and K0's elsewhere. Before the first global iteration the patch
+// is also relaxed on its own (local_step: u_P += K_PP^-1 f_P with the far field held, then f
+// re-evaluated on the patch and one hop around it, compute_forces_of), which takes up most of
+// the residual the broken bonds leave at the tip for the cost of a few hundred points. Everything
+// is sequential or row by row, so the result does not depend on the thread count.
 #pragma once
 
 #include <cstdint>
@@ -38,15 +41,22 @@ class ChordPatch {
   void clear() {
     pdofs_.clear();
     rdofs_.clear();
+    rows_.clear();
   }
   bool empty() const { return pdofs_.empty(); }
   int points() const { return static_cast<int>(pdofs_.size() / 2); }
   // z = M^-1 f over the free dofs (S's numbering).
   Eigen::VectorXd apply(const BandLU& K0, const Eigen::VectorXd& f) const;
+  // u_P += K_PP^-1 f_P over the free dofs (S's numbering): the patch relaxed with the rest held.
+  void local_step(const Eigen::VectorXd& f, Eigen::VectorXd& u) const;
+  // What compute_forces_of needs after u changed on the patch: the patch and one family hop,
+  // whose bonds' F and whose f can change (tangent.hpp), ascending.
+  const std::vector<std::uint32_t>& rows() const { return rows_; }
 
  private:
   std::vector<int> pdofs_;     // the patch's dofs in S's numbering, ascending
-  std::vector<int> rdofs_;     // the dofs whose rows couple to the patch (P and 2 hops around)
+  std::vector<int> rdofs_;     // the dofs whose rows couple to the patch (P and 1 hop around)
+  std::vector<std::uint32_t> rows_;  // their points
   Eigen::SparseMatrix<double> KRP_;  // K rows rdofs_, columns pdofs_
   Eigen::SparseMatrix<double, Eigen::RowMajor> KPA_;  // K rows pdofs_, all columns
   Eigen::SparseLU<Eigen::SparseMatrix<double>, Eigen::COLAMDOrdering<int>> lu_;

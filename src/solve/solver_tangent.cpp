@@ -44,6 +44,22 @@ struct TangentEvaluation {
       bad = fs.bad_bond;
       return NAN;
     }
+    return relative_residual();
+  }
+  // The same after u changed on part of the sheet (compute_forces_of).
+  double local(const std::vector<std::uint32_t>& owners, const std::vector<std::uint32_t>& rows) {
+    const auto tk = Clock::now();
+    const ForceStatus fs = compute_forces_of(m, owners, rows);
+    r.kernel_s += seconds_since(tk);
+    for (auto i : owners)
+      for (std::uint32_t e = m.bonds.offset[i]; e < m.bonds.offset[i + 1]; ++e) r.bond_steps += m.bs.active[e];
+    if (!fs.ok) {
+      bad = fs.bad_bond;
+      return NAN;
+    }
+    return relative_residual();
+  }
+  double relative_residual() {
     const Totals t = totals(m, sum);
     r.reaction_force = t.reaction_y;
     return std::sqrt(t.residual2) / force_scale(m, std::sqrt(t.reaction2));
@@ -277,6 +293,7 @@ class ChordSolve {
       t_patch_ += seconds_since(tp);
     }
     start_history();
+    relax_patch();
     try {
       iterate();
     } catch (...) {
@@ -285,8 +302,8 @@ class ChordSolve {
     }
     keep_history_and_rule();
     if (trace_)
-      fmt::print(stderr, "  chord: {} iterations, {} factorisations ({:.3f} s), triangular solves {:.3f} s, kernel {:.3f} s, patch {} points {:.3f} s\n",
-                 r_.iterations, r_.factorizations, t_fact_, t_solve_, r_.kernel_s, patch_.points(), t_patch_);
+      fmt::print(stderr, "  chord: {} iterations, {} factorisations ({:.3f} s), triangular solves {:.3f} s, kernel {:.3f} s, patch {} points {:.3f} s, {} local steps\n",
+                 r_.iterations, r_.factorizations, t_fact_, t_solve_, r_.kernel_s, patch_.points(), t_patch_, r_.local_steps);
     for (auto& x : m_.v) x.setZero();
     r_.factor_bytes = C_.lu.bytes();
     r_.wall_s = seconds_since(t0);
@@ -326,6 +343,34 @@ class ChordSolve {
     u_best_ = u_start_ = u_;
     best_ = gain_ref_ = res_;
     carried_ = dU_.size();
+  }
+
+  // Before the first global iteration, the patch relaxed on its own with the rest held
+  // (ChordPatch::local_step), solver.chord_local_steps times, each followed by the forces of
+  // the points it can reach; a step that does not lower the residual (or has a bond without a
+  // plane-stress state) is undone and ends them. The solve then starts from there.
+  void relax_patch() {
+    if (patch_.empty() || opt_.chord_local_steps <= 0 || res_ <= opt_.tolerance) return;
+    Eigen::VectorXd f(nd_);
+    for (int j = 0; j < opt_.chord_local_steps; ++j) {
+      gather(m_.f, f);
+      Eigen::VectorXd u = u_;
+      patch_.local_step(f, u);
+      scatter(u);
+      const double res = evaluate_.local(patch_.rows(), patch_.rows());
+      if (trace_) fmt::print(stderr, "  chord local step {}: residual {:.3e} -> {:.3e}\n", j, res_, res);
+      if (!(std::isfinite(res) && res < res_)) {
+        scatter(u_);
+        res_ = evaluate_.local(patch_.rows(), patch_.rows());
+        break;
+      }
+      u_ = u;
+      res_ = res;
+      ++r_.local_steps;
+      if (res_ <= opt_.tolerance) break;
+    }
+    u_best_ = u_start_ = u_;
+    best_ = gain_ref_ = res_;
   }
 
   // The patched map failed: from the solve's start again with K0 alone and the carried history,

@@ -20,30 +20,18 @@ Stiffness::Stiffness(const Model& m) {
       dof_[i] = nd;
       nd += 2;
     }
-  // Block pattern per free point: free points within two family hops (sorted).
+  // Block pattern per free point: itself and its free neighbours (sorted). A bond's F reads the
+  // members of its bond-associated family, which lie in both ends' families, so f_i reads u
+  // only within i's family (the reverse bond j -> i too: its members are within delta of i).
   std::vector<std::vector<std::uint32_t>> cols(n);
-#pragma omp parallel
-  {
-    std::vector<std::uint8_t> seen(n, 0);
-#pragma omp for schedule(dynamic, 64)
-    for (std::size_t i = 0; i < n; ++i) {
-      if (dof_[i] < 0) continue;
-      std::vector<std::uint32_t>& c = cols[i];
-      auto add = [&](std::uint32_t p) {
-        if (dof_[p] >= 0 && !seen[p]) {
-          seen[p] = 1;
-          c.push_back(p);
-        }
-      };
-      add(static_cast<std::uint32_t>(i));
-      for (std::uint32_t e = B.offset[i]; e < B.offset[i + 1]; ++e) {
-        const std::uint32_t j = B.nbr[e];
-        add(j);
-        for (std::uint32_t f = B.offset[j]; f < B.offset[j + 1]; ++f) add(B.nbr[f]);
-      }
-      for (auto p : c) seen[p] = 0;
-      std::sort(c.begin(), c.end());
-    }
+#pragma omp parallel for schedule(dynamic, 64)
+  for (std::size_t i = 0; i < n; ++i) {
+    if (dof_[i] < 0) continue;
+    std::vector<std::uint32_t>& c = cols[i];
+    c.push_back(static_cast<std::uint32_t>(i));
+    for (std::uint32_t e = B.offset[i]; e < B.offset[i + 1]; ++e)
+      if (dof_[B.nbr[e]] >= 0) c.push_back(B.nbr[e]);
+    std::sort(c.begin(), c.end());
   }
   bptr_.assign(n + 1, 0);
   for (std::size_t i = 0; i < n; ++i) bptr_[i + 1] = bptr_[i] + static_cast<std::uint32_t>(cols[i].size());
@@ -176,7 +164,7 @@ void Stiffness::assemble_rows(const Model& m, const std::vector<std::uint32_t>* 
           const double g01 = w[4] * hx + w[6] * hy, g11 = w[5] * hx + w[7] * hy;  // p = y
           s00 += g00; s01 += g01; s10 += g10; s11 += g11;
           const int c = pos[B.nbr[base + k]];
-          if (c < 0) return;  // held point
+          if (c < 0) return;  // held point (every member is in i's family: the pattern holds the rest)
           vx[c] -= sV * g00; vx[c + 1] -= sV * g01;
           vy[c] -= sV * g10; vy[c + 1] -= sV * g11;
         });

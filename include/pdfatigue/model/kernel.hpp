@@ -16,6 +16,7 @@
 
 #include <cstdint>
 #include <limits>
+#include <vector>
 
 #include "pdfatigue/model/model.hpp"
 
@@ -35,6 +36,16 @@ struct ForceTiming {
 
 // Pass 1 + pass 2. On failure t of the bad bonds is zero and status.ok is false.
 ForceStatus compute_forces(Model& m, ForceTiming* timing = nullptr);
+
+// The same passes on part of the sheet: pass 1 for the bonds of `owners`, then pass 2 for the
+// points in `rows`; everything else keeps what the last evaluation left. After u changed only
+// on a set P of points, owners = rows = P and one family hop around it give every point's f at
+// the new u: a bond's F reads u at its owner and its bond-associated members, which lie in both
+// ends' families, so only bonds with both ends within a hop of P change (the other bonds' z are
+// not refined again, so f can differ from compute_forces' in the last bits). Per point the same
+// operations as compute_forces: any thread count gives the same bits.
+ForceStatus compute_forces_of(Model& m, const std::vector<std::uint32_t>& owners,
+                              const std::vector<std::uint32_t>& rows);
 
 // F_xi of one bond at the current displacement (Eq. 7); zero if the bond is inactive.
 Mat2 bond_deformation_gradient(const Model& m, std::uint32_t b);

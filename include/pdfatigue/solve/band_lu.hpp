@@ -1,9 +1,10 @@
 // LU factorisation without pivoting of a sparse matrix that is banded after a reordering of its
 // unknowns: the chord solver's preconditioner (solver.hpp, src/solve/solver_tangent.cpp).
 //
-// A peridynamic stiffness couples points within 2 delta, so with the points ordered along the
-// sheet's long side (band_order, src/solve/solver_tangent.cpp) its lower and upper bandwidths are about
-// 2 * (2 delta / dx) * (points across the sheet): 361 on the paper's 150 x 30 grid. The band
+// The bond-associated stiffness couples points within delta (tangent.hpp), so with the points
+// ordered along the sheet's long side (band_order, src/solve/solver_tangent.cpp) its lower and
+// upper bandwidths are about 2 * (delta / dx) * (points across the sheet): 181 on the paper's
+// 150 x 30 grid. The band
 // then holds all of LU's fill, and a dense band factorisation (n p q multiply-adds, unit-stride
 // row updates) is about ten times faster than a general sparse LU of the same matrix.
 //

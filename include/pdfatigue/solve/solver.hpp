@@ -60,6 +60,7 @@ struct SolveResult {
   int cuts = 0;                  // solve_by_continuation: cuts solved (0 for a single solve)
   int factorizations = 0;        // newton, chord: LU factorisations of the stiffness
   std::size_t factor_bytes = 0;  // chord: the bytes its band LU holds (BandLU::bytes)
+  int local_steps = 0;           // chord: the tip patch's steps on its own (solver.chord_local_steps)
   SolverMethod method = SolverMethod::adr;  // the method used (solver.method = auto resolved)
 };
 

@@ -4,8 +4,9 @@
 //   f_i = sum_{b = (i -> j)} (t_b - t_rev(b)) V_j,   t_b = P(F_b) a_b,
 //   dF_b = sum_m (du_m - du_i) (x) h_m,   h_m = K_b^-1 g_m over b's bond-associated members m,
 // so dt_b = sum_m G_bm (du_m - du_i) with G_bm[:, p] = sum_q (dP/dF_pq a_b) h_m,q, and the
-// material tangent dP/dF in closed form (material.hpp). Row i couples to every point within
-// 2 delta (through the bonds of i's neighbours), about 100 points on the paper's grid.
+// material tangent dP/dF in closed form (material.hpp). Row i couples to i's family only
+// (about 28 points on the paper's grid): the members of b's bond-associated family lie in both
+// ends' families, so the reverse bonds j -> i read u within delta of i as well.
 //
 // The pattern (every pair that can couple) is built once from the bond topology; broken bonds
 // leave explicit zeros. Used by the Newton solver (solver.hpp). Not thread safe; assemble()
