@@ -115,8 +115,8 @@ std::vector<KeySpec> schema(Config& c) {
       inum("solver", "chord_patch_hops", &s.chord_patch_hops, 0, 8,
            "chord: the points within this many family hops of the bonds broken since the kept "
            "factor was made are solved with their current tangent in every iteration (a two-level "
-           "preconditioner, docs/scaling.md); used where a chord iteration costs more than 10 ms "
-           "(300 x 60 and finer on the paper's sheet); 0: off"),
+           "preconditioner, docs/scaling.md); used where a chord iteration costs more than 2.5 ms "
+           "(the paper's 150 x 30 and finer); 0: off"),
       inum("solver", "chord_local_steps", &s.chord_local_steps, 0, 8,
            "chord with the tip patch: before a re-solve's first iteration the patch is relaxed "
            "this many times on its own with the rest of the sheet held (the patch's tangent, then "

@@ -2,6 +2,8 @@
 #include "solve/chord_patch.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <tuple>
 
 namespace pdf::solver_detail {
 
@@ -62,12 +64,15 @@ bool ChordPatch::build(const Model& m, Stiffness& S, const std::vector<std::uint
 
   const int nd = S.size();
   std::vector<int> ppos(nd, -1);
+  std::vector<std::uint32_t> free_points;  // the patch's free points, in pdofs_'s order
   for (auto i : patch_points)
-    if (S.dof(i) >= 0)
+    if (S.dof(i) >= 0) {
+      free_points.push_back(i);
       for (int d = 0; d < 2; ++d) {
         ppos[S.dof(i) + d] = static_cast<int>(pdofs_.size());
         pdofs_.push_back(S.dof(i) + d);
       }
+    }
   for (auto i : rows)
     if (S.dof(i) >= 0)
       for (int d = 0; d < 2; ++d) rdofs_.push_back(S.dof(i) + d);
@@ -90,10 +95,30 @@ bool ChordPatch::build(const Model& m, Stiffness& S, const std::vector<std::uint
   KRP_.setFromTriplets(rp.begin(), rp.end());
   KPA_.resize(np, nd);
   KPA_.setFromTriplets(pa.begin(), pa.end());
-  Eigen::SparseMatrix<double> A(np, np);
+  Eigen::SparseMatrix<double, Eigen::RowMajor, int> A(np, np);
   A.setFromTriplets(pp.begin(), pp.end());
-  lu_.compute(A);
-  if (lu_.info() != Eigen::Success) {
+  // K_PP by the band LU in the patch's own band order: its points by grid column along the
+  // patch's longer side, then across (as band_ranks orders the sheet), x and y adjacent.
+  Eigen::Vector2d lo = m.cloud.X[patch_points[0]], hi = lo;
+  for (auto i : patch_points) {
+    lo = lo.cwiseMin(m.cloud.X[i]);
+    hi = hi.cwiseMax(m.cloud.X[i]);
+  }
+  const int along = (hi - lo).x() >= (hi - lo).y() ? 0 : 1;
+  std::vector<int> by(np / 2);
+  for (int k = 0; k < static_cast<int>(by.size()); ++k) by[k] = k;
+  auto key = [&](int k) {
+    const Eigen::Vector2d& x = m.cloud.X[free_points[k]];
+    return std::make_tuple(std::llround((x[along] - lo[along]) / m.cloud.dx), x[1 - along], k);
+  };
+  std::sort(by.begin(), by.end(), [&](int a, int b) { return key(a) < key(b); });
+  std::vector<int> order(np);
+  for (int r = 0; r < static_cast<int>(by.size()); ++r) {
+    order[2 * by[r]] = 2 * r;
+    order[2 * by[r] + 1] = 2 * r + 1;
+  }
+  lu_.analyse(A, std::move(order));
+  if (!lu_.factorize(A)) {
     clear();
     return false;
   }

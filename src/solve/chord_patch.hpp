@@ -7,7 +7,7 @@
 // bond broken since K0 the patch grows with the crack, seeded by the last solve's alone it
 // converges slower: docs/performance.md, "Measurements behind constants in the code"); its rows of the
 // tangent K at the solve's start are assembled (Stiffness::assemble_rows_of) and K_PP is
-// factorised by a sparse LU. The preconditioner is multiplicative (two-level Schwarz, the
+// factorised by the band LU in the patch's own band order. The preconditioner is multiplicative (two-level Schwarz, the
 // patch before and after the global factor):
 //   d = K_PP^-1 f_P,  z = d + K0^-1 (f - K_:P d),  z_P += K_PP^-1 (f - K z)_P,
 // which is exact on the patch and K0's elsewhere. Before the first global iteration the patch
@@ -21,7 +21,6 @@
 #include <vector>
 
 #include <Eigen/SparseCore>
-#include <Eigen/SparseLU>
 
 #include "pdfatigue/model/model.hpp"
 #include "pdfatigue/solve/band_lu.hpp"
@@ -59,7 +58,7 @@ class ChordPatch {
   std::vector<std::uint32_t> rows_;  // their points
   Eigen::SparseMatrix<double> KRP_;  // K rows rdofs_, columns pdofs_
   Eigen::SparseMatrix<double, Eigen::RowMajor> KPA_;  // K rows pdofs_, all columns
-  Eigen::SparseLU<Eigen::SparseMatrix<double>, Eigen::COLAMDOrdering<int>> lu_;
+  BandLU lu_;  // K_PP (single-precision factors: a preconditioner's accuracy)
 };
 
 }  // namespace pdf::solver_detail

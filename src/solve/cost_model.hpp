@@ -20,15 +20,15 @@ inline double chord_iteration_seconds(double n, double p, double q, double bonds
 }
 
 // Iterations a re-solve: chord's and adr's at 5,400 points (the paper's 150 x 30 with its grips)
-// and their growth per doubling of the points; with chord's tip patch (chord_patch.hpp, from
-// 300 x 60) at 19,800 points and their growth.
+// and their growth per doubling of the points; with chord's tip patch and its local step
+// (chord_patch.hpp, from 150 x 30) the same.
 constexpr double kPaperPoints = 5400;
 constexpr double kChordIterations = 3.86, kChordIterationsPerDoubling = 0.72;
 constexpr double kAdrIterations = 29.2, kAdrIterationsPerDoubling = 1.8;
-constexpr double kPatchPoints = 19800, kPatchIterations = 3.4, kPatchIterationsPerDoubling = 0.1;
+constexpr double kPatchIterations = 1.82, kPatchIterationsPerDoubling = 0.13;
 inline double chord_iterations(double points, bool patch) {
   const double pts = std::max(points, 1.0);
-  return patch ? std::max(2.0, kPatchIterations + kPatchIterationsPerDoubling * std::log2(pts / kPatchPoints))
+  return patch ? std::max(1.0, kPatchIterations + kPatchIterationsPerDoubling * std::log2(pts / kPaperPoints))
                : std::max(2.0, kChordIterations + kChordIterationsPerDoubling * std::log2(pts / kPaperPoints));
 }
 inline double adr_iterations(double points) {

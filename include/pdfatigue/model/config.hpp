@@ -88,7 +88,7 @@ struct SolverConfig {
   int chord_local_steps = 1;     // chord: the tip patch relaxed on its own this many times before a re-solve
   // chord: the patch is used where a chord iteration is modelled to cost at least this [s]
   // (solver_tangent.cpp). Not a scene key: the tests set 0 to use it on small sheets.
-  double chord_patch_from_s = 0.010;
+  double chord_patch_from_s = 0.0025;
   // auto: a chord solve that fails hands over to adr at once where a factorisation is modelled to
   // cost at least this [s]; negative: the cost of kHardAdrResolves adr re-solves
   // (solver_tangent.cpp). Not a scene key: the tests set 0 to reach it on small sheets.

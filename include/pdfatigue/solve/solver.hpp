@@ -14,9 +14,10 @@
 // A fourth, chord, keeps one band LU factorisation (band_lu.hpp) of that tangent over many solves (in
 // the SolverState) and iterates u <- u + K0^-1 f(u) with Anderson mixing over the last 5
 // iterates (on a kept K0, from the solves before too), halving steps that more than double
-// the residual; where a chord iteration costs 10 ms or more (300 x 60 and up) the points near
+// the residual; where a chord iteration costs 2.5 ms or more (150 x 30 and up) the points near
 // the bonds broken since K0 are solved with their current tangent in every iteration (the tip
-// patch, src/solve/chord_patch.hpp); K0 is refactorised for the next solve when a solve needs more than 8
+// patch, src/solve/chord_patch.hpp, relaxed on its own before the first iteration:
+// solver.chord_local_steps); K0 is refactorised for the next solve when a solve needs more than 8
 // iterations on it and more than a quarter of a factorisation's cost in iterations, or when its
 // solves' iterations beyond the fewest any of them took (with the tip patch: beyond the mean of
 // the first 8) add up to what a factorisation costs (chord_refactor_iterations), and within a
