@@ -287,7 +287,7 @@ TEST_CASE("fatigue with the chord solver: identical for 1 and 2 threads, and the
 }
 
 TEST_CASE("chord with the tip patch: identical for 1 and 2 threads, fewer iterations, the crack history of adr") {
-  // The patch is used where a chord iteration costs 10 ms or more (300 x 60 and up); forced on
+  // The patch is used where a chord iteration costs 2.5 ms or more (150 x 30 and up); forced on
   // the small sheet here.
   pdf::Config c = small_fatigue();
   c.solver.chord_patch_from_s = 0.0;
