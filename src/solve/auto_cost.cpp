@@ -23,21 +23,26 @@ using namespace solver_detail;
 // by the coordinate across it; rank[i] is free point i's place (-1: held). The stiffness's
 // bandwidth is then set by the short side: 2 * (delta / dx = 3 columns) * 30 + 1 = 181 on the
 // paper's grid.
+void solver_detail::band_sort(const Model& m, const Eigen::Vector2d& lo, const Eigen::Vector2d& hi,
+                              std::vector<std::uint32_t>& points) {
+  const int along = (hi - lo).x() >= (hi - lo).y() ? 0 : 1;
+  auto key = [&](std::uint32_t i) {
+    const Eigen::Vector2d& x = m.cloud.X[i];
+    return std::make_tuple(std::llround((x[along] - lo[along]) / m.cloud.dx), x[1 - along], i);
+  };
+  std::sort(points.begin(), points.end(), [&](std::uint32_t a, std::uint32_t b) { return key(a) < key(b); });
+}
+
 std::vector<int> solver_detail::band_ranks(const Model& m) {
   Eigen::Vector2d lo = m.cloud.X[0], hi = lo;
   for (const auto& x : m.cloud.X) {
     lo = lo.cwiseMin(x);
     hi = hi.cwiseMax(x);
   }
-  const int along = (hi - lo).x() >= (hi - lo).y() ? 0 : 1;
-  std::vector<std::size_t> free;
-  for (std::size_t i = 0; i < m.points(); ++i)
+  std::vector<std::uint32_t> free;
+  for (std::uint32_t i = 0; i < m.points(); ++i)
     if (m.is_free(i)) free.push_back(i);
-  auto key = [&](std::size_t i) {
-    const Eigen::Vector2d& x = m.cloud.X[i];
-    return std::make_tuple(std::llround((x[along] - lo[along]) / m.cloud.dx), x[1 - along], i);
-  };
-  std::sort(free.begin(), free.end(), [&](std::size_t a, std::size_t b) { return key(a) < key(b); });
+  band_sort(m, lo, hi, free);
   std::vector<int> rank(m.points(), -1);
   for (std::size_t k = 0; k < free.size(); ++k) rank[free[k]] = static_cast<int>(k);
   return rank;

@@ -1,9 +1,9 @@
 // chord's patch around the crack tip (chord_patch.hpp).
 #include "solve/chord_patch.hpp"
+#include "solve/solver_detail.hpp"
 
 #include <algorithm>
-#include <cmath>
-#include <tuple>
+#include <utility>
 
 namespace pdf::solver_detail {
 
@@ -21,6 +21,28 @@ void grow(const Bonds& B, std::vector<std::uint8_t>& mark, std::vector<std::uint
         }
     }
   }
+}
+
+// BandLU's order of the patch's dofs (pdofs_, two per point of `points`): its points in band
+// order within the patch's own box (band_sort), x and y adjacent.
+std::vector<int> patch_order(const Model& m, const std::vector<std::uint32_t>& points) {
+  Eigen::Vector2d lo = m.cloud.X[points[0]], hi = lo;
+  for (auto i : points) {
+    lo = lo.cwiseMin(m.cloud.X[i]);
+    hi = hi.cwiseMax(m.cloud.X[i]);
+  }
+  std::vector<std::uint32_t> sorted(points);
+  band_sort(m, lo, hi, sorted);
+  std::vector<std::pair<std::uint32_t, int>> place(points.size());  // (point, its index in `points`)
+  for (std::size_t k = 0; k < points.size(); ++k) place[k] = {points[k], static_cast<int>(k)};
+  std::sort(place.begin(), place.end());
+  std::vector<int> order(2 * points.size());
+  for (std::size_t r = 0; r < sorted.size(); ++r) {
+    const int k = std::lower_bound(place.begin(), place.end(), std::make_pair(sorted[r], -1))->second;
+    order[2 * k] = 2 * static_cast<int>(r);
+    order[2 * k + 1] = 2 * static_cast<int>(r) + 1;
+  }
+  return order;
 }
 }  // namespace
 
@@ -97,27 +119,7 @@ bool ChordPatch::build(const Model& m, Stiffness& S, const std::vector<std::uint
   KPA_.setFromTriplets(pa.begin(), pa.end());
   Eigen::SparseMatrix<double, Eigen::RowMajor, int> A(np, np);
   A.setFromTriplets(pp.begin(), pp.end());
-  // K_PP by the band LU in the patch's own band order: its points by grid column along the
-  // patch's longer side, then across (as band_ranks orders the sheet), x and y adjacent.
-  Eigen::Vector2d lo = m.cloud.X[patch_points[0]], hi = lo;
-  for (auto i : patch_points) {
-    lo = lo.cwiseMin(m.cloud.X[i]);
-    hi = hi.cwiseMax(m.cloud.X[i]);
-  }
-  const int along = (hi - lo).x() >= (hi - lo).y() ? 0 : 1;
-  std::vector<int> by(np / 2);
-  for (int k = 0; k < static_cast<int>(by.size()); ++k) by[k] = k;
-  auto key = [&](int k) {
-    const Eigen::Vector2d& x = m.cloud.X[free_points[k]];
-    return std::make_tuple(std::llround((x[along] - lo[along]) / m.cloud.dx), x[1 - along], k);
-  };
-  std::sort(by.begin(), by.end(), [&](int a, int b) { return key(a) < key(b); });
-  std::vector<int> order(np);
-  for (int r = 0; r < static_cast<int>(by.size()); ++r) {
-    order[2 * by[r]] = 2 * r;
-    order[2 * by[r] + 1] = 2 * r + 1;
-  }
-  lu_.analyse(A, std::move(order));
+  lu_.analyse(A, patch_order(m, free_points));
   if (!lu_.factorize(A)) {
     clear();
     return false;

@@ -64,6 +64,9 @@ Totals totals(Model& m, BlockSum<4>& sum);
 // The band ordering: free points by their grid column along the longer side of the sheet, then
 // by the coordinate across it; rank[i] is free point i's place (-1: held) (auto_cost.cpp).
 std::vector<int> band_ranks(const Model& m);
+// Sorts `points` into that order within the box [lo, hi] (its longer side sets "along").
+void band_sort(const Model& m, const Eigen::Vector2d& lo, const Eigen::Vector2d& hi,
+               std::vector<std::uint32_t>& points);
 // BandLU's ordering of S's unknowns from band_ranks (x and y of a point stay adjacent).
 std::vector<int> band_order(const Model& m, const Stiffness& S);
 
