@@ -180,4 +180,11 @@ TEST_CASE("forces of part of the sheet: after u moved on a set P, P and one fami
   REQUIRE(pdf::compute_forces_of(short_rows, hop, P).ok);
   CHECK(worst(short_owners) > 1e-6);
   CHECK(worst(short_rows) > 1e-6);
+  // The strain energy the evaluation leaves per point is the pass over the bonds' at the new u,
+  // after the whole sheet and after the part; the part with too few owners leaves stale points.
+  const double E = pdf::sheet_strain_energy(moved);
+  CHECK(E != doctest::Approx(pdf::sheet_strain_energy(m)).epsilon(1e-9));
+  CHECK(pdf::evaluated_strain_energy(full) == doctest::Approx(E).epsilon(1e-13));
+  CHECK(pdf::evaluated_strain_energy(part) == doctest::Approx(E).epsilon(1e-13));
+  CHECK(pdf::evaluated_strain_energy(short_owners) != doctest::Approx(E).epsilon(1e-9));
 }

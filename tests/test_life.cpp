@@ -232,6 +232,28 @@ TEST_CASE("G per step of a straight crack in pure shear: Rivlin-Thomas H W(lambd
   CHECK(std::isnan(r.records[5].G));  // no G before the crack has grown 4 delta
 }
 
+TEST_CASE("each record's strain energy from its last solve equals a pass over the bonds") {
+  // Through fragments, a separation and its last relaxation; and through fast fracture (its
+  // avalanche breaks bonds after a solve, so the energy is the pass's there).
+  pdf::Config sep = small_fatigue();
+  sep.fatigue.stop = pdf::FatigueStop::separation;
+  pdf::Config fast = small_fatigue();
+  fast.fatigue.eps_c = 1.2 * fast.fatigue.eps_inf;
+  for (const pdf::Config& c : {sep, fast}) {
+    pdf::FatigueOutput by_pass;
+    by_pass.energy_by_pass = true;
+    pdf::Model m1 = pdf::build_model(c), m2 = pdf::build_model(c);
+    const auto a = pdf::run_fatigue(m1, {}), b = pdf::run_fatigue(m2, by_pass);
+    REQUIRE(a.records.size() == b.records.size());
+    REQUIRE(a.records.size() > 0);
+    for (std::size_t k = 0; k < a.records.size(); ++k) {
+      CAPTURE(k);
+      CHECK(a.records[k].energy == doctest::Approx(b.records[k].energy).epsilon(1e-12));
+      CHECK(a.records[k].bonds_broken == b.records[k].bonds_broken);
+    }
+  }
+}
+
 TEST_CASE("a re-solve that finds no equilibrium ends the run as solver_failed with the records so far") {
   pdf::Config c = small_fatigue();
   c.solver.continuation_steps = 0;

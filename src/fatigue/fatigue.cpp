@@ -211,6 +211,7 @@ class FatigueLoop {
     r0.solver_iterations = run_.initial_solver_iterations = s.iterations;
     r0.residual = s.residual;
     r0.reaction = s.reaction_force;
+    energy_ = s.energy;
     add_cost(s);
     r0.lambda_bulk = lambda_;
     u_eq_ = m_.u;
@@ -225,6 +226,7 @@ class FatigueLoop {
   // break what is at or above eps_c, record. Sets run_.stop when the life or the run ends here.
   void advance(int step) {
     FatigueRecord r;
+    energy_ = NAN;
     if (!st_.advance(m_, r)) {
       run_.stop = StopReason::arrested;
       return;
@@ -290,6 +292,7 @@ class FatigueLoop {
 
   // Pairs broken to take material out of the solve (fragments, hinges): counted as fragment.
   void cut(FatigueRecord& r, const std::vector<std::uint32_t>& pairs) {
+    energy_ = NAN;
     st_.cut(m_, pairs);
     r.bonds_broken_fragment += static_cast<int>(pairs.size());
     r.bonds_broken += static_cast<int>(pairs.size());
@@ -303,6 +306,7 @@ class FatigueLoop {
       try {
         const SolveResult s = resolve_once(step, r);
         u_eq_ = m_.u;
+        energy_ = s.energy;
         r.solver_iterations += s.iterations;
         r.residual = s.residual;
         r.reaction = s.reaction_force;
@@ -314,6 +318,7 @@ class FatigueLoop {
         // load); then the step is solved again from the last equilibrium.
         m_.u = u_eq_;
         for (auto& v : m_.v) v.setZero();
+        energy_ = NAN;
         if (!fc_.break_inverted || r.bonds_broken_inverted >= kMaxTornPerStep) throw failed(step, r, e);
         if (!st_.break_inverted(m_, e.bond) && !st_.tear_most_stretched(m_)) throw failed(step, r, e);
         ++r.bonds_broken_inverted;
@@ -375,12 +380,14 @@ class FatigueLoop {
     int restarts = 0;
     try {
       const SolveResult s = solve_with_recovery(m_, fresh, start, lambda_, 0, restarts, 0);
+      energy_ = s.energy;
       r.residual = s.residual;
       r.reaction = s.reaction_force;
       r.solver_iterations += s.iterations;
       add_cost(s);
     } catch (const SolverError&) {
       m_.u = u_eq_;
+      energy_ = NAN;
       r.residual = NAN;  // the pieces shown at the last equilibrium
       r.reaction = 0.0;
     }
@@ -401,6 +408,7 @@ class FatigueLoop {
     for (;;) {
       const int n = st_.break_at_or_above(m_, fc_.eps_c, m_.cfg.calibration.bonds_per_iteration);
       if (n == 0) break;
+      energy_ = NAN;
       any = true;
       r.bonds_broken_fast += n;
       r.bonds_broken += n;
@@ -417,8 +425,9 @@ class FatigueLoop {
 
   // The equilibrium's strain energy and G = -dPi/da at fixed grips: the energy released since the
   // last record at this load whose crack was at least kGWindowHorizons delta shorter, per unit of growth.
+  // The energy is the last solve's while its state stands (energy_), else a pass over the bonds.
   void measure(FatigueRecord& r) {
-    r.energy = sheet_strain_energy(m_);
+    r.energy = std::isfinite(energy_) && !out_.energy_by_pass ? energy_ : sheet_strain_energy(m_);
     const auto& rec = run_.records;
     for (std::size_t k = rec.size(); k-- > load_from_;)
       if (r.da - rec[k].da >= kGWindowHorizons * m_.cfg.delta()) {
@@ -459,6 +468,7 @@ class FatigueLoop {
   FatigueRun run_;
   RunFiles files_;
   std::vector<Vec2> u_eq_;  // the last equilibrium
+  double energy_ = NAN;  // the strain energy of the last solve while its u and bonds stand; NaN once they changed
   std::size_t load_from_ = 0;  // the first record whose equilibrium is at the present load
 };
 }  // namespace

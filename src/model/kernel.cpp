@@ -62,6 +62,7 @@ struct MaterialBatch {
   double ax[kMaxFamily], ay[kMaxFamily];  // a per bond
   double z[kMaxFamily];                   // in: the bond's last z; out: its new z, or -1
   double tx[kMaxFamily], ty[kMaxFamily];  // out: t = P a where z > 0
+  double w[kMaxFamily];                   // out: W(F) where z > 0
   std::uint32_t bond[kMaxFamily];
   int n = 0;
   Tensor2 F(int k) const { return {fxx[k], fxy[k], fyx[k], fyy[k]}; }
@@ -80,6 +81,7 @@ PDF_SIMD_CLONES void material_batch(const NeoHookean& mat, MaterialBatch& b) {
     const Tensor2 P = pk1_stress(mat, F, J, zn);
     b.tx[k] = P.xx * b.ax[k] + P.xy * b.ay[k];  // Tensor2::operator*
     b.ty[k] = P.yx * b.ax[k] + P.yy * b.ay[k];
+    b.w[k] = strain_energy(mat, J, trC, zn);
     b.z[k] = done ? zn : -1.0;
   }
 }
@@ -90,8 +92,9 @@ inline Mat2 to_mat(const Tensor2& T) {
   return M;
 }
 
-// Pass 1 for owner i: F, P and t of its active bonds (z warm-started from the last evaluation).
-// Returns the smallest bond without a plane-stress state (its t zero), or UINT32_MAX.
+// Pass 1 for owner i: F, P and t of its active bonds (z warm-started from the last evaluation),
+// and m.w[i], the mean W(F) over those with a plane-stress state. Returns the smallest bond
+// without a plane-stress state (its t zero), or UINT32_MAX.
 inline std::uint32_t bond_pass(Model& m, const NeoHookean& mat, std::size_t i, Prefix& S, MaterialBatch& mb) {
   const Bonds& B = m.bonds;
   BondState& bs = m.bs;
@@ -113,16 +116,20 @@ inline std::uint32_t bond_pass(Model& m, const NeoHookean& mat, std::size_t i, P
   }
   mb.n = k;
   material_batch(mat, mb);
+  double w = 0.0;
+  int cnt = 0;
   for (k = 0; k < mb.n; ++k) {
     const std::uint32_t e = mb.bond[k];
     if (mb.z[k] > 0.0) {
       bs.z[e] = mb.z[k];
       bs.t[e] = Vec2(mb.tx[k], mb.ty[k]);
+      w += mb.w[k];
+      ++cnt;
       continue;
     }
     const Tensor2 F = mb.F(k);
-    const double J = F.det();
-    const PlaneStressState st = solve_plane_stress(mat, J, F.squared_norm(), bs.z[e]);
+    const double J = F.det(), trC = F.squared_norm();
+    const PlaneStressState st = solve_plane_stress(mat, J, trC, bs.z[e]);
     if (st.status != MaterialStatus::ok) {
       bs.t[e].setZero();
       bad = std::min(bad, e);
@@ -130,7 +137,10 @@ inline std::uint32_t bond_pass(Model& m, const NeoHookean& mat, std::size_t i, P
     }
     bs.z[e] = st.z;
     bs.t[e] = pk1_stress(mat, F, J, st.z) * bs.a[e];
+    w += strain_energy(mat, J, trC, st.z);
+    ++cnt;
   }
+  m.w[i] = cnt > 0 ? w / cnt : 0.0;
   return bad;
 }
 
@@ -271,6 +281,14 @@ double sheet_strain_energy(const Model& m) {
       if (cnt > 0) v[i] = m.cloud.volume[i] * w / cnt;
     }
   }
+  return block_sum(v);
+}
+
+double evaluated_strain_energy(const Model& m) {
+  const std::size_t n = m.points();
+  std::vector<double> v(n, 0.0);
+  for (std::size_t i = 0; i < n; ++i)
+    if (m.is_free(i)) v[i] = m.cloud.volume[i] * m.w[i];
   return block_sum(v);
 }
 

@@ -42,6 +42,7 @@ Model build_model(const Config& cfg) {
   m.u.assign(n, Vec2::Zero());
   m.v.assign(n, Vec2::Zero());
   m.f.assign(n, Vec2::Zero());
+  m.w.assign(n, 0.0);
   m.dirty.assign(n, 1);
 
   // Pre-notches (Config::notch_segments: notch_length's along the crack line from outside the

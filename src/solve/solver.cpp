@@ -212,6 +212,7 @@ SolveResult solve_by_continuation(Model& m, SolverState& st, std::vector<Vec2> u
         total.wall_s += part.wall_s;
         total.residual = part.residual;
         total.reaction_force = part.reaction_force;
+        total.energy = part.energy;
         ++total.cuts;
         u_eq = m.u;
         s = next;
@@ -383,9 +384,11 @@ SolveResult relax(Model& m, const SolverConfig& opt, SolverMethod kind, double l
 
 SolveResult solve_equilibrium(Model& m, SolverState& st, const SolverConfig& opt, double lambda, int ramp) {
   const SolverMethod kind = resolve_method(m, st, opt, ramp);
-  if (!uses_tangent(kind)) return relax(m, opt, kind, lambda, ramp);
-  SolveResult r = kind == SolverMethod::newton ? solve_newton(m, opt, lambda) : solve_chord(m, st, opt, lambda);
+  SolveResult r = !uses_tangent(kind)              ? relax(m, opt, kind, lambda, ramp)
+                  : kind == SolverMethod::newton ? solve_newton(m, opt, lambda)
+                                                 : solve_chord(m, st, opt, lambda);
   r.method = kind;
+  r.energy = evaluated_strain_energy(m);  // every method ends on a force evaluation at its u
   return r;
 }
 

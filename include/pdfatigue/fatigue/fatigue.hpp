@@ -255,6 +255,9 @@ struct FatigueOutput {
   // Test hook: the re-solve of this step is treated as failed, so the continuation fallback
   // solves it (tests of the continuation). -1: off.
   int fail_resolve_at_step = -1;
+  // Test hook: every record's strain energy by a pass over the bonds (sheet_strain_energy)
+  // instead of from the last solve's force evaluation (SolveResult::energy).
+  bool energy_by_pass = false;
   // Set (to the signal number) by a signal handler: the loop ends after the step in progress
   // with StopReason::interrupted, its VTU and checkpoint written. Null: not watched.
   const volatile std::sig_atomic_t* interrupt = nullptr;

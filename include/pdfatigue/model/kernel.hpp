@@ -34,7 +34,8 @@ struct ForceTiming {
   double point_pass_s = 0.0;  // pass 2: f per point
 };
 
-// Pass 1 + pass 2. On failure t of the bad bonds is zero and status.ok is false.
+// Pass 1 + pass 2 (pass 1 also leaves each point's mean W(F_xi) over its active bonds in m.w).
+// On failure t of the bad bonds is zero and status.ok is false.
 ForceStatus compute_forces(Model& m, ForceTiming* timing = nullptr);
 
 // The same passes on part of the sheet: pass 1 for the bonds of `owners`, then pass 2 for the
@@ -59,6 +60,13 @@ void point_deformation_gradients(const Model& m, std::size_t i, Mat2* F);
 // fatigue loop's energy release rate G = -dPi/da at fixed grips (fatigue.hpp) reads it after
 // every re-solve; one pass over the bonds, the same on any number of threads.
 double sheet_strain_energy(const Model& m);
+
+// The same sum from the last force evaluation (compute_forces, compute_forces_of), which
+// leaves every point's mean W(F_xi) over its active bonds in m.w: O(points) instead of a pass
+// over the bonds. Equals sheet_strain_energy to round-off (z of one more Newton step there)
+// when that evaluation was at the current u and bond state; a solve ends on an evaluation at
+// its u, so SolveResult::energy is this (solver.hpp).
+double evaluated_strain_energy(const Model& m);
 
 // Point fields for output: the bond-averaged P (over active bonds) and the average of the
 // bonds' W(F_xi) [J/m^3]. Slow path (allocates); not for the step loop.

@@ -167,13 +167,15 @@ inline double pk1_tangent_bound(const NeoHookean& m, const Tensor2& F, double J,
   return std::sqrt(best);
 }
 
-// Reduced strain energy density W(F) = W3(F, C33(F)) (Eq. 11) at a solved state z [J/m^3].
+// Reduced strain energy density W(F) = W3(F, C33(F)) (Eq. 11) at a solved state z [J/m^3],
+// given J = det F and trC = tr(F^T F). With J3 = z^1.5, (J3 - 1/J3)^2 = (z^3 - 1)^2 / z^3: no
+// square root, branch free (the force kernel's material batch vectorises it).
+inline double strain_energy(const NeoHookean& m, double J, double trC, double z) {
+  const double z3 = z * z * z, c33 = z3 / (J * J), d = z3 - 1.0;
+  return 0.5 * m.mu * ((trC + c33) / z - 3.0) + 0.125 * m.K * d * d / z3;
+}
 inline double strain_energy(const NeoHookean& m, const Mat2& F, double z) {
-  const double J = F.determinant();
-  const double c33 = z * z * z / (J * J);
-  const double r = std::sqrt(z * z * z);  // J3
-  const double d = r - 1.0 / r;
-  return 0.5 * m.mu * ((F.squaredNorm() + c33) / z - 3.0) + 0.125 * m.K * d * d;
+  return strain_energy(m, F.determinant(), F.squaredNorm(), z);
 }
 
 // Convenience: P(F) with a fresh solve. Returns false (P untouched) when F has no state.

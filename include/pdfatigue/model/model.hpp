@@ -9,7 +9,7 @@
 //     and ends in break_bond(); fade_force() scales the force of a bond that breaking them
 //     deactivates. Outside that fallback `fading` is empty and every share is 1;
 //   - the kernel (kernel.hpp) reads the bond state and writes per-bond force densities t and
-//     per-point forces f; the solvers (solver.hpp) move u and v of free points only.
+//     per-point forces f and energy densities w; the solvers (solver.hpp) move u and v of free points only.
 //
 // Bond b = (i -> j) carries force ("active") when it is intact, the intact share (by volume)
 // of its bond-associated family is >= min_family_fraction, and the shape tensor K_xi over the
@@ -64,6 +64,7 @@ struct Model {
 
   // Point state.
   std::vector<Vec2> u, v, f;  // displacement [m], velocity, force density [N/m^3]
+  std::vector<double> w;      // mean W(F_xi) over the active bonds at the last force evaluation [J/m^3]
   std::vector<std::uint8_t> dirty;  // family changed since the last refresh_shapes()
   // Bonds being faded out by a continuation solve (fade_bond, fade_force): (bond, share in
   // (0, 1)) per direction; refresh_shapes() scales their force factor a by the share. Empty

@@ -62,6 +62,7 @@ struct SolveResult {
   int factorizations = 0;        // newton, chord: LU factorisations of the stiffness
   std::size_t factor_bytes = 0;  // chord: the bytes its band LU holds (BandLU::bytes)
   int local_steps = 0;           // chord: the tip patch's steps on its own (solver.chord_local_steps)
+  double energy = 0.0;           // the sheet's strain energy at the solution [J/m] (evaluated_strain_energy)
   SolverMethod method = SolverMethod::adr;  // the method used (solver.method = auto resolved)
 };
 
