@@ -190,7 +190,7 @@ ForceStatus compute_forces_of(Model& m, const std::vector<std::uint32_t>& owners
   const NeoHookean mat = m.mat;
   const auto no = static_cast<std::ptrdiff_t>(owners.size()), nr = static_cast<std::ptrdiff_t>(rows.size());
   std::uint32_t bad = std::numeric_limits<std::uint32_t>::max();
-#pragma omp parallel if (no > 2048)
+#pragma omp parallel if (no > 256)
   {
     Prefix S;
     MaterialBatch mb;

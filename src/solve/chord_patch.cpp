@@ -23,6 +23,31 @@ void grow(const Bonds& B, std::vector<std::uint8_t>& mark, std::vector<std::uint
   }
 }
 
+// Rows `rows` of the row-major K, its columns renumbered by `col` (col[c] < 0: left out; col
+// increasing where it is not, so every row stays sorted) or kept (null), `cols` wide: the CSR
+// arrays copied row by row, entries in K's order (explicit zeros kept).
+Eigen::SparseMatrix<double, Eigen::RowMajor, int> select_rows(
+    const Eigen::Map<const Eigen::SparseMatrix<double, Eigen::RowMajor, int>>& K, const std::vector<int>& rows,
+    const std::vector<int>* col, Eigen::Index cols) {
+  std::vector<int> outer(rows.size() + 1, 0), inner;
+  std::vector<double> val;
+  const int* ko = K.outerIndexPtr();
+  const int* ki = K.innerIndexPtr();
+  const double* kv = K.valuePtr();
+  for (std::size_t r = 0; r < rows.size(); ++r) {
+    for (int p = ko[rows[r]]; p < ko[rows[r] + 1]; ++p) {
+      const int c = col ? (*col)[ki[p]] : ki[p];
+      if (c < 0) continue;
+      inner.push_back(c);
+      val.push_back(kv[p]);
+    }
+    outer[r + 1] = static_cast<int>(inner.size());
+  }
+  return Eigen::Map<const Eigen::SparseMatrix<double, Eigen::RowMajor, int>>(
+      static_cast<Eigen::Index>(rows.size()), cols, static_cast<Eigen::Index>(inner.size()), outer.data(),
+      inner.data(), val.data());
+}
+
 // BandLU's order of the patch's dofs (pdofs_, two per point of `points`): its points in band
 // order within the patch's own box (band_sort), x and y adjacent.
 std::vector<int> patch_order(const Model& m, const std::vector<std::uint32_t>& points) {
@@ -100,25 +125,10 @@ bool ChordPatch::build(const Model& m, Stiffness& S, const std::vector<std::uint
       for (int d = 0; d < 2; ++d) rdofs_.push_back(S.dof(i) + d);
   if (pdofs_.empty()) return true;
   const auto K = S.rows();
-  std::vector<Eigen::Triplet<double>> rp, pa, pp;
-  for (std::size_t k = 0; k < rdofs_.size(); ++k)
-    for (decltype(K)::InnerIterator it(K, rdofs_[k]); it; ++it) {
-      const int c = ppos[it.col()];
-      if (c >= 0) rp.emplace_back(static_cast<int>(k), c, it.value());
-    }
-  for (std::size_t k = 0; k < pdofs_.size(); ++k)
-    for (decltype(K)::InnerIterator it(K, pdofs_[k]); it; ++it) {
-      pa.emplace_back(static_cast<int>(k), static_cast<int>(it.col()), it.value());
-      const int c = ppos[it.col()];
-      if (c >= 0) pp.emplace_back(static_cast<int>(k), c, it.value());
-    }
   const auto np = static_cast<Eigen::Index>(pdofs_.size());
-  KRP_.resize(static_cast<Eigen::Index>(rdofs_.size()), np);
-  KRP_.setFromTriplets(rp.begin(), rp.end());
-  KPA_.resize(np, nd);
-  KPA_.setFromTriplets(pa.begin(), pa.end());
-  Eigen::SparseMatrix<double, Eigen::RowMajor, int> A(np, np);
-  A.setFromTriplets(pp.begin(), pp.end());
+  KRP_ = select_rows(K, rdofs_, &ppos, np);  // col major from the rows: as Eigen's triplets give it
+  KPA_ = select_rows(K, pdofs_, nullptr, nd);
+  const Eigen::SparseMatrix<double, Eigen::RowMajor, int> A = select_rows(K, pdofs_, &ppos, np);
   lu_.analyse(A, patch_order(m, free_points));
   if (!lu_.factorize(A)) {
     clear();
