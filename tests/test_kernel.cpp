@@ -188,3 +188,49 @@ TEST_CASE("forces of part of the sheet: after u moved on a set P, P and one fami
   CHECK(pdf::evaluated_strain_energy(part) == doctest::Approx(E).epsilon(1e-13));
   CHECK(pdf::evaluated_strain_energy(short_owners) != doctest::Approx(E).epsilon(1e-9));
 }
+
+TEST_CASE("forces since the last evaluation: after bonds broke at the same u, the changed points and a hop") {
+  pdf::Model m = nonaffine_sheet();
+  for (int k = 0; k < 4; ++k) REQUIRE(pdf::compute_forces(m).ok);
+  // Break the three bonds of the point nearest the notch tip with the largest x.
+  std::uint32_t p = 0;
+  const pdf::Vec2 tip(0.004, 0.002);
+  for (std::uint32_t i = 0; i < m.points(); ++i)
+    if ((m.cloud.X[i] - tip).norm() < (m.cloud.X[p] - tip).norm()) p = i;
+  int broken = 0;
+  for (std::uint32_t e = m.bonds.offset[p]; e < m.bonds.offset[p + 1] && broken < 3; ++e)
+    broken += pdf::break_bond(m, e);
+  REQUIRE(broken == 3);
+  pdf::refresh_shapes(m);
+  REQUIRE(!m.changed_since_forces.empty());
+  CHECK(m.changed_since_forces.size() < 10);
+  auto worst = [&](const pdf::Model& a, const pdf::Model& b) {
+    double d = 0.0, scale = 0.0;
+    for (std::size_t i = 0; i < a.points(); ++i) {
+      d = std::max(d, (a.f[i] - b.f[i]).norm());
+      scale = std::max(scale, b.f[i].norm());
+    }
+    return d / scale;
+  };
+  pdf::Model full = m, since = m;
+  REQUIRE(pdf::compute_forces(full).ok);
+  REQUIRE(pdf::compute_forces_since(since).ok);
+  CHECK(worst(since, full) < 1e-12);
+  CHECK(worst(m, full) > 1e-6);  // the forces did change
+  CHECK(pdf::evaluated_strain_energy(since) == doctest::Approx(pdf::evaluated_strain_energy(full)).epsilon(1e-13));
+  CHECK(since.u_at_forces.size() == m.points());
+  CHECK(since.changed_since_forces.empty());
+  // u moved since the evaluation (one point): the whole sheet is evaluated again.
+  pdf::Model moved = m, moved_full = m;
+  const std::uint32_t q = m.bonds.nbr[m.bonds.offset[p]];
+  moved.u[q] += pdf::Vec2(1e-5, -2e-5);
+  moved_full.u[q] = moved.u[q];
+  REQUIRE(pdf::compute_forces(moved_full).ok);
+  REQUIRE(pdf::compute_forces_since(moved).ok);
+  CHECK(worst(moved, moved_full) < 1e-12);
+  // A partial evaluation in between (compute_forces_of) leaves nothing to start from.
+  pdf::Model part = m;
+  part.u[q] = moved.u[q];
+  REQUIRE(pdf::compute_forces_of(part, {q}, {q}).ok);
+  CHECK(part.u_at_forces.empty());
+}

@@ -182,11 +182,16 @@ ForceStatus compute_forces(Model& m, ForceTiming* timing) {
   ForceStatus s;
   s.ok = bad == std::numeric_limits<std::uint32_t>::max();
   s.bad_bond = bad;
+  m.changed_since_forces.clear();
+  if (s.ok) m.u_at_forces = m.u;
+  else m.u_at_forces.clear();
   return s;
 }
 
 ForceStatus compute_forces_of(Model& m, const std::vector<std::uint32_t>& owners,
                               const std::vector<std::uint32_t>& rows) {
+  m.u_at_forces.clear();  // the caller knows what the parts cover; compute_forces_since does not
+  m.changed_since_forces.clear();
   const NeoHookean mat = m.mat;
   const auto no = static_cast<std::ptrdiff_t>(owners.size()), nr = static_cast<std::ptrdiff_t>(rows.size());
   std::uint32_t bad = std::numeric_limits<std::uint32_t>::max();
@@ -203,6 +208,64 @@ ForceStatus compute_forces_of(Model& m, const std::vector<std::uint32_t>& owners
   s.ok = bad == std::numeric_limits<std::uint32_t>::max();
   s.bad_bond = bad;
   return s;
+}
+
+ForceStatus compute_forces_since(Model& m) {
+  const std::size_t n = m.points();
+  if (m.u_at_forces.size() != n || !std::equal(m.u.begin(), m.u.end(), m.u_at_forces.begin()))
+    return compute_forces(m);
+  if (m.changed_since_forces.empty()) return {};
+  const Bonds& B = m.bonds;
+  std::vector<std::uint8_t> mark(n, 0);
+  std::vector<std::uint32_t> owners;
+  for (const std::uint32_t i : m.changed_since_forces)
+    if (!mark[i]) {
+      mark[i] = 1;
+      owners.push_back(i);
+    }
+  std::vector<std::uint32_t> rows(owners);
+  for (const std::uint32_t i : owners)
+    for (std::uint32_t e = B.offset[i]; e < B.offset[i + 1]; ++e)
+      if (!mark[B.nbr[e]]) {
+        mark[B.nbr[e]] = 1;
+        rows.push_back(B.nbr[e]);
+      }
+  std::sort(owners.begin(), owners.end());
+  std::sort(rows.begin(), rows.end());
+  std::vector<Vec2> u = std::move(m.u_at_forces);
+  const ForceStatus s = compute_forces_of(m, owners, rows);
+  if (s.ok) m.u_at_forces = std::move(u);
+  return s;
+}
+
+void restore_forces(Model& m) {
+  const std::size_t n = m.points();
+  const Bonds& B = m.bonds;
+  BondState& bs = m.bs;
+  const NeoHookean mat = m.mat;
+#pragma omp parallel
+  {
+    Prefix S;
+#pragma omp for schedule(static)
+    for (std::size_t i = 0; i < n; ++i) {
+      family_prefix(m, i, S);
+      double w = 0.0;
+      int cnt = 0;
+      for (std::uint32_t e = B.offset[i]; e < B.offset[i + 1]; ++e) {
+        if (!bs.active[e]) continue;
+        const Tensor2 F = deformation(B, bs, e, S);
+        const double J = F.det(), trC = F.squared_norm();
+        bs.t[e] = pk1_stress(mat, F, J, bs.z[e]) * bs.a[e];  // material_batch's operations
+        w += strain_energy(mat, J, trC, bs.z[e]);
+        ++cnt;
+      }
+      m.w[i] = cnt > 0 ? w / cnt : 0.0;
+    }
+#pragma omp for schedule(static)
+    for (std::size_t i = 0; i < n; ++i) point_pass(m, i);
+  }
+  m.u_at_forces = m.u;
+  m.changed_since_forces.clear();
 }
 
 Mat2 bond_deformation_gradient(const Model& m, std::uint32_t b) {

@@ -5,6 +5,7 @@
 #include <numbers>
 #include <stdexcept>
 
+#include "pdfatigue/model/kernel.hpp"
 #include "pdfatigue/model/weight.hpp"
 #include "model/bytes.hpp"
 #include "model/huge_pages.hpp"
@@ -63,6 +64,14 @@ std::size_t refresh_shapes(Model& m) {
   const auto& P = m.cfg.peridynamics;
   const std::size_t n = m.points();
   std::size_t count = 0;
+  if (!m.u_at_forces.empty()) {  // the forces of these points' bonds are stale now
+    for (std::size_t i = 0; i < n; ++i)
+      if (m.dirty[i]) m.changed_since_forces.push_back(static_cast<std::uint32_t>(i));
+    if (m.changed_since_forces.size() > n / 8) {
+      m.u_at_forces.clear();
+      m.changed_since_forces.clear();
+    }
+  }
 #pragma omp parallel for schedule(dynamic, 64) reduction(+ : count)
   for (std::size_t i = 0; i < n; ++i) {
     if (!m.dirty[i]) continue;
@@ -205,6 +214,10 @@ void save_model_state(const Model& m, std::string& out) {
   w.vec(m.u);
   w.vec(m.bs.z);
   w.vec(m.bs.intact);
+  // Whether the forces in memory are a whole evaluation's at this u and bond state (restore_forces).
+  const bool at_u = m.u_at_forces.size() == m.points() && m.changed_since_forces.empty() &&
+                    std::equal(m.u.begin(), m.u.end(), m.u_at_forces.begin());
+  w.pod<std::uint8_t>(at_u);
 }
 
 void check_stored_state(const Model& m, const std::vector<Vec2>& u, const std::vector<double>& z,
@@ -236,6 +249,7 @@ void load_model_state(Model& m, const char*& p, const char* end) {
   m.u = std::move(u);
   m.bs.z = std::move(z);
   for (auto& v : m.v) v.setZero();
+  if (p != end && r.pod<std::uint8_t>() == 1) restore_forces(m);  // absent in older checkpoints
 }
 
 double estimate_bonds(const Config& c) {

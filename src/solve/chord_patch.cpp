@@ -78,19 +78,22 @@ bool ChordPatch::build(const Model& m, Stiffness& S, const std::vector<std::uint
   if (hops <= 0 || intact_last.size() != nb || intact_factor.size() != nb) return true;
   const Bonds& B = m.bonds;
   const std::size_t n = m.points();
-  // The ends of the bonds broken since `then` (owned by a point of `within`, if given), once each.
+  // The ends of the bonds broken since `then` (owned by a point of `within`, if given), once each,
+  // in bond order (owner by owner). One flat pass over the flags: few bonds differ.
   auto ends_broken_since = [&](const std::vector<std::uint8_t>& then, const std::vector<std::uint8_t>* within) {
     std::vector<std::uint8_t> mark(n, 0);
     std::vector<std::uint32_t> set;
-    for (std::size_t i = 0; i < n; ++i) {
+    const std::uint8_t* was = then.data();
+    const std::uint8_t* is = m.bs.intact.data();
+    for (std::size_t e = 0; e < nb; ++e) {
+      if (!was[e] || is[e]) continue;
+      const std::uint32_t i = B.nbr[B.rev[e]];  // the owner
       if (within && !(*within)[i]) continue;
-      for (std::uint32_t e = B.offset[i]; e < B.offset[i + 1]; ++e)
-        if (then[e] && !m.bs.intact[e])
-          for (std::uint32_t p : {static_cast<std::uint32_t>(i), B.nbr[e]})
-            if (!mark[p]) {
-              mark[p] = 1;
-              set.push_back(p);
-            }
+      for (std::uint32_t p : {i, B.nbr[e]})
+        if (!mark[p]) {
+          mark[p] = 1;
+          set.push_back(p);
+        }
     }
     return std::make_pair(std::move(mark), std::move(set));
   };

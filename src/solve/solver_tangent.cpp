@@ -46,6 +46,24 @@ struct TangentEvaluation {
     }
     return relative_residual();
   }
+  // The solve's first evaluation: only where bonds changed since the last one, if u is still
+  // that evaluation's (compute_forces_since).
+  double start() {
+    const auto tk = Clock::now();
+    const bool whole = m.u_at_forces.size() != m.points() || !std::equal(m.u.begin(), m.u.end(), m.u_at_forces.begin());
+    std::size_t steps = 0;
+    if (!whole)
+      for (const std::uint32_t i : m.changed_since_forces)
+        for (std::uint32_t e = m.bonds.offset[i]; e < m.bonds.offset[i + 1]; ++e) steps += m.bs.active[e];
+    const ForceStatus fs = compute_forces_since(m);
+    r.kernel_s += seconds_since(tk);
+    r.bond_steps += whole ? active : steps;
+    if (!fs.ok) {
+      bad = fs.bad_bond;
+      return NAN;
+    }
+    return relative_residual();
+  }
   // The same after u changed on part of the sheet (compute_forces_of).
   double local(const std::vector<std::uint32_t>& owners, const std::vector<std::uint32_t>& rows) {
     const auto tk = Clock::now();
@@ -284,7 +302,7 @@ class ChordSolve {
 
   SolveResult solve() {
     const auto t0 = Clock::now();
-    res_ = evaluate_();
+    res_ = evaluate_.start();
     if (!std::isfinite(res_)) throw SolverError(no_state_message(m_, evaluate_.bad, 0, "chord"), evaluate_.bad);
     if (C_.stale && res_ > opt_.tolerance) factorize(0);
     hand_over_early(opt_.method == SolverMethod::automatic);

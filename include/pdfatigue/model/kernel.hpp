@@ -48,6 +48,20 @@ ForceStatus compute_forces(Model& m, ForceTiming* timing = nullptr);
 ForceStatus compute_forces_of(Model& m, const std::vector<std::uint32_t>& owners,
                               const std::vector<std::uint32_t>& rows);
 
+// compute_forces where the last whole evaluation (compute_forces) was at this u bit for bit and
+// only the bonds of a few points changed since (refresh_shapes after break_bond, fade_bond,
+// fade_force: Model::changed_since_forces): compute_forces_of on those points as owners and
+// one family hop as rows (a bond's t depends on its owner's bonds alone; f_i on i's bonds and
+// the reverse ones). f then equals compute_forces' to the last bits (the other bonds' z are not
+// refined again). The re-solve after a fatigue step starts with it: a few hundred points
+// instead of the sheet. Otherwise (u moved, no evaluation, too many changed), compute_forces.
+ForceStatus compute_forces_since(Model& m);
+
+// The state a whole evaluation left at this u and z, without refining z: t = P(F, z) a, f and
+// w, to the bit, and the record compute_forces_since starts from. For a resumed run (the
+// checkpoint holds u and z, not t): it then goes on as the uninterrupted run did.
+void restore_forces(Model& m);
+
 // F_xi of one bond at the current displacement (Eq. 7); zero if the bond is inactive.
 Mat2 bond_deformation_gradient(const Model& m, std::uint32_t b);
 

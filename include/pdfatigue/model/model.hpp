@@ -70,6 +70,11 @@ struct Model {
   // (0, 1)) per direction; refresh_shapes() scales their force factor a by the share. Empty
   // otherwise.
   std::vector<std::pair<std::uint32_t, double>> fading;
+  // What the last whole force evaluation saw, for compute_forces_since (kernel.hpp): u then
+  // (empty: no such evaluation, or one since that is not known to match), and the points whose
+  // bonds refresh_shapes() recomputed after it.
+  std::vector<Vec2> u_at_forces;
+  std::vector<std::uint32_t> changed_since_forces;
 
   std::size_t points() const { return cloud.size(); }
   bool is_free(std::size_t i) const { return cloud.kind[i] == PointKind::free; }
