@@ -273,8 +273,10 @@ void FatigueState::load(const char*& p, const char* end) {
 }
 
 std::vector<double> FatigueState::point_remaining_life(const Model& m) const {
-  std::vector<double> out(m.points(), 0.0);
-  for (std::size_t i = 0; i < m.points(); ++i) {
+  const std::size_t n = m.points();
+  std::vector<double> out(n, 0.0);
+#pragma omp parallel for schedule(static, 64)
+  for (std::size_t i = 0; i < n; ++i) {
     double lo = std::numeric_limits<double>::infinity();
     for (std::uint32_t e = m.bonds.offset[i]; e < m.bonds.offset[i + 1]; ++e)
       if (m.bs.intact[e]) lo = std::min(lo, life_[e]);
@@ -289,11 +291,19 @@ std::vector<double> FatigueState::point_bond_energy_max(const Model& m) {
 #pragma omp parallel for schedule(static, 64)
   for (std::size_t i = 0; i < n; ++i) {
     if (!m.is_free(i)) continue;
-    double hi = 0.0;
-    for (std::uint32_t e = m.bonds.offset[i]; e < m.bonds.offset[i + 1]; ++e)
-      if (m.bs.intact[e] && m.is_free(m.bonds.nbr[e]))
-        hi = std::max(hi, bond_energy_density(m.mat.mu, bond_stretch(m, e)));
-    out[i] = hi;
+    // The energy falls with the stretch below 1 and rises above: its largest is at the largest
+    // or the smallest stretch, so the bonds give their squared stretches and two roots are taken.
+    double lo = HUGE_VAL, hi = 0.0;
+    const Vec2 ui = m.u[i];
+    for (std::uint32_t e = m.bonds.offset[i]; e < m.bonds.offset[i + 1]; ++e) {
+      const std::uint32_t j = m.bonds.nbr[e];
+      if (!m.bs.intact[e] || !m.is_free(j)) continue;
+      const Vec2& xi = m.bonds.xi[e];
+      const double s2 = (xi + m.u[j] - ui).squaredNorm() / xi.squaredNorm();
+      lo = std::min(lo, s2);
+      hi = std::max(hi, s2);
+    }
+    out[i] = hi > 0.0 ? std::max(bond_energy_density(m.mat.mu, std::sqrt(hi)), bond_energy_density(m.mat.mu, std::sqrt(lo))) : 0.0;
   }
   return out;
 }

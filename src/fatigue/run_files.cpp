@@ -170,7 +170,7 @@ std::vector<CheckpointSection> run_sections(const RunParts& s, double& wall_offs
 
 RunFiles::RunFiles(const Model& m, fs::path dir)
     : m_(m), dir_(std::move(dir)), files_(!dir_.empty()), vtu_(files_ && m.cfg.output.vtu), pvd_(dir_ / "damage.pvd"),
-      csv_(csv_header()), path_csv_(path_header()) {}
+      cells_(vtu_ ? snapshot_cells(m) : SnapshotCells{}), csv_(csv_header()), path_csv_(path_header()) {}
 
 void RunFiles::record(const FatigueRecord& r, const CrackPaths& cracks) {
   csv_ += csv_row(r);
@@ -188,7 +188,7 @@ void RunFiles::snapshot(const FatigueRecord& r, const Model& m, const FatigueSta
   info.point_scalars["remaining_life"] = st.point_remaining_life(m);
   info.point_scalars["bond_energy_max"] = FatigueState::point_bond_energy_max(m);
   const std::string name = fmt::format("damage_{:05d}.vtu", r.step);
-  write_vtu(dir_ / name, m, info);
+  write_vtu(dir_ / name, m, info, &cells_);
   pvd_.add(r.cycles, name);
 }
 

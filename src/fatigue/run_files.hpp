@@ -47,6 +47,7 @@ class RunFiles {
   const std::filesystem::path dir_;
   const bool files_, vtu_;
   PvdSeries pvd_;
+  SnapshotCells cells_;  // the snapshots' grid squares (built once, if output.vtu)
   std::string csv_, path_csv_;
   std::string ckpt_buffer_;  // write_checkpoint's section buffer, kept between checkpoints
   double wall_offset_ = 0.0;

@@ -6,6 +6,7 @@
 #include <set>
 #include <unordered_map>
 #include <cerrno>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 
@@ -150,18 +151,34 @@ void prepare_output_dir(const fs::path& dir, bool keep_outputs) {
 }
 
 namespace {
-// Whether the pair (a, b) is a broken bond (false if it is intact or no bond at all).
-bool broken_pair(const Model& m, std::uint32_t a, std::uint32_t b) {
+// The bond (a, b) of a's list, or kNoBond.
+std::uint32_t bond_of(const Model& m, std::uint32_t a, std::uint32_t b) {
   const auto first = m.bonds.nbr.begin() + m.bonds.offset[a], last = m.bonds.nbr.begin() + m.bonds.offset[a + 1];
   const auto it = std::lower_bound(first, last, b);
-  return it != last && *it == b && !m.bs.intact[static_cast<std::size_t>(it - m.bonds.nbr.begin())];
+  return it != last && *it == b ? static_cast<std::uint32_t>(it - m.bonds.nbr.begin()) : SnapshotCells::kNoBond;
 }
 
-// The cells of a snapshot: a quad over every square of the point grid (point (i, j) at
-// ((i + 1/2) dx, (j + 1/2) dx)) whose four corners exist and none of whose six corner pairs (4
-// edges, 2 diagonals) is a broken bond, so that ParaView's default Surface view of the warped
-// output is a continuous sheet with the crack open; a vertex for every point no quad covers.
-void add_cells(vtkUnstructuredGrid* grid, const Model& m) {
+// The cells of a snapshot: the quads of `c` none of whose corner pairs is a broken bond, so
+// that ParaView's default Surface view of the warped output is a continuous sheet with the
+// crack open; a vertex for every point no quad covers.
+void add_cells(vtkUnstructuredGrid* grid, const Model& m, const SnapshotCells& c) {
+  const std::size_t n = m.points();
+  std::vector<std::uint8_t> covered(n, 0);
+  for (std::size_t q = 0; q < c.quads.size(); ++q) {
+    bool ok = true;
+    for (const std::uint32_t e : c.pairs[q]) ok = ok && (e == SnapshotCells::kNoBond || m.bs.intact[e]);
+    if (!ok) continue;
+    const auto& k = c.quads[q];
+    const vtkIdType ids[4] = {k[0], k[1], k[2], k[3]};
+    grid->InsertNextCell(VTK_QUAD, 4, ids);
+    for (const auto p : k) covered[p] = 1;
+  }
+  for (vtkIdType p = 0; p < static_cast<vtkIdType>(n); ++p)
+    if (!covered[p]) grid->InsertNextCell(VTK_VERTEX, 1, &p);
+}
+}  // namespace
+
+SnapshotCells snapshot_cells(const Model& m) {
   const double dx = m.cloud.dx;
   const std::size_t n = m.points();
   constexpr long kOff = 1 << 20;
@@ -170,31 +187,35 @@ void add_cells(vtkUnstructuredGrid* grid, const Model& m) {
   at.reserve(n);
   for (std::uint32_t p = 0; p < n; ++p)
     at[key(std::lround(m.cloud.X[p].x() / dx - 0.5), std::lround(m.cloud.X[p].y() / dx - 0.5))] = p;
-  std::vector<std::uint8_t> covered(n, 0);
+  SnapshotCells c;
   for (std::uint32_t p = 0; p < n; ++p) {
     const long i = std::lround(m.cloud.X[p].x() / dx - 0.5), j = std::lround(m.cloud.X[p].y() / dx - 0.5);
-    std::array<std::uint32_t, 4> c{p, 0, 0, 0};
+    std::array<std::uint32_t, 4> k{p, 0, 0, 0};
     bool ok = true;
     const long di[3] = {1, 1, 0}, dj[3] = {0, 1, 1};
-    for (int k = 0; k < 3 && ok; ++k) {
-      const auto it = at.find(key(i + di[k], j + dj[k]));
+    for (int s = 0; s < 3 && ok; ++s) {
+      const auto it = at.find(key(i + di[s], j + dj[s]));
       ok = it != at.end();
-      if (ok) c[k + 1] = it->second;
+      if (ok) k[s + 1] = it->second;
     }
     if (!ok) continue;
-    for (int a = 0; a < 4 && ok; ++a)
-      for (int b = a + 1; b < 4 && ok; ++b) ok = !broken_pair(m, c[a], c[b]);
-    if (!ok) continue;
-    const vtkIdType ids[4] = {c[0], c[1], c[2], c[3]};
-    grid->InsertNextCell(VTK_QUAD, 4, ids);
-    for (const auto q : c) covered[q] = 1;
+    std::array<std::uint32_t, 6> e{};
+    int q = 0;
+    for (int a = 0; a < 4; ++a)
+      for (int b = a + 1; b < 4; ++b) e[q++] = bond_of(m, k[a], k[b]);
+    c.quads.push_back(k);
+    c.pairs.push_back(e);
   }
-  for (vtkIdType p = 0; p < static_cast<vtkIdType>(n); ++p)
-    if (!covered[p]) grid->InsertNextCell(VTK_VERTEX, 1, &p);
+  return c;
 }
-}  // namespace
 
-void write_vtu(const fs::path& file, const Model& m, const SnapshotInfo& info) {
+void write_vtu(const fs::path& file, const Model& m, const SnapshotInfo& info, const SnapshotCells* cells) {
+  // VTK's own threads (its SMP backend, TBB in Debian's build) would compete with OpenMP's for
+  // the cores; a snapshot is written between solves, on one thread. VTK reads the variable when
+  // it first needs its backend (vtkSMPTools.h itself does not compile as C++20); a user's own
+  // setting stands.
+  static const int sequential = setenv("VTK_SMP_BACKEND_IN_USE", "Sequential", 0);
+  (void)sequential;
   const vtkIdType n = static_cast<vtkIdType>(m.points());
   for (const auto& u : m.u)
     if (!std::isfinite(u.x()) || !std::isfinite(u.y()))
@@ -206,7 +227,8 @@ void write_vtu(const fs::path& file, const Model& m, const SnapshotInfo& info) {
   vtkNew<vtkUnstructuredGrid> grid;
   grid->SetPoints(pts);
   grid->Allocate(n);
-  add_cells(grid, m);
+  if (cells) add_cells(grid, m, *cells);
+  else add_cells(grid, m, snapshot_cells(m));
 
   auto disp = make_array("displacement", 3, n);
   for (vtkIdType i = 0; i < n; ++i) disp->SetTuple3(i, m.u[i].x(), m.u[i].y(), 0.0);

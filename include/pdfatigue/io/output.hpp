@@ -1,9 +1,11 @@
-// Output: VTU snapshots (VTK XML, binary, zlib-compressed), a .pvd collection, and the run's
+// Output: VTU snapshots (VTK XML, raw appended data, LZ4-compressed), a .pvd collection, and the run's
 // summary.json. Every file is written to a temporary name in the same directory and renamed
 // into place, so a run killed at any moment leaves only complete files.
 // Single threaded; call between solves.
 #pragma once
 
+#include <array>
+#include <cstdint>
 #include <filesystem>
 #include <functional>
 #include <map>
@@ -24,9 +26,22 @@ struct SnapshotInfo {
   std::map<std::string, std::vector<double>> point_scalars;
 };
 
+// What a snapshot's cells are made of, from the grid alone: every square of the point grid
+// (point (i, j) at ((i + 1/2) dx, (j + 1/2) dx)) whose four corners exist, and the bonds of its
+// six corner pairs (4 edges, 2 diagonals; kNoBond where the pair is no bond). A series builds
+// it once; each snapshot keeps the squares none of whose pairs is a broken bond.
+struct SnapshotCells {
+  static constexpr std::uint32_t kNoBond = 0xffffffffu;
+  std::vector<std::array<std::uint32_t, 4>> quads;  // corners, counter-clockwise from (i, j)
+  std::vector<std::array<std::uint32_t, 6>> pairs;  // per quad: the bonds (a, b), a < b corners
+};
+SnapshotCells snapshot_cells(const Model& m);
+
 // Writes one VTU of the model's current state with point arrays displacement (3), damage,
 // point_kind, and (if cfg.output.stress) first_pk_stress (9) and strain_energy_density.
-void write_vtu(const std::filesystem::path& file, const Model& m, const SnapshotInfo& info);
+// `cells`: snapshot_cells(m), if the caller keeps it (a series); else built here.
+void write_vtu(const std::filesystem::path& file, const Model& m, const SnapshotInfo& info,
+               const SnapshotCells* cells = nullptr);
 
 // A .pvd collection, rewritten (atomically) after every added snapshot.
 class PvdSeries {
