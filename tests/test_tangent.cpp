@@ -62,6 +62,54 @@ TEST_CASE("stiffness: K v matches central differences of the forces on a loaded 
   }
 }
 
+TEST_CASE("stiffness: rows of part of the sheet are K's in the columns whose family they hold") {
+  pdf::Config c = small_notched_sheet();
+  c.loading.lambda_bulk = 1.6;
+  pdf::Model m = pdf::build_model(c);
+  pdf::solve_initial(m);
+  pdf::Stiffness whole(m), part(m);
+  REQUIRE(part.assemble(m));  // K at the equilibrium; then u moves and part is assembled again on P + 1 hop
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  for (std::size_t i = 0; i < m.points(); ++i)
+    if (m.is_free(i)) m.u[i] += 5e-5 * pdf::Vec2(U(rng), U(rng));
+  REQUIRE(pdf::compute_forces(m).ok);
+  REQUIRE(whole.assemble(m));
+  // P: the points within 0.8 mm of a point ahead of the notch tip; rows: P and one family hop.
+  const pdf::Vec2 at(0.0085, c.crack_line_y());
+  std::vector<std::uint8_t> inP(m.points(), 0), inR(m.points(), 0);
+  std::vector<std::uint32_t> rows;
+  for (std::uint32_t i = 0; i < m.points(); ++i)
+    if ((m.cloud.X[i] - at).norm() < 8e-4) inP[i] = 1;
+  for (std::uint32_t i = 0; i < m.points(); ++i) {
+    bool near = inP[i];
+    for (std::uint32_t e = m.bonds.offset[i]; e < m.bonds.offset[i + 1] && !near; ++e) near = inP[m.bonds.nbr[e]];
+    if (near) {
+      inR[i] = 1;
+      rows.push_back(i);
+    }
+  }
+  REQUIRE(part.assemble_rows_of(m, rows));
+  const auto W = whole.rows(), Pr = part.rows();
+  std::vector<std::uint32_t> point_of(whole.size());
+  for (std::uint32_t i = 0; i < m.points(); ++i)
+    if (whole.dof(i) >= 0) point_of[whole.dof(i)] = point_of[whole.dof(i) + 1] = i;
+  double scale = 0.0, in_p = 0.0, in_row_p = 0.0;
+  int checked = 0;
+  for (int r = 0; r < whole.size(); ++r) {
+    if (!inR[point_of[r]]) continue;
+    for (int k = W.outerIndexPtr()[r]; k < W.outerIndexPtr()[r + 1]; ++k) {
+      const double d = std::abs(W.valuePtr()[k] - Pr.valuePtr()[k]);  // the same pattern
+      scale = std::max(scale, std::abs(W.valuePtr()[k]));
+      if (inP[point_of[W.innerIndexPtr()[k]]]) in_p = std::max(in_p, d), ++checked;
+      if (inP[point_of[r]]) in_row_p = std::max(in_row_p, d);
+    }
+  }
+  REQUIRE(checked > 100);
+  CHECK(in_p <= 1e-14 * scale);     // every row of R in the columns of P
+  CHECK(in_row_p <= 1e-14 * scale); // the rows of P in every column
+}
+
 TEST_CASE("newton: reaches ADR's equilibrium on the notched sheet") {
   pdf::Config c = small_notched_sheet();
   c.loading.lambda_bulk = 1.5;

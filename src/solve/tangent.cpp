@@ -68,27 +68,16 @@ bool Stiffness::assemble(const Model& m, std::uint32_t* bad_bond, bool column_ma
 }
 
 bool Stiffness::assemble_rows_of(const Model& m, const std::vector<std::uint32_t>& points, std::uint32_t* bad_bond) {
-  // Row i reads the tangents of i's bonds and of its neighbours' (their reverse bonds).
-  const Bonds& B = m.bonds;
-  std::vector<std::uint8_t> mark(m.points(), 0);
-  std::vector<std::uint32_t> owners;
-  auto add = [&](std::uint32_t p) {
-    if (!mark[p]) {
-      mark[p] = 1;
-      owners.push_back(p);
-    }
-  };
-  for (auto i : points) {
-    add(i);
-    for (std::uint32_t e = B.offset[i]; e < B.offset[i + 1]; ++e) add(B.nbr[e]);
-  }
-  std::sort(owners.begin(), owners.end());
-  const std::uint32_t bad = bond_tangents(m, &owners);
+  // Row i reads the tangents of i's bonds and of its neighbours' (their reverse bonds): those
+  // of `points` only are computed, and the reverse bonds of the others left out.
+  std::vector<std::uint8_t> fresh(m.points(), 0);
+  for (auto i : points) fresh[i] = 1;
+  const std::uint32_t bad = bond_tangents(m, &points);
   if (bad != std::numeric_limits<std::uint32_t>::max()) {
     if (bad_bond) *bad_bond = bad;
     return false;
   }
-  assemble_rows(m, &points);
+  assemble_rows(m, &points, &fresh);
   return true;
 }
 
@@ -130,7 +119,8 @@ std::uint32_t Stiffness::bond_tangents(const Model& m, const std::vector<std::ui
 }
 
 // The rows of K from w_: each free point's row (of `rows`, or all), by owner (no atomics).
-void Stiffness::assemble_rows(const Model& m, const std::vector<std::uint32_t>* rows) {
+void Stiffness::assemble_rows(const Model& m, const std::vector<std::uint32_t>* rows,
+                              const std::vector<std::uint8_t>* fresh) {
   const Bonds& B = m.bonds;
   const BondState& bs = m.bs;
   const std::size_t n = m.points(), count = rows ? rows->size() : n;
@@ -177,7 +167,7 @@ void Stiffness::assemble_rows(const Model& m, const std::vector<std::uint32_t>* 
         const std::uint32_t j = B.nbr[e];
         const double V = m.cloud.volume[j];
         if (bs.active[e]) add_bond(e, static_cast<std::uint32_t>(i), V);
-        if (bs.active[B.rev[e]]) add_bond(B.rev[e], j, -V);
+        if (bs.active[B.rev[e]] && (!fresh || (*fresh)[j])) add_bond(B.rev[e], j, -V);
       }
       const int c = pos[i];
       if (vx[c] == 0.0 && vx[c + 1] == 0.0 && vy[c] == 0.0 && vy[c + 1] == 0.0) {

@@ -35,8 +35,11 @@ class Stiffness {
   // always current.
   bool assemble(const Model& m, std::uint32_t* bad_bond = nullptr, bool column_major = true);
 
-  // Only the rows of the free points in `points` (rows() holds them at m's state; the other
-  // rows keep what they held): the tangent near the crack tip for chord's patch (chord_patch.hpp).
+  // Only the rows of the free points in `points`, from the tangents of the bonds of `points`
+  // alone (the other rows keep what they held): the tangent near the crack tip for chord's
+  // patch (chord_patch.hpp). An entry (i, c) is K's at m's state where c's family lies within
+  // `points` (a bond j -> i enters row i in column j and its members, all within delta of j);
+  // with points = a patch P and one family hop, the rows of P and the columns of P are exact.
   bool assemble_rows_of(const Model& m, const std::vector<std::uint32_t>& points, std::uint32_t* bad_bond = nullptr);
 
   const Eigen::SparseMatrix<double>& matrix() const { return K_; }  // column major
@@ -49,9 +52,11 @@ class Stiffness {
 
  private:
   // assemble's two passes: w_ per bond at its F (returns the smallest bond without a
-  // plane-stress state, or UINT32_MAX), then the rows of K from w_; both over all points or a list.
+  // plane-stress state, or UINT32_MAX), then the rows of K from w_; both over all points or a
+  // list (`fresh`: the owners whose w_ is current; the reverse bonds of the others are left out).
   std::uint32_t bond_tangents(const Model& m, const std::vector<std::uint32_t>* owners = nullptr);
-  void assemble_rows(const Model& m, const std::vector<std::uint32_t>* rows = nullptr);
+  void assemble_rows(const Model& m, const std::vector<std::uint32_t>* rows = nullptr,
+                     const std::vector<std::uint8_t>* fresh = nullptr);
   std::vector<int> dof_;
   std::vector<std::uint32_t> bptr_, bcol_;  // per point: the column points of its rows (sorted)
   std::vector<int> outer_, inner_;  // row-major scalar pattern (rows x, y of a point are adjacent)
