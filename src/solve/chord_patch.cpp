@@ -24,8 +24,8 @@ void grow(const Bonds& B, std::vector<std::uint8_t>& mark, std::vector<std::uint
 }
 
 // Rows `rows` of the row-major K, its columns renumbered by `col` (col[c] < 0: left out; col
-// increasing where it is not, so every row stays sorted) or kept (null), `cols` wide: the CSR
-// arrays copied row by row, entries in K's order (explicit zeros kept).
+// increasing where it is not, so every row stays sorted), `cols` wide: the CSR arrays copied
+// row by row, entries in K's order (explicit zeros kept).
 Eigen::SparseMatrix<double, Eigen::RowMajor, int> select_rows(
     const Eigen::Map<const Eigen::SparseMatrix<double, Eigen::RowMajor, int>>& K, const std::vector<int>& rows,
     const std::vector<int>* col, Eigen::Index cols) {
@@ -113,7 +113,8 @@ bool ChordPatch::build(const Model& m, Stiffness& S, const std::vector<std::uint
   rows_ = rows;
 
   const int nd = S.size();
-  std::vector<int> ppos(nd, -1);
+  std::vector<int>& ppos = ppos_;
+  ppos.assign(nd, -1);
   std::vector<std::uint32_t> free_points;  // the patch's free points, in pdofs_'s order
   for (auto i : patch_points)
     if (S.dof(i) >= 0) {
@@ -127,11 +128,9 @@ bool ChordPatch::build(const Model& m, Stiffness& S, const std::vector<std::uint
     if (S.dof(i) >= 0)
       for (int d = 0; d < 2; ++d) rdofs_.push_back(S.dof(i) + d);
   if (pdofs_.empty()) return true;
-  const auto K = S.rows();
   const auto np = static_cast<Eigen::Index>(pdofs_.size());
-  KRP_ = select_rows(K, rdofs_, &ppos, np);  // col major from the rows: as Eigen's triplets give it
-  KPA_ = select_rows(K, pdofs_, nullptr, nd);
-  const Eigen::SparseMatrix<double, Eigen::RowMajor, int> A = select_rows(K, pdofs_, &ppos, np);
+  const Eigen::SparseMatrix<double, Eigen::RowMajor, int> A = select_rows(S.rows(), pdofs_, &ppos, np);
+  S_ = &S;
   lu_.analyse(A, patch_order(m, free_points));
   if (!lu_.factorize(A)) {
     clear();
@@ -154,12 +153,27 @@ Eigen::VectorXd ChordPatch::apply(const BandLU& K0, const Eigen::VectorXd& f) co
   Eigen::VectorXd fp(np);
   for (Eigen::Index k = 0; k < np; ++k) fp[k] = f[pdofs_[k]];
   const Eigen::VectorXd d = lu_.solve(fp);
+  // K's rows in place (S's CSR, columns ascending: a product by a column-major copy of the
+  // block adds the same terms in the same order).
+  const auto K = S_->rows();
+  const int* ko = K.outerIndexPtr();
+  const int* ki = K.innerIndexPtr();
+  const double* kv = K.valuePtr();
   Eigen::VectorXd r = f;
-  const Eigen::VectorXd kd = KRP_ * d;
-  for (std::size_t k = 0; k < rdofs_.size(); ++k) r[rdofs_[k]] -= kd[static_cast<Eigen::Index>(k)];
+  for (const int row : rdofs_) {  // r = f - K_:P d
+    double t = 0.0;
+    for (int p = ko[row]; p < ko[row + 1]; ++p)
+      if (const int c = ppos_[ki[p]]; c >= 0) t += kv[p] * d[c];
+    r[row] -= t;
+  }
   Eigen::VectorXd z = K0.solve(r);
   for (Eigen::Index k = 0; k < np; ++k) z[pdofs_[k]] += d[k];
-  const Eigen::VectorXd r2 = fp - KPA_ * z;
+  Eigen::VectorXd r2(np);  // f_P - K_P: z
+  for (Eigen::Index k = 0; k < np; ++k) {
+    double t = 0.0;
+    for (int p = ko[pdofs_[k]]; p < ko[pdofs_[k] + 1]; ++p) t += kv[p] * z[ki[p]];
+    r2[k] = fp[k] - t;
+  }
   const Eigen::VectorXd d2 = lu_.solve(r2);
   for (Eigen::Index k = 0; k < np; ++k) z[pdofs_[k]] += d2[k];
   return z;

@@ -41,10 +41,13 @@ class ChordPatch {
     pdofs_.clear();
     rdofs_.clear();
     rows_.clear();
+    S_ = nullptr;
   }
   bool empty() const { return pdofs_.empty(); }
   int points() const { return static_cast<int>(pdofs_.size() / 2); }
-  // z = M^-1 f over the free dofs (S's numbering).
+  // z = M^-1 f over the free dofs (S's numbering). Reads the rows of the patch and one hop in
+  // build()'s S, so S must not be assembled again while the patch is in use (chord clears the
+  // patch when it factorises).
   Eigen::VectorXd apply(const BandLU& K0, const Eigen::VectorXd& f) const;
   // u_P += K_PP^-1 f_P over the free dofs (S's numbering): the patch relaxed with the rest held.
   void local_step(const Eigen::VectorXd& f, Eigen::VectorXd& u) const;
@@ -56,8 +59,8 @@ class ChordPatch {
   std::vector<int> pdofs_;     // the patch's dofs in S's numbering, ascending
   std::vector<int> rdofs_;     // the dofs whose rows couple to the patch (P and 1 hop around)
   std::vector<std::uint32_t> rows_;  // their points
-  Eigen::SparseMatrix<double> KRP_;  // K rows rdofs_, columns pdofs_
-  Eigen::SparseMatrix<double, Eigen::RowMajor> KPA_;  // K rows pdofs_, all columns
+  std::vector<int> ppos_;            // per dof of S: its place in pdofs_, or -1
+  const Stiffness* S_ = nullptr;     // K's rows rdofs_ (exact in pdofs_'s columns) and pdofs_
   BandLU lu_;  // K_PP (single-precision factors: a preconditioner's accuracy)
 };
 
