@@ -1,7 +1,7 @@
 // The solvers' cost model, in one place (docs/scaling.md, "What auto picks"): the seconds of
 // their operations on 2 vCPUs, from operation counts (docs/decisions.md, "When to
 // refactorise"), and the iterations a fatigue re-solve takes, fitted to perf/grid_cost.sh (at
-// 4c3f6b5; with the tip patch at 8c845e2). auto's choice of method (auto_cost.cpp) and chord's
+// 4c3f6b5; with the tip patch at 8c845e2, its one-hop width at the commit after eb1209d). auto's choice of method (auto_cost.cpp) and chord's
 // rules (solver_tangent.cpp) both count with them. They are models, not timings: what a solve
 // does never depends on how fast this machine is.
 #pragma once
@@ -25,7 +25,9 @@ inline double chord_iteration_seconds(double n, double p, double q, double bonds
 constexpr double kPaperPoints = 5400;
 constexpr double kChordIterations = 3.86, kChordIterationsPerDoubling = 0.72;
 constexpr double kAdrIterations = 29.2, kAdrIterationsPerDoubling = 1.8;
-constexpr double kPatchIterations = 1.82, kPatchIterationsPerDoubling = 0.13;
+// With the patch (one hop): the main job's 777 iterations in 403 re-solves, and 347 in 112 at
+// 600 x 120 to 1 mm (75,600 points, 3.8 doublings).
+constexpr double kPatchIterations = 1.93, kPatchIterationsPerDoubling = 0.31;
 inline double chord_iterations(double points, bool patch) {
   const double pts = std::max(points, 1.0);
   return patch ? std::max(1.0, kPatchIterations + kPatchIterationsPerDoubling * std::log2(pts / kPaperPoints))

@@ -84,7 +84,7 @@ struct SolverConfig {
   int continuation_steps = 8;    // fatigue re-solve fallback: fade the step's bonds out in k cuts (0: off)
   double chord_max_mb = 0;       // auto: chord's band factor may take at most this (0: no cap but memory_fraction)
   double memory_fraction = 0.5;  // auto: chord only if model + factor fit in this share of physical memory
-  int chord_patch_hops = 2;      // chord: the tip patch solved exactly, this many family hops wide (0: off)
+  int chord_patch_hops = 1;      // chord: the tip patch solved exactly, this many family hops wide (0: off)
   int chord_local_steps = 1;     // chord: the tip patch relaxed on its own this many times before a re-solve
   // chord: the patch is used where a chord iteration is modelled to cost at least this [s]
   // (solver_tangent.cpp). Not a scene key: the tests set 0 to use it on small sheets.
