@@ -1,7 +1,7 @@
 // The solvers' cost model, in one place (docs/scaling.md, "What auto picks"): the seconds of
 // their operations on 2 vCPUs, from operation counts (docs/decisions.md, "When to
 // refactorise"), and the iterations a fatigue re-solve takes, fitted to perf/grid_cost.sh (at
-// 4c3f6b5; with the tip patch at 8c845e2, its one-hop width at the commit after eb1209d). auto's choice of method (auto_cost.cpp) and chord's
+// 4c3f6b5; with the tip patch at 8c845e2, its one-hop width at 001b735). auto's choice of method (auto_cost.cpp) and chord's
 // rules (solver_tangent.cpp) both count with them. They are models, not timings: what a solve
 // does never depends on how fast this machine is.
 #pragma once
