@@ -143,8 +143,19 @@ fi
 # The paper's grid to 1 mm with a checkpoint every step: a second or two, much of it writing
 # checkpoints, so a random kill lands inside one often.
 long="--set fatigue.target_crack_extension=0.001 --set fatigue.fit_from=0.0002 --set output.checkpoint_every=1 --set output.vtu=true"
+t_long0=$(date +%s.%N)
 "$exe" run "$scene" --out "$tmp/long_full" $long --quiet || fail "the uninterrupted long run"
+t_long=$(awk -v a="$t_long0" -v b="$(date +%s.%N)" 'BEGIN{print b - a}')
 csv_of "$tmp/long_full" > "$tmp/long.csv"
+# Stopped after its last checkpoint but before its summary: --resume ends it as it would have.
+cp -r "$tmp/long_full" "$tmp/no_summary"
+rm "$tmp/no_summary/summary.json" "$tmp/no_summary/.pdfatigue.lock"
+"$exe" run "$scene" --out "$tmp/no_summary" $long --quiet --resume 2>"$tmp/err" \
+  || fail "resume of a run stopped before its summary: $(cat "$tmp/err")"
+[ -s "$tmp/no_summary/summary.json" ] || fail "resume of a run stopped before its summary wrote none"
+csv_of "$tmp/no_summary" | cmp -s - "$tmp/long.csv" || fail "resume of a run stopped before its summary changed its records"
+# With its summary the run is finished: --resume refuses and leaves the folder as it is.
+refused 2 "nothing resumed" "$exe" run "$scene" --out "$tmp/no_summary" $long --quiet --resume
 started() { i=0; while [ ! -s "$1/checkpoint.bin" ] && [ $i -lt 300 ]; do sleep 0.05; i=$((i + 1)); done; }
 
 # The first run grows the crack 4 mm, so that it is still writing when the second one starts.
@@ -157,11 +168,14 @@ csv_of "$tmp/busy" | head -n "$(wc -l < "$tmp/long.csv")" | cmp -s - "$tmp/long.
   || fail "the first of two concurrent runs was disturbed"
 no_temps "$tmp/busy" "concurrent runs"
 
-for delay in 0.15 0.4 0.7 1.1; do
+# The kills land at fractions of what the uninterrupted run had left after its first checkpoint.
+for frac in 0.1 0.3 0.5 0.75; do
   rm -rf "$tmp/kill"
+  t0=$(date +%s.%N)
   "$exe" run "$scene" --out "$tmp/kill" $long --quiet &
   pid=$!
   started "$tmp/kill"
+  delay=$(awk -v t="$t_long" -v a="$t0" -v b="$(date +%s.%N)" -v f="$frac" 'BEGIN{d = f * (t - (b - a)); printf "%.3f", (d > 0 ? d : 0)}')
   sleep $delay
   kill -KILL $pid 2>/dev/null
   wait $pid 2>/dev/null

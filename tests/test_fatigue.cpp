@@ -358,6 +358,9 @@ void check_chord_resume(bool patch, pdf::SolverMethod method = pdf::SolverMethod
       CHECK(resumed.records[k].cycles == full.records[k].cycles);
       CHECK(resumed.records[k].solver_iterations == full.records[k].solver_iterations);
       CHECK(resumed.records[k].residual == full.records[k].residual);
+      CHECK(resumed.records[k].energy == full.records[k].energy);  // the restored forces' w
+      const double Gr = resumed.records[k].G, Gf = full.records[k].G;
+      CHECK((std::isnan(Gf) ? std::isnan(Gr) : Gr == Gf));
     }
   }
   CHECK(factor_carried >= 2);  // most stops fall inside a factor's life, not on a stale factor

@@ -212,10 +212,18 @@ TEST_CASE("forces since the last evaluation: after bonds broke at the same u, th
     }
     return d / scale;
   };
-  pdf::Model full = m, since = m;
+  pdf::Model full = m, since = m, probe = m;
   REQUIRE(pdf::compute_forces(full).ok);
-  REQUIRE(pdf::compute_forces_since(since).ok);
+  std::size_t steps = 0;
+  REQUIRE(pdf::compute_forces_since(since, &steps).ok);
   CHECK(worst(since, full) < 1e-12);
+  CHECK(steps > 0);
+  CHECK(steps < m.bonds.size() / 10);
+  // A point far from the breaks keeps its f: it was not evaluated again.
+  const std::uint32_t far = (m.cloud.X[0] - tip).norm() > (m.cloud.X[m.points() - 1] - tip).norm() ? 0 : m.points() - 1;
+  probe.f[far] = pdf::Vec2(12345.0, -6789.0);
+  REQUIRE(pdf::compute_forces_since(probe).ok);
+  CHECK(probe.f[far] == pdf::Vec2(12345.0, -6789.0));
   CHECK(worst(m, full) > 1e-6);  // the forces did change
   CHECK(pdf::evaluated_strain_energy(since) == doctest::Approx(pdf::evaluated_strain_energy(full)).epsilon(1e-13));
   CHECK(since.u_at_forces.size() == m.points());

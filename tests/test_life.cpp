@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <utility>
 #include <vector>
 
 #include "pdfatigue/fatigue/fatigue.hpp"
@@ -233,24 +234,30 @@ TEST_CASE("G per step of a straight crack in pure shear: Rivlin-Thomas H W(lambd
 }
 
 TEST_CASE("each record's strain energy from its last solve equals a pass over the bonds") {
-  // Through fragments, a separation and its last relaxation; and through fast fracture (its
-  // avalanche breaks bonds after a solve, so the energy is the pass's there).
+  // Through a separation and its last relaxation, and through fast fracture (an avalanche's
+  // breaks and re-solves at constant N).
   pdf::Config sep = small_fatigue();
   sep.fatigue.stop = pdf::FatigueStop::separation;
   pdf::Config fast = small_fatigue();
   fast.fatigue.eps_c = 1.2 * fast.fatigue.eps_inf;
-  for (const pdf::Config& c : {sep, fast}) {
+  const std::pair<pdf::Config, pdf::StopReason> cases[] = {{sep, pdf::StopReason::separated},
+                                                          {fast, pdf::StopReason::fast_fracture}};
+  for (const auto& [c, stop] : cases) {
     pdf::FatigueOutput by_pass;
     by_pass.energy_by_pass = true;
     pdf::Model m1 = pdf::build_model(c), m2 = pdf::build_model(c);
     const auto a = pdf::run_fatigue(m1, {}), b = pdf::run_fatigue(m2, by_pass);
     REQUIRE(a.records.size() == b.records.size());
     REQUIRE(a.records.size() > 0);
+    CHECK(a.stop == stop);
+    int differ = 0;  // the two ways round differently: the solve's energy was the one taken
     for (std::size_t k = 0; k < a.records.size(); ++k) {
       CAPTURE(k);
       CHECK(a.records[k].energy == doctest::Approx(b.records[k].energy).epsilon(1e-12));
       CHECK(a.records[k].bonds_broken == b.records[k].bonds_broken);
+      differ += a.records[k].energy != b.records[k].energy;
     }
+    CHECK(differ > 0);
   }
 }
 

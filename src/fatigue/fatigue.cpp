@@ -176,11 +176,17 @@ class FatigueLoop {
   }
 
   // A resumed run that its stopping keys (or its ended life) stop before any step: nothing to
-  // resume, and the folder keeps the finished run's results as they are.
-  void refuse_finished() const {
+  // resume, and the folder keeps the finished run's results as they are. Unless the run was
+  // stopped after its last checkpoint and before its summary (no summary.json): then it ends
+  // here, as it would have, and the caller writes the summary.
+  void refuse_finished() {
     const FatigueRecord& r = run_.records.back();
     const StopReason again = is_failure(run_.stop) ? run_.stop : finished(r);
     if (again == StopReason::none) return;
+    if (!std::filesystem::exists(out_.dir / "summary.json")) {
+      run_.stop = again;
+      return;
+    }
     std::string why;
     switch (again) {
       case StopReason::target:

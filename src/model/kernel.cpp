@@ -210,10 +210,14 @@ ForceStatus compute_forces_of(Model& m, const std::vector<std::uint32_t>& owners
   return s;
 }
 
-ForceStatus compute_forces_since(Model& m) {
+ForceStatus compute_forces_since(Model& m, std::size_t* bond_steps) {
   const std::size_t n = m.points();
-  if (m.u_at_forces.size() != n || !std::equal(m.u.begin(), m.u.end(), m.u_at_forces.begin()))
+  if (m.u_at_forces.size() != n || !std::equal(m.u.begin(), m.u.end(), m.u_at_forces.begin())) {
+    if (bond_steps)
+      *bond_steps = static_cast<std::size_t>(std::count(m.bs.active.begin(), m.bs.active.end(), std::uint8_t{1}));
     return compute_forces(m);
+  }
+  if (bond_steps) *bond_steps = 0;
   if (m.changed_since_forces.empty()) return {};
   const Bonds& B = m.bonds;
   std::vector<std::uint8_t> mark(n, 0);
@@ -232,6 +236,9 @@ ForceStatus compute_forces_since(Model& m) {
       }
   std::sort(owners.begin(), owners.end());
   std::sort(rows.begin(), rows.end());
+  if (bond_steps)
+    for (const std::uint32_t i : owners)
+      for (std::uint32_t e = B.offset[i]; e < B.offset[i + 1]; ++e) *bond_steps += m.bs.active[e];
   std::vector<Vec2> u = std::move(m.u_at_forces);
   const ForceStatus s = compute_forces_of(m, owners, rows);
   if (s.ok) m.u_at_forces = std::move(u);

@@ -214,7 +214,8 @@ void save_model_state(const Model& m, std::string& out) {
   w.vec(m.u);
   w.vec(m.bs.z);
   w.vec(m.bs.intact);
-  // Whether the forces in memory are a whole evaluation's at this u and bond state (restore_forces).
+  // Whether the forces in memory are t = P(F, z) a of every active bond at this u and bond state,
+  // as a whole evaluation (or compute_forces_since after one) leaves them (restore_forces).
   const bool at_u = m.u_at_forces.size() == m.points() && m.changed_since_forces.empty() &&
                     std::equal(m.u.begin(), m.u.end(), m.u_at_forces.begin());
   w.pod<std::uint8_t>(at_u);
@@ -249,6 +250,8 @@ void load_model_state(Model& m, const char*& p, const char* end) {
   m.u = std::move(u);
   m.bs.z = std::move(z);
   for (auto& v : m.v) v.setZero();
+  m.u_at_forces.clear();  // no evaluation of this state yet
+  m.changed_since_forces.clear();
   if (p != end && r.pod<std::uint8_t>() == 1) restore_forces(m);  // absent in older checkpoints
 }
 

@@ -50,14 +50,10 @@ struct TangentEvaluation {
   // that evaluation's (compute_forces_since).
   double start() {
     const auto tk = Clock::now();
-    const bool whole = m.u_at_forces.size() != m.points() || !std::equal(m.u.begin(), m.u.end(), m.u_at_forces.begin());
     std::size_t steps = 0;
-    if (!whole)
-      for (const std::uint32_t i : m.changed_since_forces)
-        for (std::uint32_t e = m.bonds.offset[i]; e < m.bonds.offset[i + 1]; ++e) steps += m.bs.active[e];
-    const ForceStatus fs = compute_forces_since(m);
+    const ForceStatus fs = compute_forces_since(m, &steps);
     r.kernel_s += seconds_since(tk);
-    r.bond_steps += whole ? active : steps;
+    r.bond_steps += steps;
     if (!fs.ok) {
       bad = fs.bad_bond;
       return NAN;

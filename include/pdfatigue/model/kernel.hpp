@@ -55,7 +55,8 @@ ForceStatus compute_forces_of(Model& m, const std::vector<std::uint32_t>& owners
 // the reverse ones). f then equals compute_forces' to the last bits (the other bonds' z are not
 // refined again). The re-solve after a fatigue step starts with it: a few hundred points
 // instead of the sheet. Otherwise (u moved, no evaluation, too many changed), compute_forces.
-ForceStatus compute_forces_since(Model& m);
+// `bond_steps`, if given, receives the number of bonds evaluated.
+ForceStatus compute_forces_since(Model& m, std::size_t* bond_steps = nullptr);
 
 // The state a whole evaluation left at this u and z, without refining z: t = P(F, z) a, f and
 // w, to the bit, and the record compute_forces_since starts from. For a resumed run (the

@@ -39,7 +39,8 @@ class Stiffness {
   // alone (the other rows keep what they held): the tangent near the crack tip for chord's
   // patch (chord_patch.hpp). An entry (i, c) is K's at m's state where c's family lies within
   // `points` (a bond j -> i enters row i in column j and its members, all within delta of j);
-  // with points = a patch P and one family hop, the rows of P and the columns of P are exact.
+  // with points = a patch P and one family hop, the rows of P and the columns of P are exact (the
+  // rest of the rows outside P is not K's until the next assemble()).
   bool assemble_rows_of(const Model& m, const std::vector<std::uint32_t>& points, std::uint32_t* bad_bond = nullptr);
 
   const Eigen::SparseMatrix<double>& matrix() const { return K_; }  // column major
