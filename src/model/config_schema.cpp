@@ -120,7 +120,7 @@ std::vector<KeySpec> schema(Config& c) {
       inum("solver", "chord_local_steps", &s.chord_local_steps, 0, 8,
            "chord with the tip patch: before a re-solve's first iteration the patch is relaxed "
            "this many times on its own with the rest of the sheet held (the patch's tangent, then "
-           "the forces of the points within two hops of it), each step kept only if it lowers "
+           "the forces of the patch and one hop around it), each step kept only if it lowers "
            "the residual (docs/scaling.md); 0: off"),
       num("solver", "tolerance", &s.tolerance, 0, 1, true, "-",
           "stop when |net force on free points| <= tolerance * |grip reaction|"),
