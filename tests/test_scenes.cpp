@@ -214,6 +214,19 @@ TEST_CASE("a crack that enters a hole goes on from its far rim") {
   CHECK(other < 0.05 * fatigue);
 }
 
+TEST_CASE("a crack that stalls at a hole's rim with its damage just below D0 enters the hole") {
+  // input/hole_on_crack_path.toml on the paper's grid: the rim points next to the tip end at
+  // D = 7/18 = 0.389 (their families cut by the hole) with the shielded ligament below eps_inf;
+  // before the stalled-hole rule the run ended "arrested" there (at chord_patch_hops 1).
+  const std::string src = PDF_SOURCE_DIR;
+  const pdf::Config c = pdf::load_scene(src + "/input/hole_on_crack_path.toml",
+                                        {"output.vtu=false", "fatigue.stop=\"separation\""});
+  pdf::Model m = pdf::build_model(c);
+  const auto r = pdf::run_fatigue(m, {});
+  CHECK(r.stop == pdf::StopReason::separated);
+  CHECK(r.records.back().da > 0.010);  // past the hole (its far rim is 9 mm beyond the notch tip)
+}
+
 TEST_CASE("crack paths do not jump onto another notch the crack has not reached") {
   // A cut from edge to edge (no tip of its own) 4 mm ahead of the notch tip.
   pdf::Config c = small_fatigue();

@@ -72,6 +72,25 @@ void FatigueState::mark_over(const Model& m, std::uint32_t i) {
   for (std::uint32_t e = m.bonds.offset[i]; e < m.bonds.offset[i + 1]; ++e) mark_near(m, m.bonds.nbr[e]);
 }
 
+// A crack stalled at a hole's rim: a rim point with a broken bond inside the phase-II region
+// while no phase-II pair is above the fatigue limit. The rim point's family is cut by the hole,
+// so its damage can stay just below D0 (7/18 = 0.389 against 0.39 on the paper's grid) while the
+// material between tip and hole, shielded, loads nothing to eps_inf: the crack has reached the
+// hole, which update_damage would enter at D >= D0. Enters every such hole; true if one was.
+bool FatigueState::enter_stalled_holes(const Model& m) {
+  bool any = false;
+  for (std::size_t h = 0; h < rims_.size(); ++h) {
+    if (entered_[h]) continue;
+    bool touched = false;
+    for (const std::uint32_t p : rims_[h]) touched = touched || (near_[p] && broken_volume_[p] > 0.0);
+    if (!touched) continue;
+    entered_[h] = 1;
+    for (const std::uint32_t p : rims_[h]) mark_over(m, p);
+    any = true;
+  }
+  return any;
+}
+
 void FatigueState::update_damage(const Model& m, std::uint32_t i) {
   if (over_[i] || family_volume_[i] <= 0.0) return;
   if (broken_volume_[i] / family_volume_[i] < m.cfg.fatigue.D0) return;
@@ -89,22 +108,26 @@ bool FatigueState::advance(Model& m, FatigueRecord& rec) {
   const Bonds& B = m.bonds;
   const double mu = m.mat.mu;
   // Candidates: phase-II pairs above the fatigue limit. Broken pairs leave the list here.
-  cand_.clear();
-  std::size_t keep = 0;
-  for (std::size_t k = 0; k < phase2_.size(); ++k) {
-    const std::uint32_t e = phase2_[k];
-    if (!m.bs.intact[e]) continue;
-    phase2_[keep++] = e;
-    const std::uint32_t j = B.nbr[e], i = B.nbr[B.rev[e]];
-    if (!m.is_free(i) || !m.is_free(j) || !(m.bs.active[e] || m.bs.active[B.rev[e]])) continue;
-    const double l = bond_stretch(m, e);
-    const double eps = bond_energy_density(mu, l);
-    if (!(l > 1.0 && eps > fc.eps_inf)) continue;  // stretched bonds only: compression never fatigues
-    // Eq. 14 and 18 per unit A: A only sets the unit of N (see fatigue.hpp).
-    const double rate = std::pow(eps - fc.eps_inf, fc.B);
-    cand_.push_back({life_[e] / rate, rate, e});
-  }
-  phase2_.resize(keep);
+  auto collect = [&] {
+    cand_.clear();
+    std::size_t keep = 0;
+    for (std::size_t k = 0; k < phase2_.size(); ++k) {
+      const std::uint32_t e = phase2_[k];
+      if (!m.bs.intact[e]) continue;
+      phase2_[keep++] = e;
+      const std::uint32_t j = B.nbr[e], i = B.nbr[B.rev[e]];
+      if (!m.is_free(i) || !m.is_free(j) || !(m.bs.active[e] || m.bs.active[B.rev[e]])) continue;
+      const double l = bond_stretch(m, e);
+      const double eps = bond_energy_density(mu, l);
+      if (!(l > 1.0 && eps > fc.eps_inf)) continue;  // stretched bonds only: compression never fatigues
+      // Eq. 14 and 18 per unit A: A only sets the unit of N (see fatigue.hpp).
+      const double rate = std::pow(eps - fc.eps_inf, fc.B);
+      cand_.push_back({life_[e] / rate, rate, e});
+    }
+    phase2_.resize(keep);
+  };
+  collect();
+  if (cand_.empty() && enter_stalled_holes(m)) collect();
   // The rest of the block (times A); infinite at constant loading.
   const double left = blocks_.empty() ? std::numeric_limits<double>::infinity()
                                       : blocks_[block_ % blocks_.size()][1] * fc.A - in_block_;

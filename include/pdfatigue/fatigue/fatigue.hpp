@@ -180,6 +180,7 @@ class FatigueState {
   void mark_near(const Model& m, std::uint32_t i);
   void mark_over(const Model& m, std::uint32_t i);
   void update_damage(const Model& m, std::uint32_t i);
+  bool enter_stalled_holes(const Model& m);
   // Lives 0, bonds broken, damage and phase II updated (in the order given; sorted by the caller).
   void break_pairs(Model& m, const std::vector<std::uint32_t>& pairs);
 
