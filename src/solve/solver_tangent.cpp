@@ -37,14 +37,7 @@ struct TangentEvaluation {
   }
   double operator()() {
     const auto tk = Clock::now();
-    const ForceStatus fs = compute_forces(m);
-    r.kernel_s += seconds_since(tk);
-    r.bond_steps += active;
-    if (!fs.ok) {
-      bad = fs.bad_bond;
-      return NAN;
-    }
-    return relative_residual();
+    return finish(compute_forces(m), tk, active);
   }
   // The solve's first evaluation: only where bonds changed since the last one, if u is still
   // that evaluation's (compute_forces_since).
@@ -52,21 +45,22 @@ struct TangentEvaluation {
     const auto tk = Clock::now();
     std::size_t steps = 0;
     const ForceStatus fs = compute_forces_since(m, &steps);
-    r.kernel_s += seconds_since(tk);
-    r.bond_steps += steps;
-    if (!fs.ok) {
-      bad = fs.bad_bond;
-      return NAN;
-    }
-    return relative_residual();
+    return finish(fs, tk, steps);
   }
   // The same after u changed on part of the sheet (compute_forces_of).
   double local(const std::vector<std::uint32_t>& owners, const std::vector<std::uint32_t>& rows) {
     const auto tk = Clock::now();
     const ForceStatus fs = compute_forces_of(m, owners, rows);
-    r.kernel_s += seconds_since(tk);
+    std::size_t steps = 0;
     for (auto i : owners)
-      for (std::uint32_t e = m.bonds.offset[i]; e < m.bonds.offset[i + 1]; ++e) r.bond_steps += m.bs.active[e];
+      for (std::uint32_t e = m.bonds.offset[i]; e < m.bonds.offset[i + 1]; ++e) steps += m.bs.active[e];
+    return finish(fs, tk, steps);
+  }
+  // An evaluation begun at tk over `steps` bonds: its cost into r, then the residual (NaN and
+  // `bad` when a bond had no plane-stress state).
+  double finish(const ForceStatus& fs, Clock::time_point tk, std::size_t steps) {
+    r.kernel_s += seconds_since(tk);
+    r.bond_steps += steps;
     if (!fs.ok) {
       bad = fs.bad_bond;
       return NAN;
