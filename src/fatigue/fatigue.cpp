@@ -175,35 +175,14 @@ class FatigueLoop {
     load_from_ = k == 0 ? 0 : k - 1;
   }
 
-  // A resumed run that its stopping keys (or its ended life) stop before any step: nothing to
-  // resume, and the folder keeps the finished run's results as they are. Unless the run was
-  // stopped after its last checkpoint and before its summary (no summary.json): then it ends
-  // here, as it would have, and the caller writes the summary.
+  // A resumed run that its stopping keys (or its ended life) stop before any step: refused, the
+  // folder as it is; unless it was stopped before its summary.json, when it ends here as it would have.
   void refuse_finished() {
     const FatigueRecord& r = run_.records.back();
     const StopReason again = is_failure(run_.stop) ? run_.stop : finished(r);
     if (again == StopReason::none) return;
-    if (!std::filesystem::exists(out_.dir / "summary.json")) {
-      run_.stop = again;
-      return;
-    }
-    std::string why;
-    switch (again) {
-      case StopReason::target:
-        why = fmt::format("past fatigue.target_crack_extension = {:g} m; raise it to go on", fc_.target_crack_extension);
-        break;
-      case StopReason::max_cycles:
-        why = fmt::format("past fatigue.max_cycles = {:g}; raise it to go on", fc_.max_cycles);
-        break;
-      case StopReason::max_steps:
-        why = fmt::format("at fatigue.max_steps = {}; raise it to go on", fc_.max_steps);
-        break;
-      case StopReason::end_of_loading: why = "at the end of its loading history; raise loading.repeat to go on"; break;
-      default: why = fmt::format("its life ended ({}), so it cannot go on", stop_name(again)); break;
-    }
-    throw InputError(fmt::format("{}: --resume: the checkpoint is at step {} (N = {:.6g}, da = {:.4g} mm), {}; "
-                                 "nothing resumed, the folder's results are unchanged",
-                                 out_.dir.string(), r.step, r.cycles, 1e3 * r.da, why));
+    if (std::filesystem::exists(out_.dir / "summary.json")) throw InputError(RunFiles::finished_message(out_.dir, r, again, fc_));
+    run_.stop = again;
   }
 
   // The first solve, recorded as step 0; fast fracture on the first loading ends the life at N = 0.

@@ -200,6 +200,23 @@ void RunFiles::checkpoint(const RunParts& s) {
   s.run.checkpoint_solver = s.solver.carried();
 }
 
+std::string RunFiles::finished_message(const fs::path& dir, const FatigueRecord& r, StopReason again,
+                                       const FatigueConfig& fc) {
+  std::string why;
+  switch (again) {
+    case StopReason::target:
+      why = fmt::format("past fatigue.target_crack_extension = {:g} m; raise it to go on", fc.target_crack_extension);
+      break;
+    case StopReason::max_cycles: why = fmt::format("past fatigue.max_cycles = {:g}; raise it to go on", fc.max_cycles); break;
+    case StopReason::max_steps: why = fmt::format("at fatigue.max_steps = {}; raise it to go on", fc.max_steps); break;
+    case StopReason::end_of_loading: why = "at the end of its loading history; raise loading.repeat to go on"; break;
+    default: why = fmt::format("its life ended ({}), so it cannot go on", stop_name(again)); break;
+  }
+  return fmt::format("{}: --resume: the checkpoint is at step {} (N = {:.6g}, da = {:.4g} mm), {}; "
+                     "nothing resumed, the folder's results are unchanged",
+                     dir.string(), r.step, r.cycles, 1e3 * r.da, why);
+}
+
 void RunFiles::resume(const RunParts& s) {
   read_checkpoint(dir_ / "checkpoint.bin", run_sections(s, wall_offset_, pvd_, path_csv_));
   wall_offset_ = s.run.records.back().wall_s;

@@ -39,6 +39,10 @@ class RunFiles {
   // (snapshots written after the checkpoint are dropped from the PVD; they are redone).
   // Throws InputError naming the file if it is missing or does not fit.
   void resume(const RunParts& s);
+  // The refusal of a --resume whose checkpoint's run, at record r, is stopped by `again`: what
+  // stops it and which key would let it go on.
+  static std::string finished_message(const std::filesystem::path& dir, const FatigueRecord& r, StopReason again,
+                                      const FatigueConfig& fc);
   // The wall time of the parts of the run before a resume [s] (0 for a fresh run).
   double wall_offset() const { return wall_offset_; }
 
