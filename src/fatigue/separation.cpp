@@ -5,6 +5,7 @@
 #include <cmath>
 #include <array>
 #include <numeric>
+#include <omp.h>
 #include <unordered_map>
 #include <utility>
 
@@ -258,7 +259,10 @@ std::uint32_t link_node(const Model& m, std::uint32_t i) {
 std::vector<char> current_links(const Model& m) {
   const Bonds& B = m.bonds;
   std::vector<char> on(B.nbr.size(), 0);
-  for (std::uint32_t i = 0; i < m.points(); ++i) {
+  const auto n = static_cast<std::int64_t>(m.points());
+#pragma omp parallel for schedule(static)
+  for (std::int64_t ii = 0; ii < n; ++ii) {
+    const auto i = static_cast<std::uint32_t>(ii);
     if (m.cloud.kind[i] == PointKind::fragment) continue;
     for (std::uint32_t e = B.offset[i]; e < B.offset[i + 1]; ++e) {
       const std::uint32_t j = B.nbr[e];
@@ -337,11 +341,22 @@ GripLinks GripLinkCheck::operator()(const Model& m) {
   const int k = m.cfg.fatigue.hinge_links;
   std::vector<char> now = current_links(m);
   if (clean_) {
-    std::vector<char> kept(now.size(), 0);
-    std::vector<std::uint32_t> lost;
-    for (std::size_t e = 0; e < now.size(); ++e) {
-      kept[e] = now[e] & link_[e];
-      if (link_[e] && !now[e]) lost.push_back(static_cast<std::uint32_t>(e));
+    std::vector<char> kept(now.size());
+    std::vector<std::uint32_t> lost;  // ascending: each thread's share of a static schedule, in order
+    const auto nb = static_cast<std::int64_t>(now.size());
+#pragma omp parallel
+    {
+      std::vector<std::uint32_t> mine;
+#pragma omp for schedule(static) nowait
+      for (std::int64_t e = 0; e < nb; ++e) {
+        kept[e] = now[e] & link_[e];
+        if (link_[e] && !now[e]) mine.push_back(static_cast<std::uint32_t>(e));
+      }
+#pragma omp for ordered schedule(static, 1)
+      for (int t = 0; t < omp_get_num_threads(); ++t) {
+#pragma omp ordered
+        lost.insert(lost.end(), mine.begin(), mine.end());
+      }
     }
     bool same = lost.size() <= kMaxLost;
     for (std::size_t q = 0; q < lost.size() && same; ++q) {

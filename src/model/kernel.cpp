@@ -188,6 +188,10 @@ ForceStatus compute_forces(Model& m, ForceTiming* timing) {
   return s;
 }
 
+// compute_forces_of splits its owners between the threads from this many on (the tip patch and
+// its hop: ~150-250 owners on the paper's sheet).
+constexpr std::ptrdiff_t kPartsParallelFrom = 64;
+
 ForceStatus compute_forces_of(Model& m, const std::vector<std::uint32_t>& owners,
                               const std::vector<std::uint32_t>& rows) {
   m.u_at_forces.clear();  // the caller knows what the parts cover; compute_forces_since does not
@@ -195,7 +199,7 @@ ForceStatus compute_forces_of(Model& m, const std::vector<std::uint32_t>& owners
   const NeoHookean mat = m.mat;
   const auto no = static_cast<std::ptrdiff_t>(owners.size()), nr = static_cast<std::ptrdiff_t>(rows.size());
   std::uint32_t bad = std::numeric_limits<std::uint32_t>::max();
-#pragma omp parallel if (no > 256)
+#pragma omp parallel if (no > kPartsParallelFrom)
   {
     Prefix S;
     MaterialBatch mb;

@@ -10,6 +10,14 @@
 
 namespace pdf {
 
+namespace {
+// A subset of rows (the tip patch's, ~45-70 points on the paper's sheet at one hop) is split
+// between the threads from this many points on, in chunks of kSubsetChunk: serial, its rows and
+// tangents were ~6 % of the main job's samples on the main thread alone (docs/performance.md).
+constexpr std::size_t kSubsetParallelFrom = 32;
+constexpr int kSubsetChunk = 8;
+}  // namespace
+
 Stiffness::Stiffness(const Model& m) {
   const Bonds& B = m.bonds;
   const std::size_t n = m.points();
@@ -87,10 +95,11 @@ std::uint32_t Stiffness::bond_tangents(const Model& m, const std::vector<std::ui
   const BondState& bs = m.bs;
   const std::size_t n = owners ? owners->size() : m.points();
   std::uint32_t bad = std::numeric_limits<std::uint32_t>::max();
-#pragma omp parallel if (n > 256)
+  const int chunk = owners ? kSubsetChunk : 64;
+#pragma omp parallel if (n > kSubsetParallelFrom)
   {
     std::array<Mat2, kMaxFamily> F;
-#pragma omp for schedule(dynamic, 64) reduction(min : bad)
+#pragma omp for schedule(dynamic, chunk) reduction(min : bad)
     for (std::size_t k = 0; k < n; ++k) {
       const std::size_t i = owners ? (*owners)[k] : k;
       point_deformation_gradients(m, i, F.data());
@@ -125,10 +134,11 @@ void Stiffness::assemble_rows(const Model& m, const std::vector<std::uint32_t>* 
   const BondState& bs = m.bs;
   const std::size_t n = m.points(), count = rows ? rows->size() : n;
   const double diag_scale = m.mat.mu / (m.cloud.dx * m.cloud.dx);
-#pragma omp parallel if (count > 256)
+  const int chunk = rows ? kSubsetChunk : 64;
+#pragma omp parallel if (count > kSubsetParallelFrom)
   {
     std::vector<int> pos(n, -1);  // block position of a column point in the current row
-#pragma omp for schedule(dynamic, 64)
+#pragma omp for schedule(dynamic, chunk)
     for (std::size_t k = 0; k < count; ++k) {
       const std::size_t i = rows ? (*rows)[k] : k;
       const int r = dof_[i];
