@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <omp.h>
 #include <stdexcept>
 
 #include "pdfatigue/model/material.hpp"
@@ -108,23 +109,40 @@ bool FatigueState::advance(Model& m, FatigueRecord& rec) {
   const Bonds& B = m.bonds;
   const double mu = m.mat.mu;
   // Candidates: phase-II pairs above the fatigue limit. Broken pairs leave the list here.
+  // In parallel over static shares of phase2_, joined in thread order: the same lists, in the
+  // same order, on any number of threads.
   auto collect = [&] {
     cand_.clear();
-    std::size_t keep = 0;
-    for (std::size_t k = 0; k < phase2_.size(); ++k) {
-      const std::uint32_t e = phase2_[k];
-      if (!m.bs.intact[e]) continue;
-      phase2_[keep++] = e;
-      const std::uint32_t j = B.nbr[e], i = B.nbr[B.rev[e]];
-      if (!m.is_free(i) || !m.is_free(j) || !(m.bs.active[e] || m.bs.active[B.rev[e]])) continue;
-      const double l = bond_stretch(m, e);
-      const double eps = bond_energy_density(mu, l);
-      if (!(l > 1.0 && eps > fc.eps_inf)) continue;  // stretched bonds only: compression never fatigues
-      // Eq. 14 and 18 per unit A: A only sets the unit of N (see fatigue.hpp).
-      const double rate = std::pow(eps - fc.eps_inf, fc.B);
-      cand_.push_back({life_[e] / rate, rate, e});
+    kept_.clear();
+    const auto np = static_cast<std::int64_t>(phase2_.size());
+#pragma omp parallel if (np > 4096)
+    {
+      std::vector<std::uint32_t> kept;
+      std::vector<Candidate> cand;
+#pragma omp for schedule(static) nowait
+      for (std::int64_t k = 0; k < np; ++k) {
+        const std::uint32_t e = phase2_[k];
+        if (!m.bs.intact[e]) continue;
+        kept.push_back(e);
+        const std::uint32_t j = B.nbr[e], i = B.nbr[B.rev[e]];
+        if (!m.is_free(i) || !m.is_free(j) || !(m.bs.active[e] || m.bs.active[B.rev[e]])) continue;
+        const double l = bond_stretch(m, e);
+        const double eps = bond_energy_density(mu, l);
+        if (!(l > 1.0 && eps > fc.eps_inf)) continue;  // stretched bonds only: compression never fatigues
+        // Eq. 14 and 18 per unit A: A only sets the unit of N (see fatigue.hpp).
+        const double rate = std::pow(eps - fc.eps_inf, fc.B);
+        cand.push_back({life_[e] / rate, rate, e});
+      }
+#pragma omp for ordered schedule(static, 1)
+      for (int t = 0; t < omp_get_num_threads(); ++t) {
+#pragma omp ordered
+        {
+          kept_.insert(kept_.end(), kept.begin(), kept.end());
+          cand_.insert(cand_.end(), cand.begin(), cand.end());
+        }
+      }
     }
-    phase2_.resize(keep);
+    phase2_.swap(kept_);
   };
   collect();
   if (cand_.empty() && enter_stalled_holes(m)) collect();

@@ -213,6 +213,7 @@ class FatigueState {
     std::uint32_t bond;
   };
   std::vector<Candidate> cand_;
+  std::vector<std::uint32_t> kept_;  // advance: the intact pairs of phase2_ (swapped in)
 };
 
 struct FatigueRun {
