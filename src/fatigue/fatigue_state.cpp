@@ -5,10 +5,10 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <omp.h>
 #include <stdexcept>
 
 #include "pdfatigue/model/material.hpp"
+#include "pdfatigue/model/reduce.hpp"
 #include "model/bytes.hpp"
 
 namespace pdf {
@@ -133,14 +133,8 @@ bool FatigueState::advance(Model& m, FatigueRecord& rec) {
         const double rate = std::pow(eps - fc.eps_inf, fc.B);
         cand.push_back({life_[e] / rate, rate, e});
       }
-#pragma omp for ordered schedule(static, 1)
-      for (int t = 0; t < omp_get_num_threads(); ++t) {
-#pragma omp ordered
-        {
-          kept_.insert(kept_.end(), kept.begin(), kept.end());
-          cand_.insert(cand_.end(), cand.begin(), cand.end());
-        }
-      }
+      append_in_thread_order(kept_, kept);
+      append_in_thread_order(cand_, cand);
     }
     phase2_.swap(kept_);
   };

@@ -5,9 +5,10 @@
 #include <cmath>
 #include <array>
 #include <numeric>
-#include <omp.h>
 #include <unordered_map>
 #include <utility>
+
+#include "pdfatigue/model/reduce.hpp"
 
 namespace pdf {
 
@@ -342,7 +343,7 @@ GripLinks GripLinkCheck::operator()(const Model& m) {
   std::vector<char> now = current_links(m);
   if (clean_) {
     std::vector<char> kept(now.size());
-    std::vector<std::uint32_t> lost;  // ascending: each thread's share of a static schedule, in order
+    std::vector<std::uint32_t> lost;  // ascending
     const auto nb = static_cast<std::int64_t>(now.size());
 #pragma omp parallel
     {
@@ -352,11 +353,7 @@ GripLinks GripLinkCheck::operator()(const Model& m) {
         kept[e] = now[e] & link_[e];
         if (link_[e] && !now[e]) mine.push_back(static_cast<std::uint32_t>(e));
       }
-#pragma omp for ordered schedule(static, 1)
-      for (int t = 0; t < omp_get_num_threads(); ++t) {
-#pragma omp ordered
-        lost.insert(lost.end(), mine.begin(), mine.end());
-      }
+      append_in_thread_order(lost, mine);
     }
     bool same = lost.size() <= kMaxLost;
     for (std::size_t q = 0; q < lost.size() && same; ++q) {

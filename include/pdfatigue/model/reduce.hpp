@@ -1,11 +1,14 @@
 // Deterministic parallel sums: fixed blocks of points, summed in a fixed order, so a sum does
-// not depend on the number of threads (an OpenMP reduction's order does).
+// not depend on the number of threads (an OpenMP reduction's order does); and lists gathered
+// in parallel in the order a serial loop would make them.
 #pragma once
 
 #include <algorithm>
 #include <array>
 #include <cstddef>
 #include <vector>
+
+#include <omp.h>
 
 namespace pdf {
 
@@ -48,6 +51,18 @@ inline double block_sum(const std::vector<double>& v) {
     total += acc;
   }
   return total;
+}
+
+// Inside a parallel region, called by every thread: appends each thread's `mine` to `out` in
+// thread order. After an `omp for schedule(static)` over ascending indices, whose shares are
+// contiguous and ascending by thread, `out` is the list the serial loop would have built.
+template <class T>
+void append_in_thread_order(std::vector<T>& out, const std::vector<T>& mine) {
+#pragma omp for ordered schedule(static, 1)
+  for (int t = 0; t < omp_get_num_threads(); ++t) {
+#pragma omp ordered
+    out.insert(out.end(), mine.begin(), mine.end());
+  }
 }
 
 }  // namespace pdf
