@@ -16,8 +16,8 @@ namespace pdf {
 namespace fs = std::filesystem;
 
 namespace {
-// Format 12: format 11 with each section's checksum over 8-byte words (checksum_words; format 11's
-// byte-wise one, still read, took ~7 ms of a 5 MB checkpoint on the paper's sheet). Format 11: format 10 plus the end-of-life fields (stop reason, pop-ins, per record the bonds
+// Format 12: format 11 with each section's checksum over 8-byte words (checksum_words, an eighth
+// of the byte-wise steps; format 11's byte-wise files are still read). Format 11: format 10 plus the end-of-life fields (stop reason, pop-ins, per record the bonds
 // broken by cause, energy, G and reaction) and the holes a crack entered. Format 10: format 9 plus the chord factor's first-solves count (the refactorisation rule with
 // the tip patch). Format 9: format 8 plus auto's choice in the solver section. Format 8: format 7 plus the
 // crack paths and the block position (format 7: named sections,

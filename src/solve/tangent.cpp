@@ -12,8 +12,8 @@ namespace pdf {
 
 namespace {
 // A subset of rows (the tip patch's, ~45-70 points on the paper's sheet at one hop) is split
-// between the threads from this many points on, in chunks of kSubsetChunk: serial, its rows and
-// tangents were ~6 % of the main job's samples on the main thread alone (docs/performance.md).
+// between the threads from this many points on, in chunks of kSubsetChunk (what it saves:
+// docs/performance.md, "The VTU snapshots", the serial work on two threads).
 constexpr std::size_t kSubsetParallelFrom = 32;
 constexpr int kSubsetChunk = 8;
 }  // namespace
