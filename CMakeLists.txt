@@ -110,7 +110,8 @@ add_executable(pdftests
   tests/test_stability.cpp
   tests/test_tangent.cpp
   tests/test_band_auto.cpp
-  tests/test_scenes.cpp)
+  tests/test_scenes.cpp
+  tests/test_checkpoint.cpp)
 target_link_libraries(pdftests PRIVATE pdfcore doctest::doctest VTK::IOXML VTK::CommonCore VTK::CommonDataModel)
 # The solvers' private rules (src/solve/solver_detail.hpp) are tested on their own as well.
 target_include_directories(pdftests PRIVATE src)

@@ -1,0 +1,102 @@
+// Checkpoint files: sections round-trip, a changed byte is refused, and a file of the previous
+// format (11: byte-wise checksums) is still read.
+#include <doctest/doctest.h>
+
+#include <cstdint>
+#include <cstring>
+#include <fstream>
+#include <iterator>
+#include <string>
+#include <vector>
+
+#include "io/checkpoint.hpp"
+#include "pdfatigue/model/errors.hpp"
+#include "temp_dir.hpp"
+
+namespace {
+std::string slurp(const std::filesystem::path& f) {
+  std::ifstream in(f, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+void spit(const std::filesystem::path& f, const std::string& s) {
+  std::ofstream(f, std::ios::binary) << s;
+}
+std::uint64_t u64_at(const std::string& b, std::size_t at) {
+  std::uint64_t v;
+  std::memcpy(&v, b.data() + at, 8);
+  return v;
+}
+
+// Two sections: a short text and a body whose length is not a multiple of 8.
+struct Sections {
+  std::string a = "alpha", b;
+  std::string got_a, got_b;
+  Sections() {
+    for (int k = 0; k < 1003; ++k) b.push_back(static_cast<char>(k * 37));
+  }
+  std::vector<pdf::CheckpointSection> list() {
+    auto section = [](const std::string& name, std::string& src, std::string& dst) {
+      return pdf::CheckpointSection{name, [&src](std::string& out) { out += src; },
+                                    [&dst](const char*& p, const char* end) {
+                                      dst.assign(p, end);
+                                      p = end;
+                                    }};
+    };
+    return {section("a", a, got_a), section("b", b, got_b)};
+  }
+};
+
+// The file rewritten as format 11 would have written it: magic 'B', each section's checksum
+// FNV-1a byte by byte.
+std::string as_format_11(std::string f) {
+  f[7] = 'B';
+  std::size_t p = 8;
+  while (p < f.size()) {
+    p += 8 + u64_at(f, p);  // the name
+    const std::uint64_t len = u64_at(f, p);
+    p += 8;
+    std::uint64_t h = 1469598103934665603ull;
+    for (std::size_t k = 0; k < len; ++k) h = (h ^ static_cast<unsigned char>(f[p + k])) * 1099511628211ull;
+    p += len;
+    std::memcpy(f.data() + p, &h, 8);
+    p += 8;
+  }
+  return f;
+}
+}  // namespace
+
+TEST_CASE("checkpoint: round trip, a changed byte refused, format 11 still read") {
+  const TempDir tmp("checkpoint");
+  const auto file = tmp.path / "checkpoint.bin";
+  Sections s;
+  pdf::write_checkpoint(file, s.list());
+  const std::string good = slurp(file);
+  CHECK(good[7] == 'C');
+  pdf::read_checkpoint(file, s.list());
+  CHECK(s.got_a == s.a);
+  CHECK(s.got_b == s.b);
+
+  // Every byte of the second section's body changed in turn (a sample): refused by its checksum.
+  const std::size_t body = 8 + (8 + 1) + 8 + s.a.size() + 8 + (8 + 1) + 8;
+  for (std::size_t k = 0; k < s.b.size(); k += 97) {
+    std::string bad = good;
+    bad[body + k] = static_cast<char>(bad[body + k] ^ 0x10);
+    spit(file, bad);
+    CHECK_THROWS_AS(pdf::read_checkpoint(file, s.list()), pdf::InputError);
+  }
+
+  spit(file, as_format_11(good));
+  Sections old;
+  old.a = old.b = "";
+  pdf::read_checkpoint(file, old.list());
+  CHECK(old.got_a == s.a);
+  CHECK(old.got_b == s.b);
+  // A format-12 file with format 11's magic (its word checksums) is refused, and another magic.
+  std::string mixed = good;
+  mixed[7] = 'B';
+  spit(file, mixed);
+  CHECK_THROWS_AS(pdf::read_checkpoint(file, s.list()), pdf::InputError);
+  mixed[7] = 'A';
+  spit(file, mixed);
+  CHECK_THROWS_AS(pdf::read_checkpoint(file, s.list()), pdf::InputError);
+}
