@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <iterator>
 
 #include <fcntl.h>
 #include <sys/file.h>
@@ -287,17 +288,27 @@ void write_vtu(const fs::path& file, const Model& m, const SnapshotInfo& info, c
   write_file_atomic(file, [&](std::ostream& out) { out.write(xml.data(), static_cast<std::streamsize>(xml.size())); });
 }
 
+namespace {
+void add_line(std::string& lines, double t, const std::string& f) {
+  fmt::format_to(std::back_inserter(lines), "    <DataSet timestep=\"{:.17g}\" group=\"\" part=\"0\" file=\"{}\"/>\n", t, f);
+}
+}  // namespace
+
 void PvdSeries::add(double time, const std::string& vtu_name) {
   entries_.emplace_back(time, vtu_name);
+  add_line(lines_, time, vtu_name);
   write();
 }
 
+void PvdSeries::restore(std::vector<std::pair<double, std::string>> e) {
+  entries_ = std::move(e);
+  lines_.clear();
+  for (const auto& [t, f] : entries_) add_line(lines_, t, f);
+}
+
 void PvdSeries::write() const {
-  std::string s = "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n  <Collection>\n";
-  for (const auto& [t, f] : entries_)
-    s += fmt::format("    <DataSet timestep=\"{:.17g}\" group=\"\" part=\"0\" file=\"{}\"/>\n", t, f);
-  s += "  </Collection>\n</VTKFile>\n";
-  write_file_atomic(pvd_, s);
+  write_file_atomic(pvd_, "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n  <Collection>\n" +
+                              lines_ + "  </Collection>\n</VTKFile>\n");
 }
 
 }  // namespace pdf

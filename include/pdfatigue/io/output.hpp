@@ -49,12 +49,13 @@ class PvdSeries {
   explicit PvdSeries(std::filesystem::path pvd) : pvd_(std::move(pvd)) {}
   void add(double time, const std::string& vtu_name);
   const std::vector<std::pair<double, std::string>>& entries() const { return entries_; }
-  void restore(std::vector<std::pair<double, std::string>> e) { entries_ = std::move(e); }
+  void restore(std::vector<std::pair<double, std::string>> e);
   void write() const;  // (re)writes the .pvd from the entries
 
  private:
   std::filesystem::path pvd_;
   std::vector<std::pair<double, std::string>> entries_;
+  std::string lines_;  // the entries' <DataSet> lines, each formatted once
 };
 
 // Writes text to `file` via a temporary and rename.
