@@ -173,6 +173,36 @@ TEST_CASE("stability: a step that oscillates at the limit is reported as stalled
   CHECK(finite_state(m2));
 }
 
+TEST_CASE("stability: in a failing step's solves (auto_adr) a stall is called after 1,000 iterations") {
+  // A tolerance below what round-off allows, with solver.stall_iterations 5,000 (the default): a
+  // solve of its own stalls 5,000 iterations after its last 1 % gain; the same solve as a failing
+  // step's (auto_adr, no restarts) 1,000 after it.
+  pdf::Config c = small_notched_sheet();
+  c.solver.method = pdf::SolverMethod::adr;
+  c.solver.tolerance = 1e-30;
+  c.solver.stall_iterations = 5000;
+  auto stall_iteration = [&](bool failing) {
+    pdf::Model m = pdf::build_model(c);
+    pdf::apply_grips(m, c.loading.lambda_bulk, true);
+    int restarts = 0;
+    try {
+      if (failing) pdf::solve_with_recovery(m, m.u, c.loading.lambda_bulk, 0, restarts, 0, true);
+      else pdf::solve_equilibrium(m, m.cfg.solver, c.loading.lambda_bulk);
+    } catch (const pdf::SolverError& e) {
+      const std::string w = e.what();
+      const auto at = w.find("stalled at iteration ");
+      REQUIRE(at != std::string::npos);
+      return std::stoi(w.substr(at + 21));
+    }
+    return -1;
+  };
+  const int own = stall_iteration(false), failing = stall_iteration(true);
+  MESSAGE("stalled at ", own, " and ", failing);
+  CHECK(own >= 5000);
+  CHECK(failing >= pdf::solver_detail::kFailingStepStall);
+  CHECK(failing < own - 3000);
+}
+
 TEST_CASE("stability: a relaxation repeating every two iterations far above its best stalls at once") {
   // RelaxationGuard on residual sequences: a neutral period-two oscillation at 48 x the best
   // residual (inclined_notch_45's last ligament) is a stall after kNeutralIterations, not after

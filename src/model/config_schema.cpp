@@ -136,7 +136,8 @@ std::vector<KeySpec> schema(Config& c) {
       num("solver", "divergence_factor", &s.divergence_factor, 10, 1e12, false, "-",
           "a residual this many times above its best value is a divergence"),
       inum("solver", "stall_iterations", &s.stall_iterations, 10, 100000000,
-           "a solve whose best residual has not dropped by 1 % in this many iterations has "
+           "a solve whose best residual has not dropped by 1 % in this many iterations (1000 at "
+           "most in a failing step's solves: continuation cuts, re-solves after a tear) has "
            "stalled (a neutral oscillation of a step at the stability limit) and is treated as "
            "a divergence; so has one whose residual, above twice its best, repeats every two "
            "iterations within 0.01 % for 200 iterations in a row (or this many, if fewer)"),

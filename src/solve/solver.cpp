@@ -67,8 +67,8 @@ void RelaxationGuard::check(int it, double res, bool ramping) {
           it - 1, res, res / best, best, neutral));
     if (it - stall_it >= opt.stall_iterations)
       throw SolverError(fmt::format(
-          "solver stalled at iteration {}: the residual has not dropped by 1 % in "
-          "solver.stall_iterations = {} iterations (best {:.3g}; a step at the stability limit "
+          "solver stalled at iteration {}: the residual has not dropped by 1 % in {} iterations "
+          "(solver.stall_iterations, at most 1000 in a failing step's solves; best {:.3g}; a step at the stability limit "
           "oscillates without converging: try a larger solver.density_safety; or "
           "solver.tolerance {:g} is below what round-off allows)",
           it - 1, opt.stall_iterations, best, opt.tolerance));
@@ -138,6 +138,7 @@ SolveResult solve_with_recovery(Model& m, SolverState& st, const std::vector<Vec
                                 int& restarts, int max_restarts, bool auto_adr) {
   SolverConfig opt = st.options();
   if (auto_adr && opt.method == SolverMethod::automatic) opt.method = SolverMethod::adr;
+  if (auto_adr) opt.stall_iterations = std::min(opt.stall_iterations, kFailingStepStall);
   int fallback = 0;         // 1 once auto's chord failed and adr took over
   std::string chord_error;  // what chord said then
   for (restarts = 0;; ++restarts) {

@@ -38,6 +38,14 @@ std::string no_state_message(const Model& m, std::uint32_t b, int it, const char
 // or frozen with the damping at its cap; the traces are in docs/decisions.md, "Hard steps"); the
 // restart with twice the density that a stall leads to is then taken at once.
 constexpr int kNeutralIterations = 200;
+// In the solves of a step that is failing (solve_with_recovery's `auto_adr`: the continuation's
+// cuts and, in the fatigue loop and the ramp, the re-solves after a bond tore) a relaxation that
+// has not gained 1 % in this many iterations has stalled, whatever solver.stall_iterations (when
+// larger) says: there a stall is a point pinned by a nearly inverted bond's stiffness (a
+// fictitious density 1e4 x the sheet's) with the residual flat for thousands of iterations, and
+// what follows it (a tear) is the same after 1,000 as after 5,000 (docs/decisions.md, "Hard
+// steps: the failing step's stall").
+constexpr int kFailingStepStall = 1000;
 struct RelaxationGuard {
   const SolverConfig& opt;
   int ramp;

@@ -169,7 +169,8 @@ SolveResult solve_initial(Model& m, SolverState& st, int* restarts = nullptr);
 // that under solver.method = auto a failed chord solve is redone by adr from u_eq (one restart,
 // not counted against max_restarts; the next solve tries chord again). `auto_adr` makes auto
 // mean adr for this solve (the continuation's cuts: at the loads where a step needs them, adr
-// from the last equilibrium is the more robust of the two; perf/stress.sh at lambda 3.0).
+// from the last equilibrium is the more robust of the two; perf/stress.sh at lambda 3.0), and
+// caps solver.stall_iterations at 1,000 for it (a failing step's stall, solver_detail.hpp).
 // `restarts` returns how many restarts the solve needed.
 SolveResult solve_with_recovery(Model& m, SolverState& st, std::vector<Vec2> u_eq, double lambda, int ramp,
                                 int& restarts, int max_restarts = 3, bool auto_adr = false);
