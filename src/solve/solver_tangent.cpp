@@ -280,10 +280,9 @@ class ChordSolve {
   }
 
   // The patch (chord_patch.hpp) where a chord iteration is modelled to cost at least
-  // solver.chord_patch_from_s (2.5 ms: the paper's 150 x 30 and up): below, building it (~3.5
-  // ms) costs more than the iterations it saves (at 100 x 20 the main job 2.1 s with it, 1.9 s
-  // without; at 150 x 30 6.6-7.0 s against 7.4-7.6 s). By all bonds, as auto_cost counts, so
-  // the choice does not change within a factor's life as bonds break.
+  // solver.chord_patch_from_s (the paper's 150 x 30 and up): below, building it costs more than
+  // the iterations it saves (docs/decisions.md, "The patch relaxed on its own first"). By all
+  // bonds, as auto_cost counts, so the choice does not change within a factor's life as bonds break.
   bool patch_pays() const {
     if (opt_.chord_patch_hops <= 0 || C_.lu.size() == 0) return false;
     const double n = C_.lu.size(), p = C_.lu.lower(), q = C_.lu.upper();
