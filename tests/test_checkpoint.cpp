@@ -76,21 +76,36 @@ TEST_CASE("checkpoint: round trip, a changed byte refused, format 11 still read"
   CHECK(s.got_a == s.a);
   CHECK(s.got_b == s.b);
 
-  // Every byte of the second section's body changed in turn (a sample): refused by its checksum.
-  const std::size_t body = 8 + (8 + 1) + 8 + s.a.size() + 8 + (8 + 1) + 8;
-  for (std::size_t k = 0; k < s.b.size(); k += 97) {
-    std::string bad = good;
-    bad[body + k] = static_cast<char>(bad[body + k] ^ 0x10);
-    spit(file, bad);
-    CHECK_THROWS_AS(pdf::read_checkpoint(file, s.list()), pdf::InputError);
-  }
+  // Bytes of both sections' bodies changed one at a time (a sample of the second's, its last 8,
+  // which lie in the zero-padded last word, and every byte of the first, shorter than a word):
+  // each refused by its checksum.
+  const std::size_t body_a = 8 + (8 + 1) + 8, body_b = body_a + s.a.size() + 8 + (8 + 1) + 8;
+  std::vector<std::size_t> at;
+  for (std::size_t k = 0; k < s.b.size(); k += 97) at.push_back(body_b + k);
+  for (std::size_t k = s.b.size() - 8; k < s.b.size(); ++k) at.push_back(body_b + k);
+  for (std::size_t k = 0; k < s.a.size(); ++k) at.push_back(body_a + k);
+  auto refused = [&](std::string f, std::size_t pos) {
+    f[pos] = static_cast<char>(f[pos] ^ 0x10);
+    spit(file, f);
+    bool threw = false;
+    try {
+      Sections t;
+      pdf::read_checkpoint(file, t.list());
+    } catch (const pdf::InputError& e) {
+      threw = std::string(e.what()).find("checksum") != std::string::npos;
+    }
+    return threw;
+  };
+  for (const std::size_t pos : at) CHECK(refused(good, pos));
 
-  spit(file, as_format_11(good));
+  const std::string old_format = as_format_11(good);
+  spit(file, old_format);
   Sections old;
   old.a = old.b = "";
   pdf::read_checkpoint(file, old.list());
   CHECK(old.got_a == s.a);
   CHECK(old.got_b == s.b);
+  for (const std::size_t pos : {body_a + 1, body_b + 500, body_b + s.b.size() - 1}) CHECK(refused(old_format, pos));
   // A format-12 file with format 11's magic (its word checksums) is refused, and another magic.
   std::string mixed = good;
   mixed[7] = 'B';

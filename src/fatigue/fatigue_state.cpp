@@ -109,8 +109,8 @@ bool FatigueState::advance(Model& m, FatigueRecord& rec) {
   const Bonds& B = m.bonds;
   const double mu = m.mat.mu;
   // Candidates: phase-II pairs above the fatigue limit. Broken pairs leave the list here.
-  // In parallel over static shares of phase2_, joined in thread order: the same lists, in the
-  // same order, on any number of threads.
+  // In parallel over contiguous shares of phase2_, joined in thread order: the same lists, in
+  // the same order, on any number of threads.
   auto collect = [&] {
     cand_.clear();
     kept_.clear();
@@ -119,7 +119,8 @@ bool FatigueState::advance(Model& m, FatigueRecord& rec) {
     {
       std::vector<std::uint32_t> kept;
       std::vector<Candidate> cand;
-#pragma omp for schedule(static) nowait
+      const std::int64_t chunk = contiguous_chunk(np);
+#pragma omp for schedule(static, chunk) nowait
       for (std::int64_t k = 0; k < np; ++k) {
         const std::uint32_t e = phase2_[k];
         if (!m.bs.intact[e]) continue;

@@ -345,10 +345,11 @@ GripLinks GripLinkCheck::operator()(const Model& m) {
     std::vector<char> kept(now.size());
     std::vector<std::uint32_t> lost;  // ascending
     const auto nb = static_cast<std::int64_t>(now.size());
-#pragma omp parallel
+#pragma omp parallel if (nb > 65536)
     {
       std::vector<std::uint32_t> mine;
-#pragma omp for schedule(static) nowait
+      const std::int64_t chunk = contiguous_chunk(nb);
+#pragma omp for schedule(static, chunk) nowait
       for (std::int64_t e = 0; e < nb; ++e) {
         kept[e] = now[e] & link_[e];
         if (link_[e] && !now[e]) mine.push_back(static_cast<std::uint32_t>(e));

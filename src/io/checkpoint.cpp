@@ -85,7 +85,7 @@ void read_checkpoint(const fs::path& file, const std::vector<CheckpointSection>&
     if (!bytewise && (b.size() < sizeof kMagic || std::memcmp(p, kMagic, sizeof kMagic) != 0))
       throw std::runtime_error(b.size() >= sizeof kMagic && std::memcmp(p, kMagic, sizeof kMagic - 1) == 0
                                    ? fmt::format("it was written by another pdfatigue (checkpoint format {:?}, this one "
-                                                 "reads {:?}); rerun without --resume", p[7], kMagic[7])
+                                                 "reads {:?} and {:?}); rerun without --resume", p[7], kMagic[7], kBytewiseFormat)
                                    : "not a pdfatigue checkpoint");
     p += sizeof kMagic;
     bytes::Reader r{p, end};

@@ -1,4 +1,5 @@
-// Checkpoint files: a magic with the one format version, then named sections, each written and
+// Checkpoint files: a magic with the format version (this one and, read only, the one before),
+// then named sections, each written and
 // read by the component that owns its state (the fatigue loop lists them: src/fatigue/fatigue.cpp).
 // Each section is its name, its length, its bytes (bytes.hpp) and a checksum of them. A reader
 // refuses another format, a section it does not expect, one whose checksum does not match or

@@ -68,10 +68,10 @@ void RelaxationGuard::check(int it, double res, bool ramping) {
     if (it - stall_it >= opt.stall_iterations)
       throw SolverError(fmt::format(
           "solver stalled at iteration {}: the residual has not dropped by 1 % in {} iterations "
-          "(solver.stall_iterations, at most 1000 in a failing step's solves; best {:.3g}; a step at the stability limit "
+          "(solver.stall_iterations, at most {} in a failing step's solves; best {:.3g}; a step at the stability limit "
           "oscillates without converging: try a larger solver.density_safety; or "
           "solver.tolerance {:g} is below what round-off allows)",
-          it - 1, opt.stall_iterations, best, opt.tolerance));
+          it - 1, opt.stall_iterations, kFailingStepStall, best, opt.tolerance));
   }
   if (res > opt.divergence_factor * best)
     throw SolverError(fmt::format(

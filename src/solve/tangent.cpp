@@ -135,9 +135,11 @@ void Stiffness::assemble_rows(const Model& m, const std::vector<std::uint32_t>* 
   const std::size_t n = m.points(), count = rows ? rows->size() : n;
   const double diag_scale = m.mat.mu / (m.cloud.dx * m.cloud.dx);
   const int chunk = rows ? kSubsetChunk : 64;
+  if (pos_.size() < static_cast<std::size_t>(omp_get_max_threads())) pos_.resize(omp_get_max_threads());
 #pragma omp parallel if (count > kSubsetParallelFrom)
   {
-    std::vector<int> pos(n, -1);  // block position of a column point in the current row
+    std::vector<int>& pos = pos_[omp_get_thread_num()];  // block position of a column point in the current row
+    if (pos.size() != n) pos.assign(n, -1);
 #pragma omp for schedule(dynamic, chunk)
     for (std::size_t k = 0; k < count; ++k) {
       const std::size_t i = rows ? (*rows)[k] : k;

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <array>
 #include <cstddef>
+#include <cstdint>
 #include <vector>
 
 #include <omp.h>
@@ -53,9 +54,18 @@ inline double block_sum(const std::vector<double>& v) {
   return total;
 }
 
+// Inside a parallel region: the chunk of an `omp for schedule(static, chunk)` over n indices that
+// gives each thread one contiguous share, ascending by thread number (chunks of a given size go
+// to the threads round-robin in thread order; a plain schedule(static) leaves the split to the
+// implementation).
+inline std::int64_t contiguous_chunk(std::int64_t n) {
+  const std::int64_t t = omp_get_num_threads();
+  return std::max<std::int64_t>(1, (n + t - 1) / t);
+}
+
 // Inside a parallel region, called by every thread: appends each thread's `mine` to `out` in
-// thread order. After an `omp for schedule(static)` over ascending indices, whose shares are
-// contiguous and ascending by thread, `out` is the list the serial loop would have built.
+// thread order. After an `omp for schedule(static, contiguous_chunk(n))` over ascending indices,
+// `out` is the list the serial loop would have built.
 template <class T>
 void append_in_thread_order(std::vector<T>& out, const std::vector<T>& mine) {
 #pragma omp for ordered schedule(static, 1)

@@ -63,6 +63,9 @@ class Stiffness {
   std::vector<int> outer_, inner_;  // row-major scalar pattern (rows x, y of a point are adjacent)
   std::vector<double> val_;
   std::vector<std::array<double, 8>> w_;  // per bond: (dP/dF_k) a_b, k = xx, xy, yx, yy
+  // assemble_rows' per-thread map of a column point to its block in the current row (-1
+  // between rows), kept so that a patch of a few dozen rows does not fill one per point
+  std::vector<std::vector<int>> pos_;
   Eigen::SparseMatrix<double> K_;
 };
 
