@@ -210,6 +210,24 @@ constexpr int kRefactorAfter = 8;     // more iterations on one factor: refactor
 constexpr int kPatience = 12;         // iterations without halving the residual: a fresh factor
 constexpr int kMaxFreshFactors = 3;   // fresh factorisations within one solve before giving up
 constexpr int kMaxChordIterations = 500;
+
+// The chord iteration's vector work (gathers, differences, the history's copies) is split
+// between the threads from this many dofs on (the paper's grid has 10,800; 600 x 120 151,000):
+// element by element, so the same bits on any number of threads.
+constexpr Eigen::Index kParallelDofs = 65536;
+
+// dst = a + s b (s = 0: a copy), element by element.
+void axpby(Eigen::VectorXd& dst, const double* a, double s, const double* b, Eigen::Index n) {
+  dst.resize(n);
+  double* d = dst.data();
+  if (s == 0.0) {
+#pragma omp parallel for schedule(static) if (n >= kParallelDofs)
+    for (Eigen::Index i = 0; i < n; ++i) d[i] = a[i];
+    return;
+  }
+#pragma omp parallel for schedule(static) if (n >= kParallelDofs)
+  for (Eigen::Index i = 0; i < n; ++i) d[i] = a[i] + s * b[i];
+}
 }  // namespace
 
 namespace solver_detail {
@@ -331,20 +349,26 @@ class ChordSolve {
     t_fact_ += seconds_since(tf);
   }
   void gather(const std::vector<Vec2>& a, Eigen::VectorXd& x) const {
-    for (std::size_t i = 0; i < m_.points(); ++i)
+    const auto n = static_cast<std::int64_t>(m_.points());
+#pragma omp parallel for schedule(static) if (nd_ >= kParallelDofs)
+    for (std::int64_t i = 0; i < n; ++i)
       if (C_.S.dof(i) >= 0) x.segment<2>(C_.S.dof(i)) = a[i];
   }
   void scatter(const Eigen::VectorXd& x) {
-    for (std::size_t i = 0; i < m_.points(); ++i)
+    const auto n = static_cast<std::int64_t>(m_.points());
+#pragma omp parallel for schedule(static) if (nd_ >= kParallelDofs)
+    for (std::int64_t i = 0; i < n; ++i)
       if (C_.S.dof(i) >= 0) m_.u[i] = x.segment<2>(C_.S.dof(i));
   }
+  // x = y, element by element (split between the threads on large sheets).
+  void copy(Eigen::VectorXd& x, const Eigen::VectorXd& y) const { axpby(x, y.data(), 0.0, nullptr, y.size()); }
 
   // The last kAndersonDepth differences of u and g; on a kept factor, the history of the solves
   // before this one: the crack-opening directions they found recur, and the mixing reuses them.
   void start_history() {
     for (std::size_t j = 0; j < C_.origin.du.size(); ++j) {
-      dU_.push_back(Eigen::Map<const Eigen::VectorXd>(C_.origin.du[j].data(), nd_));
-      dG_.push_back(Eigen::Map<const Eigen::VectorXd>(C_.origin.dg[j].data(), nd_));
+      axpby(dU_.emplace_back(), C_.origin.du[j].data(), 0.0, nullptr, nd_);
+      axpby(dG_.emplace_back(), C_.origin.dg[j].data(), 0.0, nullptr, nd_);
     }
     u_.resize(nd_);
     gather(m_.u, u_);
@@ -424,10 +448,11 @@ class ChordSolve {
 
   // u + g, mixed with the history (Anderson type II): minus (dU + dG) gamma, gamma = argmin |g - dG gamma|.
   Eigen::VectorXd anderson_step() {
-    Eigen::VectorXd u_new = u_ + g_;
+    Eigen::VectorXd u_new;
+    axpby(u_new, u_.data(), 1.0, g_.data(), nd_);
     if (u_prev_.size() == 0) return u_new;
-    dU_.push_back(u_ - u_prev_);
-    dG_.push_back(g_ - g_prev_);
+    axpby(dU_.emplace_back(), u_.data(), -1.0, u_prev_.data(), nd_);
+    axpby(dG_.emplace_back(), g_.data(), -1.0, g_prev_.data(), nd_);
     if (static_cast<int>(dU_.size()) > kAndersonDepth) {
       dU_.erase(dU_.begin());
       dG_.erase(dG_.begin());
@@ -435,8 +460,15 @@ class ChordSolve {
     const int k = static_cast<int>(dG_.size());
     Eigen::MatrixXd Gm(nd_, k), Um(nd_, k);
     for (int j = 0; j < k; ++j) {
-      Gm.col(j) = dG_[j];
-      Um.col(j) = dU_[j];
+      double* gm = Gm.col(j).data();
+      double* um = Um.col(j).data();
+      const double* dg = dG_[j].data();
+      const double* du = dU_[j].data();
+#pragma omp parallel for schedule(static) if (nd_ >= kParallelDofs)
+      for (Eigen::Index i = 0; i < nd_; ++i) {
+        gm[i] = dg[i];
+        um[i] = du[i];
+      }
     }
     const Eigen::VectorXd gamma = Gm.colPivHouseholderQr().solve(g_);
     u_new -= (Um + Gm) * gamma;
@@ -447,10 +479,10 @@ class ChordSolve {
   // times) towards the current iterate. The history keeps the iterates actually taken, which
   // is all Anderson mixing needs.
   void step_with_backtracking(const Eigen::VectorXd& u_new) {
-    u_prev_ = u_;
-    g_prev_ = g_;
+    copy(u_prev_, u_);
+    copy(g_prev_, g_);
     const double res_now = res_;
-    u_ = u_new;
+    copy(u_, u_new);
     scatter(u_);
     res_ = evaluate_();
     for (int half = 0; half < 10 && !(std::isfinite(res_) && res_ <= 2.0 * res_now); ++half) {
@@ -506,12 +538,16 @@ class ChordSolve {
   void keep_history_and_rule() {
     C_.last_intact = m_.bs.intact;
     ChordOrigin& o = C_.origin;
-    o.du.assign(dU_.size(), {});
-    o.dg.assign(dG_.size(), {});
-    for (std::size_t j = 0; j < dU_.size(); ++j) {
-      o.du[j].assign(dU_[j].data(), dU_[j].data() + nd_);
-      o.dg[j].assign(dG_[j].data(), dG_[j].data() + nd_);
-    }
+    o.du.resize(dU_.size());
+    o.dg.resize(dG_.size());
+    for (std::size_t j = 0; j < dU_.size(); ++j)
+      for (auto [to, from] : {std::pair{&o.du[j], &dU_[j]}, std::pair{&o.dg[j], &dG_[j]}}) {
+        to->resize(static_cast<std::size_t>(nd_));
+        double* d = to->data();
+        const double* f = from->data();
+#pragma omp parallel for schedule(static) if (nd_ >= kParallelDofs)
+        for (Eigen::Index i = 0; i < nd_; ++i) d[i] = f[i];
+      }
     if (r_.factorizations == 0) {
       o.best = o.solves == 0 ? since_ : std::min<std::int64_t>(o.best, since_);
       if (o.solves < kFirstSolves) o.first += since_;
