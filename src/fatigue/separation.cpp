@@ -261,7 +261,7 @@ std::vector<char> current_links(const Model& m) {
   const Bonds& B = m.bonds;
   std::vector<char> on(B.nbr.size(), 0);
   const auto n = static_cast<std::int64_t>(m.points());
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n > 2048)
   for (std::int64_t ii = 0; ii < n; ++ii) {
     const auto i = static_cast<std::uint32_t>(ii);
     if (m.cloud.kind[i] == PointKind::fragment) continue;

@@ -216,10 +216,8 @@ constexpr int kMaxChordIterations = 500;
 // element by element, so the same bits on any number of threads.
 constexpr Eigen::Index kParallelDofs = 65536;
 
-// dst = a + s b (s = 0: a copy), element by element.
-void axpby(Eigen::VectorXd& dst, const double* a, double s, const double* b, Eigen::Index n) {
-  dst.resize(n);
-  double* d = dst.data();
+// d = a + s b (s = 0: d = a, b unread), element by element.
+void axpby(double* d, const double* a, double s, const double* b, Eigen::Index n) {
   if (s == 0.0) {
 #pragma omp parallel for schedule(static) if (n >= kParallelDofs)
     for (Eigen::Index i = 0; i < n; ++i) d[i] = a[i];
@@ -227,6 +225,10 @@ void axpby(Eigen::VectorXd& dst, const double* a, double s, const double* b, Eig
   }
 #pragma omp parallel for schedule(static) if (n >= kParallelDofs)
   for (Eigen::Index i = 0; i < n; ++i) d[i] = a[i] + s * b[i];
+}
+void axpby(Eigen::VectorXd& dst, const double* a, double s, const double* b, Eigen::Index n) {
+  dst.resize(n);
+  axpby(dst.data(), a, s, b, n);
 }
 }  // namespace
 
@@ -460,15 +462,8 @@ class ChordSolve {
     const int k = static_cast<int>(dG_.size());
     Eigen::MatrixXd Gm(nd_, k), Um(nd_, k);
     for (int j = 0; j < k; ++j) {
-      double* gm = Gm.col(j).data();
-      double* um = Um.col(j).data();
-      const double* dg = dG_[j].data();
-      const double* du = dU_[j].data();
-#pragma omp parallel for schedule(static) if (nd_ >= kParallelDofs)
-      for (Eigen::Index i = 0; i < nd_; ++i) {
-        gm[i] = dg[i];
-        um[i] = du[i];
-      }
+      axpby(Gm.col(j).data(), dG_[j].data(), 0.0, nullptr, nd_);
+      axpby(Um.col(j).data(), dU_[j].data(), 0.0, nullptr, nd_);
     }
     const Eigen::VectorXd gamma = Gm.colPivHouseholderQr().solve(g_);
     u_new -= (Um + Gm) * gamma;
@@ -540,14 +535,12 @@ class ChordSolve {
     ChordOrigin& o = C_.origin;
     o.du.resize(dU_.size());
     o.dg.resize(dG_.size());
-    for (std::size_t j = 0; j < dU_.size(); ++j)
-      for (auto [to, from] : {std::pair{&o.du[j], &dU_[j]}, std::pair{&o.dg[j], &dG_[j]}}) {
-        to->resize(static_cast<std::size_t>(nd_));
-        double* d = to->data();
-        const double* f = from->data();
-#pragma omp parallel for schedule(static) if (nd_ >= kParallelDofs)
-        for (Eigen::Index i = 0; i < nd_; ++i) d[i] = f[i];
-      }
+    for (std::size_t j = 0; j < dU_.size(); ++j) {
+      o.du[j].resize(static_cast<std::size_t>(nd_));
+      o.dg[j].resize(static_cast<std::size_t>(nd_));
+      axpby(o.du[j].data(), dU_[j].data(), 0.0, nullptr, nd_);
+      axpby(o.dg[j].data(), dG_[j].data(), 0.0, nullptr, nd_);
+    }
     if (r_.factorizations == 0) {
       o.best = o.solves == 0 ? since_ : std::min<std::int64_t>(o.best, since_);
       if (o.solves < kFirstSolves) o.first += since_;
