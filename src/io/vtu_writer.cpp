@@ -7,6 +7,7 @@
 #include <unordered_map>
 #include <cerrno>
 #include <cstdlib>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <iterator>
@@ -16,12 +17,14 @@
 #include <unistd.h>
 
 #include <fmt/format.h>
+#include <vtkCellArray.h>
 #include <vtkCellType.h>
 #include <vtkDoubleArray.h>
 #include <vtkFieldData.h>
 #include <vtkNew.h>
 #include <vtkPointData.h>
 #include <vtkPoints.h>
+#include <vtkTypeInt32Array.h>
 #include <vtkUnsignedCharArray.h>
 #include <vtkUnstructuredGrid.h>
 #include <vtkXMLUnstructuredGridWriter.h>
@@ -70,6 +73,17 @@ void write_file_atomic(const fs::path& file, const std::function<void(std::ostre
     if (!out) throw failed(errno);
     out.close();
     if (!out) throw failed(errno);
+  }
+  // The new file takes the old one's name in one step. Over an existing file by exchange, then
+  // the old content (now under the temp name) unlinked: ext4 starts writing a file renamed over
+  // another back to disk inside the rename (its auto_da_alloc), which the files rewritten every
+  // step paid on every write (docs/performance.md, "The VTU snapshots"). No file yet, something
+  // else than a file under the name, or a file system without exchange: a plain rename.
+  const auto old = fs::symlink_status(file, ec);
+  if ((fs::is_regular_file(old) || fs::is_symlink(old)) &&
+      ::renameat2(AT_FDCWD, tmp.c_str(), AT_FDCWD, file.c_str(), RENAME_EXCHANGE) == 0) {
+    fs::remove(tmp, ec);  // a kill before this leaves a temp file, which the next run removes
+    return;
   }
   fs::rename(tmp, file, ec);
   if (ec) throw failed(ec.value());
@@ -163,19 +177,36 @@ std::uint32_t bond_of(const Model& m, std::uint32_t a, std::uint32_t b) {
 // that ParaView's default Surface view of the warped output is a continuous sheet with the
 // crack open; a vertex for every point no quad covers.
 void add_cells(vtkUnstructuredGrid* grid, const Model& m, const SnapshotCells& c) {
+  // 32-bit connectivity and offsets (VTK writes a cell array's storage as it is, 64-bit by
+  // default).
   const std::size_t n = m.points();
   std::vector<std::uint8_t> covered(n, 0);
+  vtkNew<vtkTypeInt32Array> offsets, conn;
+  vtkNew<vtkUnsignedCharArray> types;
+  conn->Allocate(static_cast<vtkIdType>(4 * c.quads.size() + n));
+  offsets->Allocate(static_cast<vtkIdType>(c.quads.size() + n + 1));
+  types->Allocate(static_cast<vtkIdType>(c.quads.size() + n));
+  offsets->InsertNextValue(0);
   for (std::size_t q = 0; q < c.quads.size(); ++q) {
     bool ok = true;
     for (const std::uint32_t e : c.pairs[q]) ok = ok && (e == SnapshotCells::kNoBond || m.bs.intact[e]);
     if (!ok) continue;
-    const auto& k = c.quads[q];
-    const vtkIdType ids[4] = {k[0], k[1], k[2], k[3]};
-    grid->InsertNextCell(VTK_QUAD, 4, ids);
-    for (const auto p : k) covered[p] = 1;
+    for (const auto p : c.quads[q]) {
+      conn->InsertNextValue(static_cast<std::int32_t>(p));
+      covered[p] = 1;
+    }
+    offsets->InsertNextValue(static_cast<std::int32_t>(conn->GetNumberOfValues()));
+    types->InsertNextValue(VTK_QUAD);
   }
-  for (vtkIdType p = 0; p < static_cast<vtkIdType>(n); ++p)
-    if (!covered[p]) grid->InsertNextCell(VTK_VERTEX, 1, &p);
+  for (std::size_t p = 0; p < n; ++p)
+    if (!covered[p]) {
+      conn->InsertNextValue(static_cast<std::int32_t>(p));
+      offsets->InsertNextValue(static_cast<std::int32_t>(conn->GetNumberOfValues()));
+      types->InsertNextValue(VTK_VERTEX);
+    }
+  vtkNew<vtkCellArray> cells;
+  cells->SetData(offsets, conn);
+  grid->SetCells(types, cells);
 }
 }  // namespace
 
@@ -227,7 +258,6 @@ void write_vtu(const fs::path& file, const Model& m, const SnapshotInfo& info, c
   for (vtkIdType i = 0; i < n; ++i) pts->SetPoint(i, m.cloud.X[i].x(), m.cloud.X[i].y(), 0.0);
   vtkNew<vtkUnstructuredGrid> grid;
   grid->SetPoints(pts);
-  grid->Allocate(n);
   if (cells) add_cells(grid, m, *cells);
   else add_cells(grid, m, snapshot_cells(m));
 
