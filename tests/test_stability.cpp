@@ -138,6 +138,32 @@ TEST_CASE("stability: clusters of broken bonds keep the shape guard and a finite
   }
 }
 
+TEST_CASE("stability: the recovery's error keeps the bond its attempts found inverted") {
+  // delta = 2.015 dx (above): every attempt stops at a face bond without a plane-stress state.
+  // The error of the whole recovery names it as `inverted` too, which the fatigue loop tears when
+  // the last attempt diverged without naming one (fatigue.cpp, resolve_once).
+  pdf::Config c = small_notched_sheet();
+  c.peridynamics.horizon_factor = 2.015;
+  pdf::Model m = pdf::build_model(c);
+  pdf::apply_grips(m, c.loading.lambda_bulk, true);
+  int restarts = 0;
+  std::uint32_t bond = pdf::SolverError::kNoBond, inverted = pdf::SolverError::kNoBond, blamed = bond;
+  try {
+    pdf::solve_with_recovery(m, m.u, c.loading.lambda_bulk, 0, restarts);
+  } catch (const pdf::SolverError& e) {
+    bond = e.bond;
+    inverted = e.inverted;
+    blamed = e.blamed();
+  }
+  REQUIRE(bond < m.bonds.size());
+  CHECK(inverted == bond);  // the last attempt's bond is also the last one found inverted
+  CHECK(blamed == bond);
+  // An error that names no bond blames the earlier attempt's.
+  const pdf::SolverError later("diverged: residual grew", pdf::SolverError::kNoBond, 7);
+  CHECK(later.blamed() == 7);
+  CHECK(pdf::SolverError("x").blamed() == pdf::SolverError::kNoBond);
+}
+
 TEST_CASE("stability: an inverted deformation is reported by the kernel, never NaN") {
   pdf::Config c = small_notched_sheet();
   pdf::Model m = pdf::build_model(c);

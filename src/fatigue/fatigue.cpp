@@ -305,7 +305,7 @@ class FatigueLoop {
         for (auto& v : m_.v) v.setZero();
         energy_ = NAN;
         if (!fc_.break_inverted || r.bonds_broken_inverted >= kMaxTornPerStep) throw failed(step, r, e);
-        if (!st_.break_inverted(m_, e.bond) && !st_.tear_most_stretched(m_)) throw failed(step, r, e);
+        if (!st_.break_inverted(m_, e.blamed()) && !st_.tear_most_stretched(m_)) throw failed(step, r, e);
         ++r.bonds_broken_inverted;
         ++r.bonds_broken;
         if (!links(r)) return false;
@@ -319,17 +319,21 @@ class FatigueLoop {
       // Once a bond has torn in this step, the ligament is known to be failing: the solves that
       // follow go straight to adr from the last equilibrium, without density restarts.
       const bool tearing = fc_.break_inverted && r.bonds_broken_inverted > 0;
-      return solve_with_recovery(m_, solver_, u_eq_, lambda_, 0, r.restarts, tearing ? 0 : 3, tearing);
+      return solve_with_recovery(m_, solver_, u_eq_, lambda_, 0, r.restarts, tearing ? 0 : 3, tearing,
+                                 fc_.break_inverted);
     } catch (const SolverError& e) {
       // A bond without a plane-stress state tears at once (resolve): a continuation would only
-      // find the same ligament inside out, at many solves' cost.
-      if (solver_.options().continuation_steps <= 0 || (fc_.break_inverted && e.bond != SolverError::kNoBond)) throw;
+      // find the same ligament inside out, at many solves' cost. So does one that stopped an
+      // earlier attempt of the solve, when the last attempt diverged without naming a bond.
+      if (solver_.options().continuation_steps <= 0 || (fc_.break_inverted && e.blamed() != SolverError::kNoBond))
+        throw;
       int more = 0;
       SolveResult s;
       try {
         s = solve_by_continuation(m_, solver_, u_eq_, lambda_, st_.last_broken(), more);
       } catch (const SolverError& c) {
-        throw SolverError(fmt::format("{}; then: {}", e.what(), c.what()), c.bond != SolverError::kNoBond ? c.bond : e.bond);
+        throw SolverError(fmt::format("{}; then: {}", e.what(), c.what()), c.bond != SolverError::kNoBond ? c.bond : e.bond,
+                          c.blamed() != SolverError::kNoBond ? c.blamed() : e.blamed());
       }
       r.restarts += more;
       r.continuation_cuts += s.cuts;

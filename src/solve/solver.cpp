@@ -135,17 +135,23 @@ SolveResult evaluate_residual(Model& m) {
 }
 
 SolveResult solve_with_recovery(Model& m, SolverState& st, const std::vector<Vec2> u_eq, double lambda, int ramp,
-                                int& restarts, int max_restarts, bool auto_adr) {
+                                int& restarts, int max_restarts, bool auto_adr, bool tear_repeated) {
   SolverConfig opt = st.options();
   if (auto_adr && opt.method == SolverMethod::automatic) opt.method = SolverMethod::adr;
   if (auto_adr) opt.stall_iterations = std::min(opt.stall_iterations, kFailingStepStall);
   int fallback = 0;         // 1 once auto's chord failed and adr took over
   std::string chord_error;  // what chord said then
+  std::uint32_t inverted = SolverError::kNoBond;  // the last bond an attempt found inverted
   for (restarts = 0;; ++restarts) {
     try {
       return solve_equilibrium(m, st, opt, lambda, ramp);
     } catch (const SolverError& e) {
       if (std::getenv("PDF_TRACE")) fmt::print(stderr, "  recovery after restart {}: {}\n", restarts, e.what());
+      if (tear_repeated && e.bond != SolverError::kNoBond && e.bond == inverted)
+        throw SolverError(fmt::format("{} (as in the attempt before it, with less fictitious density: the bond "
+                                      "tears, more density would not keep it)", e.what()),
+                          e.bond, inverted);
+      if (e.blamed() != SolverError::kNoBond) inverted = e.blamed();
       m.u = u_eq;
       for (auto& v : m.v) v.setZero();
       const SolverMethod kind = resolve_method(m, st, opt, ramp);
@@ -155,13 +161,13 @@ SolveResult solve_with_recovery(Model& m, SolverState& st, const std::vector<Vec
         chord_error = e.what();
         continue;
       }
-      if (uses_tangent(kind)) throw;  // no fictitious density to raise
+      if (uses_tangent(kind)) throw SolverError(e.what(), e.bond, inverted);  // no fictitious density to raise
       if (restarts - fallback == max_restarts)
         throw SolverError(fmt::format("{} (after {} restarts from the last equilibrium with up to "
                                       "{:g}x the fictitious density{})",
                                       e.what(), max_restarts, opt.density_safety / st.options().density_safety,
                                       fallback ? "; solver.method = auto had tried chord first: " + chord_error : ""),
-                          e.bond);
+                          e.bond, inverted);
       opt.density_safety *= 2.0;
     }
   }
@@ -224,7 +230,7 @@ SolveResult solve_by_continuation(Model& m, SolverState& st, std::vector<Vec2> u
           throw SolverError(fmt::format("{}; continuation (solver.continuation_steps = {}: {} bonds faded, {} "
                                         "bonds deactivated with them) found no equilibrium between bond share "
                                         "{:.4g} and {:.4g}", e.what(), cuts, bonds.size(), lost.size(), s, next),
-                            e.bond);
+                            e.bond, e.inverted);
         ds *= 0.5;
       }
     }

@@ -19,8 +19,12 @@ struct InputError : std::runtime_error {
 // what ended it (kNoBond otherwise); the fatigue loop breaks such a bond (fatigue.hpp).
 struct SolverError : std::runtime_error {
   static constexpr std::uint32_t kNoBond = 0xffffffffu;
-  explicit SolverError(const std::string& what, std::uint32_t b = kNoBond) : std::runtime_error(what), bond(b) {}
-  std::uint32_t bond = kNoBond;
+  explicit SolverError(const std::string& what, std::uint32_t b = kNoBond, std::uint32_t inv = kNoBond)
+      : std::runtime_error(what), bond(b), inverted(inv) {}
+  std::uint32_t bond = kNoBond;      // the bond without a plane-stress state that stopped the solve
+  std::uint32_t inverted = kNoBond;  // one that stopped an earlier attempt of it (a restart), if any
+  // The bond to blame: this one, else an earlier attempt's.
+  std::uint32_t blamed() const { return bond != kNoBond ? bond : inverted; }
 };
 
 // The machine failed the run: an output file could not be written (disk full, quota, I/O error)
