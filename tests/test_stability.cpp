@@ -138,26 +138,43 @@ TEST_CASE("stability: clusters of broken bonds keep the shape guard and a finite
   }
 }
 
-TEST_CASE("stability: the recovery's error keeps the bond its attempts found inverted") {
+TEST_CASE("stability: a bond inverted at twice the density ends the restarts (tear_repeated); errors keep it") {
   // delta = 2.015 dx (above): every attempt stops at a face bond without a plane-stress state.
-  // The error of the whole recovery names it as `inverted` too, which the fatigue loop tears when
-  // the last attempt diverged without naming one (fatigue.cpp, resolve_once).
-  pdf::Config c = small_notched_sheet();
-  c.peridynamics.horizon_factor = 2.015;
-  pdf::Model m = pdf::build_model(c);
-  pdf::apply_grips(m, c.loading.lambda_bulk, true);
-  int restarts = 0;
-  std::uint32_t bond = pdf::SolverError::kNoBond, inverted = pdf::SolverError::kNoBond, blamed = bond;
-  try {
-    pdf::solve_with_recovery(m, m.u, c.loading.lambda_bulk, 0, restarts);
-  } catch (const pdf::SolverError& e) {
-    bond = e.bond;
-    inverted = e.inverted;
-    blamed = e.blamed();
-  }
-  REQUIRE(bond < m.bonds.size());
-  CHECK(inverted == bond);  // the last attempt's bond is also the last one found inverted
-  CHECK(blamed == bond);
+  // Without tear_repeated the recovery doubles the density three times; with it, the first
+  // attempt at twice the density of one that stopped at the same bond ends it. Either error
+  // names the bond in `inverted` too, which the fatigue loop tears when the last attempt named
+  // none (fatigue.cpp, resolve_once).
+  struct Outcome {
+    int restarts = -1;
+    std::uint32_t bond = pdf::SolverError::kNoBond, inverted = pdf::SolverError::kNoBond;
+    std::string what;
+  };
+  auto solve = [](bool tear_repeated) {
+    pdf::Config c = small_notched_sheet();
+    c.peridynamics.horizon_factor = 2.015;
+    pdf::Model m = pdf::build_model(c);
+    pdf::apply_grips(m, c.loading.lambda_bulk, true);
+    pdf::SolverState st(c.solver);
+    Outcome o;
+    try {
+      pdf::solve_with_recovery(m, st, m.u, c.loading.lambda_bulk, 0, o.restarts, 3, false, tear_repeated);
+    } catch (const pdf::SolverError& e) {
+      o.bond = e.bond;
+      o.inverted = e.inverted;
+      o.what = e.what();
+    }
+    return o;
+  };
+  const Outcome all = solve(false), early = solve(true);
+  MESSAGE("restarts without / with tear_repeated: ", all.restarts, " / ", early.restarts);
+  REQUIRE(all.bond != pdf::SolverError::kNoBond);
+  CHECK(all.what.find("after 3 restarts") != std::string::npos);
+  CHECK(all.inverted == all.bond);
+  REQUIRE(early.bond != pdf::SolverError::kNoBond);
+  CHECK(early.what.find("as in the attempt before it") != std::string::npos);
+  CHECK(early.restarts < all.restarts);
+  CHECK(early.restarts >= 1);  // never on the first attempt
+  CHECK(early.inverted == early.bond);
   // An error that names no bond blames the earlier attempt's.
   const pdf::SolverError later("diverged: residual grew", pdf::SolverError::kNoBond, 7);
   CHECK(later.blamed() == 7);

@@ -176,8 +176,8 @@ void RunFiles::record(const FatigueRecord& r, const CrackPaths& cracks) {
   csv_ += csv_row(r);
   path_csv_ += path_rows(r, cracks);
   if (!files_) return;
-  write_file_atomic(dir_ / "crack_growth.csv", csv_);
-  write_file_atomic(dir_ / "crack_path.csv", path_csv_);
+  write_file_atomic(dir_ / "crack_growth.csv", csv_, Replace::rebuildable);
+  write_file_atomic(dir_ / "crack_path.csv", path_csv_, Replace::rebuildable);
 }
 
 void RunFiles::snapshot(const FatigueRecord& r, const Model& m, const FatigueState& st, double lambda) {

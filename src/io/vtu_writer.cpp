@@ -50,7 +50,7 @@ fs::path temp_name(const fs::path& file) {
 }
 }  // namespace
 
-void write_file_atomic(const fs::path& file, const std::function<void(std::ostream&)>& write) {
+void write_file_atomic(const fs::path& file, const std::function<void(std::ostream&)>& write, Replace how) {
   const fs::path tmp = temp_name(file);
   std::error_code ec;
   auto failed = [&](int err) {
@@ -74,12 +74,11 @@ void write_file_atomic(const fs::path& file, const std::function<void(std::ostre
     out.close();
     if (!out) throw failed(errno);
   }
-  // The new file takes the old one's name in one step. Over an existing file by exchange, then
-  // the old content (now under the temp name) unlinked: ext4 starts writing a file renamed over
-  // another back to disk inside the rename (its auto_da_alloc), which the files rewritten every
-  // step paid on every write (docs/performance.md, "The VTU snapshots"). No file yet, something
-  // else than a file under the name, or a file system without exchange: a plain rename.
-  const auto old = fs::symlink_status(file, ec);
+  // The new file takes the old one's name in one step (Replace; docs/performance.md, "The VTU
+  // snapshots"). By exchange, the old content (then under the temp name) is unlinked after it. No
+  // file yet, something else than a file under the name, or a file system without exchange: a
+  // plain rename.
+  const auto old = how == Replace::rebuildable ? fs::symlink_status(file, ec) : fs::file_status{};
   if ((fs::is_regular_file(old) || fs::is_symlink(old)) &&
       ::renameat2(AT_FDCWD, tmp.c_str(), AT_FDCWD, file.c_str(), RENAME_EXCHANGE) == 0) {
     fs::remove(tmp, ec);  // a kill before this leaves a temp file, which the next run removes
@@ -89,8 +88,8 @@ void write_file_atomic(const fs::path& file, const std::function<void(std::ostre
   if (ec) throw failed(ec.value());
 }
 
-void write_file_atomic(const fs::path& file, const std::string& text) {
-  write_file_atomic(file, [&](std::ostream& out) { out << text; });
+void write_file_atomic(const fs::path& file, const std::string& text, Replace how) {
+  write_file_atomic(file, [&](std::ostream& out) { out << text; }, how);
 }
 
 namespace {
@@ -337,8 +336,10 @@ void PvdSeries::restore(std::vector<std::pair<double, std::string>> e) {
 }
 
 void PvdSeries::write() const {
-  write_file_atomic(pvd_, "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n  <Collection>\n" +
-                              lines_ + "  </Collection>\n</VTKFile>\n");
+  write_file_atomic(pvd_,
+                    "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n  <Collection>\n" + lines_ +
+                        "  </Collection>\n</VTKFile>\n",
+                    Replace::rebuildable);
 }
 
 }  // namespace pdf

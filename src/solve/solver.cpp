@@ -142,15 +142,26 @@ SolveResult solve_with_recovery(Model& m, SolverState& st, const std::vector<Vec
   int fallback = 0;         // 1 once auto's chord failed and adr took over
   std::string chord_error;  // what chord said then
   std::uint32_t inverted = SolverError::kNoBond;  // the last bond an attempt found inverted
+  // The bond the attempt before this one stopped at, its fictitious density and whether it was
+  // auto's chord (tear_repeated).
+  std::uint32_t previous = SolverError::kNoBond;
+  double previous_density = 0.0;
+  bool previous_chord = false;
   for (restarts = 0;; ++restarts) {
+    const bool by_chord =
+        tear_repeated && opt.method == SolverMethod::automatic && resolve_method(m, st, opt, ramp) == SolverMethod::chord;
     try {
       return solve_equilibrium(m, st, opt, lambda, ramp);
     } catch (const SolverError& e) {
       if (std::getenv("PDF_TRACE")) fmt::print(stderr, "  recovery after restart {}: {}\n", restarts, e.what());
-      if (tear_repeated && e.bond != SolverError::kNoBond && e.bond == inverted)
-        throw SolverError(fmt::format("{} (as in the attempt before it, with less fictitious density: the bond "
-                                      "tears, more density would not keep it)", e.what()),
-                          e.bond, inverted);
+      if (tear_repeated && e.bond != SolverError::kNoBond && e.bond == previous &&
+          (opt.density_safety > previous_density || previous_chord != by_chord))
+        throw SolverError(fmt::format("{} (as in the attempt before it, {}: the bond tears)", e.what(),
+                                      previous_chord != by_chord ? "by chord" : "with half the fictitious density"),
+                          e.bond, e.bond);
+      previous = e.bond;
+      previous_density = opt.density_safety;
+      previous_chord = by_chord;
       if (e.blamed() != SolverError::kNoBond) inverted = e.blamed();
       m.u = u_eq;
       for (auto& v : m.v) v.setZero();

@@ -43,7 +43,7 @@ SnapshotCells snapshot_cells(const Model& m);
 void write_vtu(const std::filesystem::path& file, const Model& m, const SnapshotInfo& info,
                const SnapshotCells* cells = nullptr);
 
-// A .pvd collection, rewritten (atomically) after every added snapshot.
+// A .pvd collection, rewritten (atomically, Replace::rebuildable) after every added snapshot.
 class PvdSeries {
  public:
   explicit PvdSeries(std::filesystem::path pvd) : pvd_(std::move(pvd)) {}
@@ -58,10 +58,22 @@ class PvdSeries {
   std::string lines_;  // the entries' <DataSet> lines, each formatted once
 };
 
+// How write_file_atomic puts the new file under the name of an existing one. Either way a
+// process that is killed leaves the old content or the new one under the name, never a part.
+enum class Replace {
+  // rename over it: ext4 writes the new data back to disk inside the rename (auto_da_alloc), so
+  // after a power loss too the name holds the old or the new content
+  durable,
+  // exchange the two, then unlink the old: no write-back inside the call (~4x cheaper here), but
+  // after a power loss the name may hold an empty file. For the files a fatigue run rewrites
+  // every step and rebuilds from its checkpoint on --resume (the CSVs, the .pvd).
+  rebuildable,
+};
 // Writes text to `file` via a temporary and rename.
-void write_file_atomic(const std::filesystem::path& file, const std::string& text);
+void write_file_atomic(const std::filesystem::path& file, const std::string& text, Replace how = Replace::durable);
 // The same with the bytes written by `write` to the temporary file's stream.
-void write_file_atomic(const std::filesystem::path& file, const std::function<void(std::ostream&)>& write);
+void write_file_atomic(const std::filesystem::path& file, const std::function<void(std::ostream&)>& write,
+                       Replace how = Replace::durable);
 
 // Creates `dir` if needed and checks it can be written; throws InputError naming it if not, or
 // if another process is writing it (DIR/.pdfatigue.lock, held until this process ends). Unless

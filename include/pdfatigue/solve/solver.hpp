@@ -172,8 +172,9 @@ SolveResult solve_initial(Model& m, SolverState& st, int* restarts = nullptr);
 // from the last equilibrium is the more robust of the two; perf/stress.sh at lambda 3.0), and
 // caps solver.stall_iterations at 1,000 for it (a failing step's stall, solver_detail.hpp).
 // `restarts` returns how many restarts the solve needed. With `tear_repeated`, two attempts in a
-// row that stop at the same bond without a plane-stress state end the restarts: the SolverError
-// names it, for a caller that tears it (the fatigue loop with fatigue.break_inverted). Every
+// row that stop at the same bond without a plane-stress state, the second with twice the first's
+// fictitious density or by adr after auto's chord, end the restarts: the SolverError names it,
+// for a caller that tears it (the fatigue loop with fatigue.break_inverted). Every
 // SolverError it throws carries in `inverted` the last bond an attempt found so.
 SolveResult solve_with_recovery(Model& m, SolverState& st, std::vector<Vec2> u_eq, double lambda, int ramp,
                                 int& restarts, int max_restarts = 3, bool auto_adr = false,
