@@ -254,14 +254,26 @@ void write_vtu(const fs::path& file, const Model& m, const SnapshotInfo& info, c
   vtkNew<vtkPoints> pts;
   pts->SetDataTypeToDouble();
   pts->SetNumberOfPoints(n);
-  for (vtkIdType i = 0; i < n; ++i) pts->SetPoint(i, m.cloud.X[i].x(), m.cloud.X[i].y(), 0.0);
+  // The 3-component arrays filled through their pointers (SetPoint and SetTuple3 are virtual
+  // calls per point).
+  double* xyz = vtkDoubleArray::SafeDownCast(pts->GetData())->GetPointer(0);
+  for (vtkIdType i = 0; i < n; ++i) {
+    xyz[3 * i] = m.cloud.X[i].x();
+    xyz[3 * i + 1] = m.cloud.X[i].y();
+    xyz[3 * i + 2] = 0.0;
+  }
   vtkNew<vtkUnstructuredGrid> grid;
   grid->SetPoints(pts);
   if (cells) add_cells(grid, m, *cells);
   else add_cells(grid, m, snapshot_cells(m));
 
   auto disp = make_array("displacement", 3, n);
-  for (vtkIdType i = 0; i < n; ++i) disp->SetTuple3(i, m.u[i].x(), m.u[i].y(), 0.0);
+  double* uvw = disp->GetPointer(0);
+  for (vtkIdType i = 0; i < n; ++i) {
+    uvw[3 * i] = m.u[i].x();
+    uvw[3 * i + 1] = m.u[i].y();
+    uvw[3 * i + 2] = 0.0;
+  }
   grid->GetPointData()->AddArray(disp);
   const auto D = damage(m);
   auto dmg = make_array("damage", 1, n);

@@ -3,6 +3,8 @@
 #include "solve/solver_detail.hpp"
 
 #include <algorithm>
+#include <cstdint>
+#include <cstring>
 #include <utility>
 
 namespace pdf::solver_detail {
@@ -85,16 +87,26 @@ bool ChordPatch::build(const Model& m, Stiffness& S, const std::vector<std::uint
     std::vector<std::uint32_t> set;
     const std::uint8_t* was = then.data();
     const std::uint8_t* is = m.bs.intact.data();
-    for (std::size_t e = 0; e < nb; ++e) {
-      if (!was[e] || is[e]) continue;
+    auto visit = [&](std::size_t e) {
+      if (!was[e] || is[e]) return;
       const std::uint32_t i = B.nbr[B.rev[e]];  // the owner
-      if (within && !(*within)[i]) continue;
+      if (within && !(*within)[i]) return;
       for (std::uint32_t p : {i, B.nbr[e]})
         if (!mark[p]) {
           mark[p] = 1;
           set.push_back(p);
         }
+    };
+    // Eight flags a word: a word with no flag set then and clear now is skipped whole.
+    std::size_t e = 0;
+    for (; e + 8 <= nb; e += 8) {
+      std::uint64_t a, b;
+      std::memcpy(&a, was + e, 8);
+      std::memcpy(&b, is + e, 8);
+      if (a & ~b)
+        for (std::size_t k = e; k < e + 8; ++k) visit(k);
     }
+    for (; e < nb; ++e) visit(e);
     return std::make_pair(std::move(mark), std::move(set));
   };
   // The tips: the bonds broken since the last solve; the region around them, 2 hops more than
