@@ -60,6 +60,7 @@ add_library(pdfcore
   src/solve/band_lu.cpp
   src/solve/tangent.cpp
   src/io/vtu_writer.cpp
+  src/io/vtk_smp.cpp
   src/io/summary.cpp
   src/cli/run.cpp
   src/cli/commands.cpp
@@ -78,6 +79,9 @@ add_library(pdfcore
   src/io/checkpoint.cpp
   src/cli/bench.cpp)
 target_include_directories(pdfcore PUBLIC include ${CMAKE_BINARY_DIR}/generated PRIVATE src)
+# VTK 9.1's vtkSMPTools.h (Debian 12's) is not valid C++20: the one file that includes it is C++17
+# (src/io/vtk_smp.cpp; it shares no types with the rest).
+set_source_files_properties(src/io/vtk_smp.cpp PROPERTIES COMPILE_OPTIONS "-std=c++17;-Wno-deprecated-declarations")
 # The kernel's material loop (src/model/kernel.cpp, material_batch) vectorises only if the compiler may
 # evaluate its divisions unconditionally; no floating-point trap is enabled, and the results are
 # the same bits (it permits no reassociation; contraction is off above).

@@ -29,6 +29,7 @@
 #include <vtkUnstructuredGrid.h>
 #include <vtkXMLUnstructuredGridWriter.h>
 
+#include "io/vtk_smp.hpp"
 #include "pdfatigue/model/errors.hpp"
 #include "pdfatigue/model/kernel.hpp"
 
@@ -241,12 +242,7 @@ SnapshotCells snapshot_cells(const Model& m) {
 }
 
 void write_vtu(const fs::path& file, const Model& m, const SnapshotInfo& info, const SnapshotCells* cells) {
-  // VTK's own threads (its SMP backend, TBB in Debian's build) would compete with OpenMP's for
-  // the cores; a snapshot is written between solves, on one thread. VTK 9.1 (Debian 12's) reads
-  // the variable when it first needs its backend (vtkSMPTools.h itself does not compile as C++20;
-  // a VTK that reads it at load time keeps its default); a user's own setting stands.
-  static const int sequential = setenv("VTK_SMP_BACKEND_IN_USE", "Sequential", 0);
-  (void)sequential;
+  vtk_smp_sequential();
   const vtkIdType n = static_cast<vtkIdType>(m.points());
   for (const auto& u : m.u)
     if (!std::isfinite(u.x()) || !std::isfinite(u.y()))
