@@ -1,5 +1,5 @@
 // Checkpoint files: sections round-trip, a changed byte is refused, and a file of the previous
-// format (11: byte-wise checksums) is still read.
+// format (11: byte-wise checksums) is still read. write_file_atomic's two ways of replacing a file.
 #include <doctest/doctest.h>
 
 #include <cstdint>
@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "io/checkpoint.hpp"
+#include "pdfatigue/io/output.hpp"
 #include "pdfatigue/model/errors.hpp"
 #include "temp_dir.hpp"
 
@@ -114,4 +115,44 @@ TEST_CASE("checkpoint: round trip, a changed byte refused, format 11 still read"
   mixed[7] = 'A';
   spit(file, mixed);
   CHECK_THROWS_AS(pdf::read_checkpoint(file, s.list()), pdf::InputError);
+}
+
+TEST_CASE("write_file_atomic: both ways of replacing a file leave the new content and no temp file") {
+  TempDir d("atomic");
+  const auto f = d.path / "crack_growth.csv";
+  auto files = [&] {
+    int n = 0;
+    for (const auto& e : std::filesystem::directory_iterator(d.path)) n += e.is_regular_file() || e.is_symlink();
+    return n;
+  };
+  for (const pdf::Replace how : {pdf::Replace::durable, pdf::Replace::rebuildable}) {
+    CAPTURE(static_cast<int>(how));
+    pdf::write_file_atomic(f, std::string("first\n"), how);  // no file yet: a plain rename
+    CHECK(slurp(f) == "first\n");
+    pdf::write_file_atomic(f, std::string("second, longer\n"), how);  // over the old one
+    CHECK(slurp(f) == "second, longer\n");
+    CHECK(files() == 1);
+    std::filesystem::remove(f);
+  }
+  // A symlink under the name is replaced by the file (as rename does); its target is untouched.
+  const auto target = d.path / "elsewhere.txt";
+  spit(target, "theirs\n");
+  std::filesystem::create_symlink(target, f);
+  pdf::write_file_atomic(f, std::string("ours\n"), pdf::Replace::rebuildable);
+  CHECK_FALSE(std::filesystem::is_symlink(f));
+  CHECK(slurp(f) == "ours\n");
+  CHECK(slurp(target) == "theirs\n");
+  CHECK(files() == 2);
+  // A directory under the name: an error naming the file, the directory kept, no temp file left.
+  const auto dir = d.path / "damage.pvd";
+  std::filesystem::create_directory(dir);
+  std::string msg;
+  try {
+    pdf::write_file_atomic(dir, std::string("x"), pdf::Replace::rebuildable);
+  } catch (const std::exception& e) {
+    msg = e.what();
+  }
+  CHECK(msg.find("damage.pvd") != std::string::npos);
+  CHECK(std::filesystem::is_directory(dir));
+  CHECK(files() == 2);
 }
