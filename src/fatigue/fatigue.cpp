@@ -314,18 +314,20 @@ class FatigueLoop {
   }
 
   SolveResult resolve_once(int step, FatigueRecord& r) {
+    // Once a bond has torn in this step, the ligament is known to be failing: the solves that
+    // follow go straight to adr from the last equilibrium, without density restarts, and one that
+    // fails tears the next bond (resolve) without a continuation.
+    const bool tearing = fc_.break_inverted && r.bonds_broken_inverted > 0;
     try {
       if (step == out_.fail_resolve_at_step) throw SolverError("re-solve skipped (test hook fail_resolve_at_step)");
-      // Once a bond has torn in this step, the ligament is known to be failing: the solves that
-      // follow go straight to adr from the last equilibrium, without density restarts.
-      const bool tearing = fc_.break_inverted && r.bonds_broken_inverted > 0;
       return solve_with_recovery(m_, solver_, u_eq_, lambda_, 0, r.restarts, tearing ? 0 : 3, tearing,
                                  fc_.break_inverted);
     } catch (const SolverError& e) {
       // A bond without a plane-stress state tears at once (resolve): a continuation would only
       // find the same ligament inside out, at many solves' cost. So does one that stopped an
       // earlier attempt of the solve, when the last attempt diverged without naming a bond.
-      if (solver_.options().continuation_steps <= 0 || (fc_.break_inverted && e.blamed() != SolverError::kNoBond))
+      if (solver_.options().continuation_steps <= 0 || tearing ||
+          (fc_.break_inverted && e.blamed() != SolverError::kNoBond))
         throw;
       int more = 0;
       SolveResult s;
