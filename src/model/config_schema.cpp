@@ -142,9 +142,10 @@ std::vector<KeySpec> schema(Config& c) {
            "a divergence; so has one whose residual, above twice its best, repeats every two "
            "iterations within 0.01 % for 200 iterations in a row (or this many, if fewer)"),
       inum("solver", "continuation_steps", &s.continuation_steps, 0, 1000,
-           "fatigue: when a re-solve fails even after the density restarts, fade the step's "
-           "broken bonds out in this many cuts from the last equilibrium (each cut solved, a "
-           "failing cut halved); the end state is the same, only the path differs; 0: off"),
+           "fatigue: when a re-solve fails even after the density restarts, with no bond to blame "
+           "and none torn yet in the step, fade the step's broken bonds out in this many cuts from "
+           "the last equilibrium (each cut solved, a failing cut halved); the end state is the same, "
+           "only the path differs; 0: off"),
       num("solver", "continuation_min_cut", &s.continuation_min_cut, 1e-6, 1, false, "-",
           "fatigue: a failing cut is halved while it stays at or above this fraction of the first "
           "cut (1/64: six halvings); then the continuation has found no equilibrium, and the bond "
