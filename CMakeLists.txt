@@ -71,6 +71,7 @@ add_library(pdfcore
   src/fatigue/fit_input.cpp
   src/fatigue/power_law_fit.cpp
   src/fatigue/fatigue.cpp
+  src/fatigue/fatigue_results.cpp
   src/fatigue/fatigue_state.cpp
   src/fatigue/run_files.cpp
   src/fatigue/separation.cpp

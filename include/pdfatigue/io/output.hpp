@@ -69,7 +69,7 @@ enum class Replace {
   // every step and rebuilds from its checkpoint on --resume (the CSVs, the .pvd).
   rebuildable,
 };
-// Writes text to `file` via a temporary and rename.
+// Writes text to `file` via a temporary (a name unique to the process) put under the name as `how` says.
 void write_file_atomic(const std::filesystem::path& file, const std::string& text, Replace how = Replace::durable);
 // The same with the bytes written by `write` to the temporary file's stream.
 void write_file_atomic(const std::filesystem::path& file, const std::function<void(std::ostream&)>& write,
