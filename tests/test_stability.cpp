@@ -246,6 +246,46 @@ TEST_CASE("stability: in a failing step's solves (auto_adr) a stall is called af
   CHECK(failing < own - 3000);
 }
 
+TEST_CASE("stability: a failing step's adr solve hands over to chord after solver.chord_after iterations") {
+  // The same solve as a failing step's (auto_adr: adr where auto plans chord) from the affine
+  // field: with chord_after 0, adr to the end; with chord_after 40, adr for 40 iterations and
+  // chord with a fresh factorisation from there. Both end at the same equilibrium and the
+  // hand-over takes fewer iterations.
+  pdf::Config c = small_notched_sheet();
+  c.solver.method = pdf::SolverMethod::automatic;
+  c.solver.tolerance = 1e-8;  // the two paths' end states then agree to ~1e-6 of u
+  auto solve = [&](int chord_after) {
+    c.solver.chord_after = chord_after;
+    pdf::Model m = pdf::build_model(c);
+    pdf::apply_grips(m, c.loading.lambda_bulk, true);
+    pdf::SolverState st(c.solver);
+    REQUIRE(pdf::resolve_method(m, st, c.solver, 0) == pdf::SolverMethod::chord);
+    int restarts = 0;
+    const pdf::SolveResult s = pdf::solve_with_recovery(m, st, m.u, c.loading.lambda_bulk, 0, restarts, 0, true);
+    CHECK(restarts == 0);
+    CHECK(s.residual <= c.solver.tolerance);
+    CHECK(finite_state(m));
+    return std::make_pair(s, m.u);
+  };
+  const auto [adr, u_adr] = solve(0);
+  const auto [handed, u_handed] = solve(40);
+  MESSAGE("iterations adr alone / adr then chord: ", adr.iterations, " / ", handed.iterations);
+  REQUIRE(adr.iterations > 40);
+  CHECK(adr.method == pdf::SolverMethod::adr);
+  CHECK(adr.factorizations == 0);
+  CHECK(handed.method == pdf::SolverMethod::chord);
+  CHECK(handed.factorizations >= 1);
+  CHECK(handed.iterations > 40);
+  CHECK(handed.iterations < adr.iterations);
+  CHECK(handed.energy == doctest::Approx(adr.energy).epsilon(1e-5));
+  double du = 0.0, scale = 0.0;
+  for (std::size_t i = 0; i < u_adr.size(); ++i) {
+    du = std::max(du, (u_adr[i] - u_handed[i]).norm());
+    scale = std::max(scale, u_adr[i].norm());
+  }
+  CHECK(du <= 1e-5 * scale);
+}
+
 TEST_CASE("stability: a relaxation repeating every two iterations far above its best stalls at once") {
   // RelaxationGuard on residual sequences: a neutral period-two oscillation at 48 x the best
   // residual (inclined_notch_45's last ligament) is a stall after kNeutralIterations, not after

@@ -134,9 +134,55 @@ SolveResult evaluate_residual(Model& m) {
   return r;
 }
 
+namespace {
+SolveResult relax(Model& m, const SolverConfig& opt, SolverMethod kind, double lambda, int ramp, int hand_off = 0,
+                  bool* handed = nullptr);
+
+// A failing step's solve (auto_adr) where auto plans chord for the sheet: adr from the last
+// equilibrium gets past the large first moves that chord fails on, but crawls where the
+// ligament left is soft (a factor of two in ~200 iterations); after `hand_off` iterations
+// (solver.chord_after) chord takes over there with a fresh factorisation, and if chord fails,
+// adr goes on from where it handed over (docs/decisions.md, "Hard steps: chord after adr").
+SolveResult adr_then_chord(Model& m, SolverState& st, const SolverConfig& opt, double lambda, int hand_off) {
+  bool handed = false;
+  SolveResult a = relax(m, opt, SolverMethod::adr, lambda, 0, hand_off, &handed);
+  if (!handed) {
+    a.energy = evaluated_strain_energy(m);
+    return a;
+  }
+  const bool trace = std::getenv("PDF_TRACE") != nullptr;
+  const std::vector<Vec2> u_handed = m.u;
+  SolveResult r;
+  try {
+    SolverConfig chord = opt;
+    chord.method = SolverMethod::chord;
+    if (st.chord) st.chord->stale = true;  // K0 of the state before the tear would only lag
+    r = solve_chord(m, st, chord, lambda);
+    r.method = SolverMethod::chord;
+    if (trace) fmt::print(stderr, "  adr handed over to chord at iteration {}: converged\n", a.iterations);
+  } catch (const SolverError& e) {
+    if (trace) fmt::print(stderr, "  adr handed over to chord at iteration {}: {}\n", a.iterations, e.what());
+    m.u = u_handed;
+    for (auto& v : m.v) v.setZero();
+    r = relax(m, opt, SolverMethod::adr, lambda, 0);
+    r.method = SolverMethod::adr;
+  }
+  r.iterations += a.iterations;
+  r.kernel_s += a.kernel_s;
+  r.bond_steps += a.bond_steps;
+  r.wall_s += a.wall_s;
+  r.energy = evaluated_strain_energy(m);  // both end on a force evaluation at their u
+  return r;
+}
+}  // namespace
+
 SolveResult solve_with_recovery(Model& m, SolverState& st, const std::vector<Vec2> u_eq, double lambda, int ramp,
                                 int& restarts, int max_restarts, bool auto_adr, bool tear_repeated) {
   SolverConfig opt = st.options();
+  const int hand_off = auto_adr && ramp <= 0 && opt.method == SolverMethod::automatic &&
+                               resolve_method(m, st, opt, ramp) == SolverMethod::chord
+                           ? opt.chord_after
+                           : 0;
   if (auto_adr && opt.method == SolverMethod::automatic) opt.method = SolverMethod::adr;
   if (auto_adr) opt.stall_iterations = std::min(opt.stall_iterations, kFailingStepStall);
   int fallback = 0;         // 1 once auto's chord failed and adr took over
@@ -151,6 +197,7 @@ SolveResult solve_with_recovery(Model& m, SolverState& st, const std::vector<Vec
     const bool by_chord =
         tear_repeated && opt.method == SolverMethod::automatic && resolve_method(m, st, opt, ramp) == SolverMethod::chord;
     try {
+      if (hand_off > 0 && opt.method == SolverMethod::adr) return adr_then_chord(m, st, opt, lambda, hand_off);
       return solve_equilibrium(m, st, opt, lambda, ramp);
     } catch (const SolverError& e) {
       if (std::getenv("PDF_TRACE")) fmt::print(stderr, "  recovery after restart {}: {}\n", restarts, e.what());
@@ -343,7 +390,8 @@ void relaxation_step(Model& m, const std::vector<double>& rho, bool adr, double 
 }
 
 // adr and damped_explicit (solver.hpp).
-SolveResult relax(Model& m, const SolverConfig& opt, SolverMethod kind, double lambda, int ramp) {
+SolveResult relax(Model& m, const SolverConfig& opt, SolverMethod kind, double lambda, int ramp, int hand_off,
+                  bool* handed) {
   const auto t0 = Clock::now();
   const double lambda0 = grip_stretch(m, lambda);
   if (ramp <= 0) apply_grips(m, lambda, false);
@@ -389,6 +437,10 @@ SolveResult relax(Model& m, const SolverConfig& opt, SolverMethod kind, double l
     if (ramping) apply_grips(m, lambda0 + (lambda - lambda0) * it / ramp, false);
     else if (res <= opt.tolerance) break;
     guard.check(it, res, ramping);
+    if (hand_off > 0 && !ramping && it - 1 >= hand_off) {
+      *handed = true;
+      break;
+    }
     if (adr && it > 1) c_adr = adr_damping(m, f_prev, u_start, rho, rq);
     relaxation_step(m, rho, adr, c_adr, c_fixed, it == 1, f_prev);
     forces(it);

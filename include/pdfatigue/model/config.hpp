@@ -82,6 +82,7 @@ struct SolverConfig {
   double divergence_factor = 1e4;  // residual above this x its best value -> diverged
   int stall_iterations = 5000;   // no 1 % gain on the best residual in this many -> stalled
   int continuation_steps = 8;    // fatigue re-solve fallback: fade the step's bonds out in k cuts (0: off)
+  int chord_after = 100;         // a failing step's adr re-solve hands over to chord after this many iterations (0: never)
   double chord_max_mb = 0;       // auto: chord's band factor may take at most this (0: no cap but memory_fraction)
   double memory_fraction = 0.5;  // auto: chord only if model + factor fit in this share of physical memory
   int chord_patch_hops = 1;      // chord: the tip patch solved exactly, this many family hops wide (0: off)
