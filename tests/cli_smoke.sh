@@ -136,4 +136,12 @@ echo mine > "$tmp/full/notes.txt"
 "$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/full" $fres --quiet --set fatigue.max_steps=2 || fail "rerun into a used folder"
 [ "$(ls "$tmp/full"/damage_*.vtu | wc -l)" -eq 3 ] && [ "$(($(wc -l < "$tmp/full/crack_growth.csv") - 1))" -eq 3 ] \
   && [ -s "$tmp/full/notes.txt" ] || fail "a rerun left the earlier run's files (or removed a user's)"
+# So do a calibration's per-load folders that a kill left with a temp file in them; a folder of the
+# same pattern holding a user's file stays.
+mkdir -p "$tmp/full/lambda_1.5500" "$tmp/full/threshold" "$tmp/full/lambda_mine"
+: > "$tmp/full/lambda_1.5500/crack_growth.csv"; : > "$tmp/full/lambda_1.5500/.crack_growth.csv.4242.tmp"
+: > "$tmp/full/threshold/.tip_stretch.csv.4242.tmp"; echo mine > "$tmp/full/lambda_mine/notes.txt"
+"$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/full" $fres --quiet --set fatigue.max_steps=2 || fail "rerun after a killed calibration"
+[ ! -e "$tmp/full/lambda_1.5500" ] && [ ! -e "$tmp/full/threshold" ] && [ -s "$tmp/full/lambda_mine/notes.txt" ] \
+  || fail "a killed calibration's folders (with its temp files) left behind, or a user's removed"
 echo "cli smoke: ok"

@@ -118,10 +118,18 @@ bool is_temp_name(const std::string& n) {
   return std::all_of(inner.begin() + static_cast<long>(dot) + 1, inner.end(), [](char c) { return c >= '0' && c <= '9'; }) &&
          is_output_name(inner.substr(0, dot));
 }
+// The per-load folders of the calibration commands, which the runs of a calibration write into.
+bool is_run_folder(const std::string& n) { return n.rfind("lambda_", 0) == 0 || n == "threshold"; }
+// The temp files in `dir` and in its run folders (a calibration killed in one of its runs).
 void remove_stale_temps(const fs::path& dir) {
   std::error_code ec;
-  for (const auto& e : fs::directory_iterator(dir, ec))
-    if (e.is_regular_file(ec) && is_temp_name(e.path().filename().string())) fs::remove(e.path(), ec);
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
+    const std::string n = e.path().filename().string();
+    if (e.is_regular_file(ec) && is_temp_name(n)) fs::remove(e.path(), ec);
+    if (e.is_directory(ec) && !e.is_symlink(ec) && is_run_folder(n))
+      for (const auto& f : fs::directory_iterator(e.path(), ec))
+        if (f.is_regular_file(ec) && is_temp_name(f.path().filename().string())) fs::remove(f.path(), ec);
+  }
 }
 void remove_outputs(const fs::path& dir) {
   std::error_code ec;
@@ -129,7 +137,7 @@ void remove_outputs(const fs::path& dir) {
     const std::string n = e.path().filename().string();
     if (e.is_regular_file(ec) && is_output_name(n)) {
       fs::remove(e.path(), ec);
-    } else if (e.is_directory(ec) && (n.rfind("lambda_", 0) == 0 || n == "threshold")) {
+    } else if (e.is_directory(ec) && !e.is_symlink(ec) && is_run_folder(n)) {
       bool ours = true;
       for (const auto& f : fs::directory_iterator(e.path(), ec)) ours = ours && f.is_regular_file(ec) && is_output_name(f.path().filename().string());
       if (ours) fs::remove_all(e.path(), ec);
