@@ -154,9 +154,13 @@ SolveResult adr_then_chord(Model& m, SolverState& st, const SolverConfig& opt, d
   const std::vector<Vec2> u_handed = m.u;
   SolveResult r;
   try {
+    // One fresh factorisation at adr's state (K0 of the state before the tear would only lag),
+    // and no more: where chord does not converge on it, adr, which was converging, goes on
+    // (auto's early hand-over, solver_tangent.cpp, with no cost threshold).
     SolverConfig chord = opt;
-    chord.method = SolverMethod::chord;
-    if (st.chord) st.chord->stale = true;  // K0 of the state before the tear would only lag
+    chord.method = SolverMethod::automatic;
+    chord.hand_over_from_s = 0.0;
+    if (st.chord) st.chord->stale = true;
     r = solve_chord(m, st, chord, lambda);
     r.method = SolverMethod::chord;
     if (trace) fmt::print(stderr, "  adr handed over to chord at iteration {}: converged\n", a.iterations);
