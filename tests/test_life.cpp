@@ -275,6 +275,37 @@ TEST_CASE("a re-solve that finds no equilibrium ends the run as solver_failed wi
   CHECK(std::isnan(r.cycles_to_failure));
 }
 
+TEST_CASE("after a tear in a step, a re-solve that fails tears the next bond without a continuation") {
+  // Every re-solve of step 3 fails (test hook). Naming no bond, the first failure goes into the
+  // continuation, which solves the step without a tear. Naming a bond, the first failure tears at
+  // once, and every failure after that, naming none, tears again without a continuation (one
+  // would have solved the step after the first tear, as it does above) up to the loop's cap on
+  // tears in a step, where the run ends solver_failed at step 3.
+  pdf::Config c = small_fatigue();
+  c.fatigue.stop = pdf::FatigueStop::separation;
+  REQUIRE(c.solver.continuation_steps > 0);
+  auto run = [&](bool names_bond) {
+    pdf::Model m = pdf::build_model(c);
+    pdf::FatigueOutput out;
+    out.fail_resolve_at_step = 3;
+    out.fail_resolve_names_bond = names_bond;
+    return pdf::run_fatigue(m, out);
+  };
+  const auto plain = run(false);
+  REQUIRE(plain.records.size() > 3);
+  CHECK(plain.records[3].continuation_cuts > 0);
+  CHECK(plain.records[3].bonds_broken_inverted == 0);
+  const auto named = run(true);
+  CHECK(named.stop == pdf::StopReason::solver_failed);
+  CHECK(named.records.size() == 3);  // steps 0-2
+  REQUIRE(named.failure.rfind("fatigue step 3 ", 0) == 0);
+  const auto at = named.failure.find(" torn)");
+  REQUIRE(at != std::string::npos);
+  const int torn = std::stoi(named.failure.substr(named.failure.rfind('(', at) + 1));
+  MESSAGE("step 3 with a named bond: ", torn, " pairs torn before the cap");
+  CHECK(torn > 100);
+}
+
 TEST_CASE("torn ligaments (fatigue.break_inverted): the last ligament tears instead of ending the run") {
   // Run to separation, the small sheet's last ligament loses its plane-stress state in a few
   // steps; each torn bond breaks and the step is solved again. Without break_inverted the same

@@ -240,7 +240,9 @@ class FatigueLoop {
     // fails tears the next bond (resolve) without a continuation.
     const bool tearing = fc_.break_inverted && r.bonds_broken_inverted > 0;
     try {
-      if (step == out_.fail_resolve_at_step) throw SolverError("re-solve skipped (test hook fail_resolve_at_step)");
+      if (step == out_.fail_resolve_at_step)
+        throw SolverError("re-solve skipped (test hook fail_resolve_at_step)", SolverError::kNoBond,
+                          out_.fail_resolve_names_bond && !tearing ? 0 : SolverError::kNoBond);
       return solve_with_recovery(m_, solver_, u_eq_, lambda_, 0, r.restarts, tearing ? 0 : 3, tearing,
                                  fc_.break_inverted);
     } catch (const SolverError& e) {

@@ -257,6 +257,10 @@ struct FatigueOutput {
   // Test hook: the re-solve of this step is treated as failed, so the continuation fallback
   // solves it (tests of the continuation). -1: off.
   int fail_resolve_at_step = -1;
+  // With it: the step's first failure names a bond to blame, as a solve that found a bond inside
+  // out does (bond 0, a grip point's, which cannot tear: the loop tears the most stretched
+  // phase-II bond instead); the failures after a tear name none, as a stall does.
+  bool fail_resolve_names_bond = false;
   // Test hook: every record's strain energy by a pass over the bonds (sheet_strain_energy)
   // instead of from the last solve's force evaluation (SolveResult::energy).
   bool energy_by_pass = false;
