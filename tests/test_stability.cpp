@@ -248,18 +248,22 @@ TEST_CASE("stability: in a failing step's solves (auto_adr) a stall is called af
 
 TEST_CASE("stability: a failing step's adr solve hands over to chord after solver.chord_after iterations") {
   // The same solve as a failing step's (auto_adr: adr where auto plans chord) from the affine
-  // field: with chord_after 0, adr to the end; with chord_after 40, adr for 40 iterations and
-  // chord with a fresh factorisation from there. Both end at the same equilibrium and the
-  // hand-over takes fewer iterations.
+  // field, after a chord solve at a lower load made chord's factor: with chord_after 0, adr to
+  // the end; with chord_after 40, adr for 40 iterations and chord with a fresh factorisation
+  // from there. Both end at the same equilibrium and the hand-over takes fewer iterations.
+  // Where a factorisation costs more than a hard step costs adr (solver.hand_over_from_s 0
+  // stands in for a large grid), adr goes to the end.
   pdf::Config c = small_notched_sheet();
   c.solver.method = pdf::SolverMethod::automatic;
   c.solver.tolerance = 1e-8;  // the two paths' end states then agree to ~1e-6 of u
-  auto solve = [&](int chord_after) {
+  auto solve = [&](int chord_after, double hand_over_from_s = -1.0) {
     c.solver.chord_after = chord_after;
+    c.solver.hand_over_from_s = hand_over_from_s;
     pdf::Model m = pdf::build_model(c);
-    pdf::apply_grips(m, c.loading.lambda_bulk, true);
     pdf::SolverState st(c.solver);
-    REQUIRE(pdf::resolve_method(m, st, c.solver, 0) == pdf::SolverMethod::chord);
+    pdf::apply_grips(m, 1.3, true);
+    REQUIRE(pdf::solve_equilibrium(m, st, c.solver, 1.3).method == pdf::SolverMethod::chord);
+    pdf::apply_grips(m, c.loading.lambda_bulk, true);
     int restarts = 0;
     const pdf::SolveResult s = pdf::solve_with_recovery(m, st, m.u, c.loading.lambda_bulk, 0, restarts, 0, true);
     CHECK(restarts == 0);
@@ -284,6 +288,9 @@ TEST_CASE("stability: a failing step's adr solve hands over to chord after solve
     scale = std::max(scale, u_adr[i].norm());
   }
   CHECK(du <= 1e-5 * scale);
+  const auto [dear, u_dear] = solve(40, 0.0);
+  CHECK(dear.method == pdf::SolverMethod::adr);
+  CHECK(dear.iterations == adr.iterations);
 }
 
 TEST_CASE("stability: a relaxation repeating every two iterations far above its best stalls at once") {

@@ -183,8 +183,11 @@ SolveResult adr_then_chord(Model& m, SolverState& st, const SolverConfig& opt, d
 SolveResult solve_with_recovery(Model& m, SolverState& st, const std::vector<Vec2> u_eq, double lambda, int ramp,
                                 int& restarts, int max_restarts, bool auto_adr, bool tear_repeated) {
   SolverConfig opt = st.options();
+  // adr hands over to chord where auto plans chord and a fresh factorisation is cheap (not
+  // where auto's own hand-over keeps failing chord solves from refactorising: 450 x 90 and up).
   const int hand_off = auto_adr && ramp <= 0 && opt.method == SolverMethod::automatic &&
-                               resolve_method(m, st, opt, ramp) == SolverMethod::chord
+                               resolve_method(m, st, opt, ramp) == SolverMethod::chord && st.chord &&
+                               st.chord->lu.size() > 0 && !factorization_too_dear(st.chord->lu, m, opt)
                            ? opt.chord_after
                            : 0;
   if (auto_adr && opt.method == SolverMethod::automatic) opt.method = SolverMethod::adr;

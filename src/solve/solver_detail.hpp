@@ -81,6 +81,11 @@ std::vector<int> band_order(const Model& m, const Stiffness& S);
 // The tangent-based solvers (solver_tangent.cpp); solve_equilibrium dispatches to them.
 SolveResult solve_newton(Model& m, const SolverConfig& opt, double lambda);
 SolveResult solve_chord(Model& m, SolverState& st, const SolverConfig& opt, double lambda);
+// auto's hand-over rule (cost_model.hpp, kHardAdrResolves): a factorisation of this band costs
+// at least what a hard step costs adr (or solver.hand_over_from_s, where that is set), so a
+// failing solve does not refactorise: chord hands over to adr at once, and a failing step's
+// adr does not hand over to chord (solver.cpp).
+bool factorization_too_dear(const BandLU& lu, const Model& m, const SolverConfig& opt);
 
 }  // namespace pdf::solver_detail
 

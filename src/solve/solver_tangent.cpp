@@ -270,13 +270,7 @@ class ChordSolve {
   // half a factorisation's worth of iterations towards the refactorisation rule
   // (count_failure), so a second one refactorises.
   void hand_over_early(bool automatic) {
-    if (!automatic || C_.lu.size() == 0) return;
-    const double n = C_.lu.size(), p = C_.lu.lower(), q = C_.lu.upper();
-    const double from = opt_.hand_over_from_s >= 0.0
-                            ? opt_.hand_over_from_s
-                            : kHardAdrResolves * adr_iterations(static_cast<double>(m_.points())) *
-                                  force_seconds(static_cast<double>(m_.bonds.size()));
-    if (factorization_seconds(n, p, q) >= from) max_fresh_ = 0;
+    if (automatic && C_.lu.size() > 0 && factorization_too_dear(C_.lu, m_, opt_)) max_fresh_ = 0;
   }
   // The iterations K0's age has cost: beyond the fewest any solve on it took; with the tip patch
   // beyond the mean of its first kFirstSolves solves (the patch takes the tip, so a solve's
@@ -574,6 +568,13 @@ class ChordSolve {
 
 SolveResult solve_chord(Model& m, SolverState& st, const SolverConfig& opt, double lambda) {
   return ChordSolve(m, st, opt, lambda).solve();
+}
+
+bool factorization_too_dear(const BandLU& lu, const Model& m, const SolverConfig& opt) {
+  const double from = opt.hand_over_from_s >= 0.0 ? opt.hand_over_from_s
+                                                  : kHardAdrResolves * adr_iterations(static_cast<double>(m.points())) *
+                                                        force_seconds(static_cast<double>(m.bonds.size()));
+  return factorization_seconds(lu.size(), lu.lower(), lu.upper()) >= from;
 }
 }  // namespace solver_detail
 
