@@ -111,6 +111,10 @@ if [ "$byte" = 1 ]; then printf '\002'; else printf '\001'; fi | dd of="$tmp/cba
 [ $? -eq 2 ] && grep -q "does not match its checksum" "$tmp/err" || fail "checkpoint with a changed byte accepted"
 "$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/none" $fres --quiet --resume 2>"$tmp/err"
 [ $? -eq 2 ] && grep -q "checkpoint" "$tmp/err" && [ ! -e "$tmp/none" ] || fail "resume without a checkpoint"
+# A resume with a changed scene key is refused, naming the key and both values.
+cp "$tmp/good.bin" "$tmp/cbad/checkpoint.bin"
+"$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/cbad" $fch --quiet --resume --set solver.tolerance=1e-5 2>"$tmp/err"
+[ $? -eq 2 ] && grep -q "solver.tolerance = 0.0001 there, 1e-05 here" "$tmp/err" || fail "resume with a changed key: $(cat "$tmp/err")"
 # Block loading resumes at its place in the history: blocks of 100 cycles at 1.8 and 1.7, killed
 # after step 7 (checkpoints every 3 steps; the first block ends within them), resumed: the same
 # crack_growth.csv and crack_path.csv as the uninterrupted run.

@@ -3,8 +3,13 @@
 #include "fatigue/run_files.hpp"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <cmath>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "pdfatigue/fatigue/separation.hpp"
 #include "io/checkpoint.hpp"
@@ -21,6 +26,32 @@ std::string scene_identity(const Config& c) {
   j.erase("output");
   for (const char* k : {"target_crack_extension", "max_cycles", "max_steps", "stop", "rate_spread"}) j["fatigue"].erase(k);
   return json_text(j, -1);
+}
+
+// Why a checkpoint's scene is not this one, in words: the keys whose values differ, and the keys
+// only one of them has (a checkpoint of a pdfatigue version with other keys).
+std::string scene_difference(const std::string& theirs, const Config& c) {
+  const nlohmann::json a = nlohmann::json::parse(theirs, nullptr, false), b = nlohmann::json::parse(scene_identity(c));
+  if (!a.is_object()) return "it was written for a different scene";
+  std::vector<std::string> differ, only_there, only_here;
+  for (const auto& [sec, keys] : b.items())
+    for (const auto& [k, v] : keys.items()) {
+      const std::string name = sec + "." + k;
+      if (!a.contains(sec) || !a[sec].contains(k)) only_here.push_back(name);
+      else if (a[sec][k] != v) differ.push_back(fmt::format("{} = {} there, {} here", name, a[sec][k].dump(), v.dump()));
+    }
+  for (const auto& [sec, keys] : a.items())
+    for (const auto& [k, v] : keys.items())
+      if (!b.contains(sec) || !b[sec].contains(k)) only_there.push_back(sec + "." + k);
+  std::string why;
+  if (!only_here.empty() || !only_there.empty())
+    why = fmt::format("it was written by a pdfatigue version with other scene keys (only here: {}; only there: {}); "
+                      "resume it with that version or start the run again",
+                      only_here.empty() ? "none" : fmt::format("{}", fmt::join(only_here, ", ")),
+                      only_there.empty() ? "none" : fmt::format("{}", fmt::join(only_there, ", ")));
+  if (!differ.empty())
+    why += fmt::format("{}it was written for a different scene ({})", why.empty() ? "" : "; ", fmt::join(differ, "; "));
+  return why.empty() ? "it was written for a different scene" : why;
 }
 
 void save_record(bytes::Writer& w, const FatigueRecord& x) {
@@ -136,9 +167,10 @@ std::vector<CheckpointSection> run_sections(const RunParts& s, double& wall_offs
        },
        [&m](const char*& p, const char* end) {
          bytes::Reader r{p, end};
-         if (r.str() != scene_identity(m.cfg))
-           throw std::runtime_error("it was written for a different scene (only fatigue.target_crack_extension, "
-                                    "max_cycles, max_steps, stop, rate_spread and [output] may change on resume)");
+         if (const std::string theirs = r.str(); theirs != scene_identity(m.cfg))
+           throw std::runtime_error(scene_difference(theirs, m.cfg) +
+                                    " (only fatigue.target_crack_extension, max_cycles, max_steps, stop, rate_spread "
+                                    "and [output] may change on resume)");
          if (r.pod<std::uint64_t>() != m.points() || r.pod<std::uint64_t>() != m.bonds.size())
            throw std::runtime_error("it does not match the model's size");
        }},
