@@ -150,7 +150,8 @@ std::vector<KeySpec> schema(Config& c) {
            "fatigue: in a failing step's re-solves (continuation cuts, re-solves after a tear), which "
            "run adr from the last equilibrium where auto plans chord, chord takes over with a fresh "
            "factorisation once adr has taken this many iterations (if chord fails, adr goes on from "
-           "there); 0: adr to the end"),
+           "there), where a factorisation costs less than a hard step by adr (below 450 x 90 on the "
+           "paper's sheet); 0: adr to the end"),
       num("solver", "continuation_min_cut", &s.continuation_min_cut, 1e-6, 1, false, "-",
           "fatigue: a failing cut is halved while it stays at or above this fraction of the first "
           "cut (1/64: six halvings); then the continuation has found no equilibrium, and the bond "
