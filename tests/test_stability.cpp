@@ -278,7 +278,7 @@ TEST_CASE("stability: a failing step's adr solve hands over to chord after solve
   CHECK(adr.method == pdf::SolverMethod::adr);
   CHECK(adr.factorizations == 0);
   CHECK(handed.method == pdf::SolverMethod::chord);
-  CHECK(handed.factorizations >= 1);
+  CHECK(handed.factorizations == 1);  // one fresh factorisation and no more
   CHECK(handed.iterations > 40);
   CHECK(handed.iterations < adr.iterations);
   CHECK(handed.energy == doctest::Approx(adr.energy).epsilon(1e-5));

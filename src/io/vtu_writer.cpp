@@ -120,13 +120,14 @@ bool is_temp_name(const std::string& n) {
 }
 // The per-load folders of the calibration commands, which the runs of a calibration write into.
 bool is_run_folder(const std::string& n) { return n.rfind("lambda_", 0) == 0 || n == "threshold"; }
-// The temp files in `dir` and in its run folders (a calibration killed in one of its runs).
+// The temp files in `dir` and in its run folders (a calibration killed in one of its runs); a
+// run folder with a lock of its own is another run's --out, which may be writing it now.
 void remove_stale_temps(const fs::path& dir) {
   std::error_code ec;
   for (const auto& e : fs::directory_iterator(dir, ec)) {
     const std::string n = e.path().filename().string();
     if (e.is_regular_file(ec) && is_temp_name(n)) fs::remove(e.path(), ec);
-    if (e.is_directory(ec) && !e.is_symlink(ec) && is_run_folder(n))
+    if (e.is_directory(ec) && !e.is_symlink(ec) && is_run_folder(n) && !fs::exists(e.path() / ".pdfatigue.lock", ec))
       for (const auto& f : fs::directory_iterator(e.path(), ec))
         if (f.is_regular_file(ec) && is_temp_name(f.path().filename().string())) fs::remove(f.path(), ec);
   }

@@ -147,10 +147,10 @@ std::vector<KeySpec> schema(Config& c) {
            "the last equilibrium (each cut solved, a failing cut halved); the end state is the same, "
            "only the path differs; 0: off"),
       inum("solver", "chord_after", &s.chord_after, 0, 100000000,
-           "fatigue: in a failing step's re-solves (continuation cuts, re-solves after a tear), which "
-           "run adr from the last equilibrium where auto plans chord, chord takes over with a fresh "
-           "factorisation once adr has taken this many iterations (if chord fails, adr goes on from "
-           "there), where a factorisation costs less than a hard step by adr (below 450 x 90 on the "
+           "fatigue and ramp: in a failing step's re-solves (continuation cuts, re-solves after a tear), "
+           "which run adr from the last equilibrium where auto plans chord, chord takes over with a "
+           "fresh factorisation once adr has taken this many iterations (if chord fails, adr starts "
+           "again from there), where a factorisation costs less than a hard step by adr (below 450 x 90 on the "
            "paper's sheet); 0: adr to the end"),
       num("solver", "continuation_min_cut", &s.continuation_min_cut, 1e-6, 1, false, "-",
           "fatigue: a failing cut is halved while it stays at or above this fraction of the first "

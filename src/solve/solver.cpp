@@ -142,7 +142,9 @@ SolveResult relax(Model& m, const SolverConfig& opt, SolverMethod kind, double l
 // equilibrium gets past the large first moves that chord fails on, but crawls where the
 // ligament left is soft (a factor of two in ~200 iterations); after `hand_off` iterations
 // (solver.chord_after) chord takes over there with a fresh factorisation, and if chord fails,
-// adr goes on from where it handed over (docs/decisions.md, "Hard steps: chord after adr").
+// adr starts again from the state it handed over (at rest, with its guard's counts anew; a failed
+// chord attempt's factorisation and iterations are not counted in the result;
+// docs/hard_steps.md, "Hard steps: chord after adr").
 SolveResult adr_then_chord(Model& m, SolverState& st, const SolverConfig& opt, double lambda, int hand_off) {
   bool handed = false;
   SolveResult a = relax(m, opt, SolverMethod::adr, lambda, 0, hand_off, &handed);
@@ -184,10 +186,15 @@ SolveResult solve_with_recovery(Model& m, SolverState& st, const std::vector<Vec
                                 int& restarts, int max_restarts, bool auto_adr, bool tear_repeated) {
   SolverConfig opt = st.options();
   // adr hands over to chord where auto plans chord and a fresh factorisation is cheap (not
-  // where auto's own hand-over keeps failing chord solves from refactorising: 450 x 90 and up).
-  const int hand_off = auto_adr && ramp <= 0 && opt.method == SolverMethod::automatic &&
-                               resolve_method(m, st, opt, ramp) == SolverMethod::chord && st.chord &&
-                               st.chord->lu.size() > 0 && !factorization_too_dear(st.chord->lu, m, opt)
+  // where auto's own hand-over keeps failing chord solves from refactorising: 450 x 90 and up),
+  // judged by the model's band, not by a factor in `st` (which a resume may not have yet).
+  auto cheap_factor = [&] {
+    const BandShape b = chord_band(m);
+    const double n = static_cast<double>(b.n), w = static_cast<double>(b.band);
+    return !factorization_too_dear(n, w, w, m, opt);
+  };
+  const int hand_off = auto_adr && ramp <= 0 && opt.chord_after > 0 && opt.method == SolverMethod::automatic &&
+                               resolve_method(m, st, opt, ramp) == SolverMethod::chord && cheap_factor()
                            ? opt.chord_after
                            : 0;
   if (auto_adr && opt.method == SolverMethod::automatic) opt.method = SolverMethod::adr;

@@ -35,7 +35,7 @@ std::string no_state_message(const Model& m, std::uint32_t b, int it, const char
 // A stall is also found early where it shows as a neutral oscillation: the residual repeating
 // with period two (within 0.01 %) for kNeutralIterations iterations in a row while more than
 // twice its best. Such a relaxation does not come back (a point at the stability limit flapping,
-// or frozen with the damping at its cap; the traces are in docs/decisions.md, "Hard steps"); the
+// or frozen with the damping at its cap; the traces are in docs/hard_steps.md); the
 // restart with twice the density that a stall leads to is then taken at once.
 constexpr int kNeutralIterations = 200;
 // In the solves of a step that is failing (solve_with_recovery's `auto_adr`: the continuation's
@@ -43,7 +43,7 @@ constexpr int kNeutralIterations = 200;
 // has not gained 1 % in this many iterations has stalled, whatever solver.stall_iterations (when
 // larger) says: there a stall is a point pinned by a nearly inverted bond's stiffness (a
 // fictitious density 1e4 x the sheet's) with the residual flat for thousands of iterations, and
-// what follows it (a tear) is the same after 1,000 as after 5,000 (docs/decisions.md, "Hard
+// what follows it (a tear) is the same after 1,000 as after 5,000 (docs/hard_steps.md, "Hard
 // steps: the failing step's stall").
 constexpr int kFailingStepStall = 1000;
 struct RelaxationGuard {
@@ -85,7 +85,7 @@ SolveResult solve_chord(Model& m, SolverState& st, const SolverConfig& opt, doub
 // at least what a hard step costs adr (or solver.hand_over_from_s, where that is set), so a
 // failing solve does not refactorise: chord hands over to adr at once, and a failing step's
 // adr does not hand over to chord (solver.cpp).
-bool factorization_too_dear(const BandLU& lu, const Model& m, const SolverConfig& opt);
+bool factorization_too_dear(double n, double p, double q, const Model& m, const SolverConfig& opt);
 
 }  // namespace pdf::solver_detail
 

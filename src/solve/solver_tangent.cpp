@@ -270,7 +270,8 @@ class ChordSolve {
   // half a factorisation's worth of iterations towards the refactorisation rule
   // (count_failure), so a second one refactorises.
   void hand_over_early(bool automatic) {
-    if (automatic && C_.lu.size() > 0 && factorization_too_dear(C_.lu, m_, opt_)) max_fresh_ = 0;
+    if (automatic && C_.lu.size() > 0 && factorization_too_dear(C_.lu.size(), C_.lu.lower(), C_.lu.upper(), m_, opt_))
+      max_fresh_ = 0;
   }
   // The iterations K0's age has cost: beyond the fewest any solve on it took; with the tip patch
   // beyond the mean of its first kFirstSolves solves (the patch takes the tip, so a solve's
@@ -570,11 +571,11 @@ SolveResult solve_chord(Model& m, SolverState& st, const SolverConfig& opt, doub
   return ChordSolve(m, st, opt, lambda).solve();
 }
 
-bool factorization_too_dear(const BandLU& lu, const Model& m, const SolverConfig& opt) {
+bool factorization_too_dear(double n, double p, double q, const Model& m, const SolverConfig& opt) {
   const double from = opt.hand_over_from_s >= 0.0 ? opt.hand_over_from_s
                                                   : kHardAdrResolves * adr_iterations(static_cast<double>(m.points())) *
                                                         force_seconds(static_cast<double>(m.bonds.size()));
-  return factorization_seconds(lu.size(), lu.lower(), lu.upper()) >= from;
+  return factorization_seconds(n, p, q) >= from;
 }
 }  // namespace solver_detail
 

@@ -19,7 +19,7 @@
 // bridge, two tree links of one label, or a tree link and the non-tree link of its label, are a
 // cut of two (cycle-space sampling, Pritchard and Thurimella 2011; a false cut needs a 64-bit
 // collision). O(links): the tree labels in a hash table, the few shared ones sorted (cost:
-// docs/decisions.md, "Hinges").
+// docs/hard_steps.md, "Hinges").
 // Fragments: cut-free points leave the solve (PointKind::fragment: held where they are, like a
 // grip, but carrying no load and reported as such in the VTU point_kind), and every intact bond
 // between a fragment and a point still in the solve breaks, so a fragment neither moves, drifts
@@ -80,7 +80,7 @@ std::vector<std::uint32_t> make_fragments(Model& m, const std::vector<std::uint3
 // The start of the relaxation that shows a separated sheet's pieces apart: m.u with every free
 // point of a piece that hangs from one grip moved rigidly with that grip's innermost row, the
 // state the piece relaxes towards (nothing but its grip loads it). From the last equilibrium
-// instead, the retraction is one large nonlinear step (docs/decisions.md, "The separated pieces
+// instead, the retraction is one large nonlinear step (docs/hard_steps.md, "The separated pieces
 // start from their grips").
 std::vector<Vec2> pieces_with_grips(const Model& m);
 
