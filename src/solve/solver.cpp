@@ -143,7 +143,7 @@ SolveResult relax(Model& m, const SolverConfig& opt, SolverMethod kind, double l
 // ligament left is soft (a factor of two in ~200 iterations); after `hand_off` iterations
 // (solver.chord_after) chord takes over there with a fresh factorisation, and if chord fails,
 // adr starts again from the state it handed over (at rest, with its guard's counts anew; a failed
-// chord attempt's factorisation and iterations are not counted in the result;
+// chord attempt's factorisation is counted in the result, not its iterations;
 // docs/hard_steps.md, "Hard steps: chord after adr").
 SolveResult adr_then_chord(Model& m, SolverState& st, const SolverConfig& opt, double lambda, int hand_off) {
   bool handed = false;
@@ -154,6 +154,7 @@ SolveResult adr_then_chord(Model& m, SolverState& st, const SolverConfig& opt, d
   }
   const bool trace = std::getenv("PDF_TRACE") != nullptr;
   const std::vector<Vec2> u_handed = m.u;
+  const std::uint64_t made = st.chord ? st.chord->made : 0;
   SolveResult r;
   try {
     // One fresh factorisation at adr's state (K0 of the state before the tear would only lag),
@@ -172,6 +173,7 @@ SolveResult adr_then_chord(Model& m, SolverState& st, const SolverConfig& opt, d
     for (auto& v : m.v) v.setZero();
     r = relax(m, opt, SolverMethod::adr, lambda, 0);
     r.method = SolverMethod::adr;
+    r.factorizations += static_cast<int>(st.chord ? st.chord->made - made : 0);  // chord's, which failed
   }
   r.iterations += a.iterations;
   r.kernel_s += a.kernel_s;

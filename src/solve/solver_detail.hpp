@@ -122,6 +122,7 @@ struct ChordFactor {
   // The intact flags after the last solve on it (at the factorisation, or the model's on a
   // resume, which is that state): the tip patch's seeds are the bonds broken since.
   std::vector<std::uint8_t> last_intact;
+  std::uint64_t made = 0;  // factorisations made on it (a failed solve's cost: solver.cpp)
 };
 
 namespace solver_detail {

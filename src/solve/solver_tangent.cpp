@@ -166,6 +166,7 @@ std::vector<int> solver_detail::band_order(const Model& m, const Stiffness& S) {
 }
 
 void solver_detail::factorize_chord(ChordFactor& C, const Model& m, int it, bool trace) {
+  ++C.made;
   C.stale = true;
   C.carryable = false;
   std::uint32_t bad = 0;
