@@ -171,7 +171,9 @@ SolveResult adr_then_chord(Model& m, SolverState& st, const SolverConfig& opt, d
     if (trace) fmt::print(stderr, "  adr handed over to chord at iteration {}: {}\n", a.iterations, e.what());
     m.u = u_handed;
     for (auto& v : m.v) v.setZero();
-    r = relax(m, opt, SolverMethod::adr, lambda, 0);
+    SolverConfig rest = opt;  // solver.max_iterations is the solve's, not each relaxation's
+    rest.max_iterations = std::max(1, opt.max_iterations - a.iterations);
+    r = relax(m, rest, SolverMethod::adr, lambda, 0);
     r.method = SolverMethod::adr;
     r.factorizations += static_cast<int>(st.chord ? st.chord->made - made : 0);  // chord's, which failed
   }
