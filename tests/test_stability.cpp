@@ -293,6 +293,38 @@ TEST_CASE("stability: a failing step's adr solve hands over to chord after solve
   CHECK(dear.iterations == adr.iterations);
 }
 
+TEST_CASE("stability: a hand-over whose chord fails leaves the solve to adr, which starts again from there") {
+  // A tolerance below round-off: chord, handed the state after 40 adr iterations, cannot reach
+  // it and gives up on its one fresh factorisation; adr starts again from the handed-over state
+  // and stalls (a failing step's 1,000 iterations), so the error is adr's.
+  pdf::Config c = small_notched_sheet();
+  c.solver.method = pdf::SolverMethod::automatic;
+  c.solver.chord_after = 40;
+  pdf::Model m = pdf::build_model(c);
+  pdf::SolverState st(c.solver);
+  pdf::apply_grips(m, 1.3, true);
+  REQUIRE(pdf::solve_equilibrium(m, st, c.solver, 1.3).method == pdf::SolverMethod::chord);
+  REQUIRE(st.chord);
+  const std::uint64_t made = st.chord->made;
+  pdf::SolverConfig tight = c.solver;
+  tight.tolerance = 1e-30;
+  pdf::SolverState failing(tight);
+  failing.chord = st.chord;
+  pdf::apply_grips(m, c.loading.lambda_bulk, true);
+  int restarts = 0;
+  std::string what;
+  try {
+    pdf::solve_with_recovery(m, failing, m.u, c.loading.lambda_bulk, 0, restarts, 0, true);
+  } catch (const pdf::SolverError& e) {
+    what = e.what();
+  }
+  MESSAGE(what);
+  CHECK(st.chord->made == made + 1);  // the hand-over's fresh factorisation, and no more
+  CHECK(what.find("stalled") != std::string::npos);  // adr's rule, not chord's "did not converge"
+  CHECK(what.find("chord") == std::string::npos);
+  CHECK(finite_state(m));
+}
+
 TEST_CASE("stability: a relaxation repeating every two iterations far above its best stalls at once") {
   // RelaxationGuard on residual sequences: a neutral period-two oscillation at 48 x the best
   // residual (inclined_notch_45's last ligament) is a stall after kNeutralIterations, not after
