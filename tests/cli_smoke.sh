@@ -148,4 +148,13 @@ mkdir -p "$tmp/full/lambda_1.5500" "$tmp/full/threshold" "$tmp/full/lambda_mine"
 "$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/full" $fres --quiet --set fatigue.max_steps=2 || fail "rerun after a killed calibration"
 [ ! -e "$tmp/full/lambda_1.5500" ] && [ ! -e "$tmp/full/threshold" ] && [ -s "$tmp/full/lambda_mine/notes.txt" ] \
   || fail "a killed calibration's folders (with its temp files) left behind, or a user's removed"
+# A per-load folder holding a symlink (a user's) stays; a scene that is one of the folder's outputs
+# (calibrate-fatigue's calibrated.toml, run with the same --out) is refused, exit 2, nothing removed.
+mkdir -p "$tmp/full/threshold" && ln -s "$tmp/full/lambda_mine/notes.txt" "$tmp/full/threshold/summary.json"
+cp "$src/input/fatigue_paper.toml" "$tmp/full/calibrated.toml"
+"$exe" run "$tmp/full/calibrated.toml" --out "$tmp/full" $fres --quiet 2>"$tmp/err"
+[ $? -eq 2 ] && grep -q "calibrated.toml: the scene is one of the outputs" "$tmp/err" && [ -s "$tmp/full/calibrated.toml" ] \
+  && [ -s "$tmp/full/crack_growth.csv" ] || fail "a run into the folder its scene is an output of"
+"$exe" run "$src/input/fatigue_paper.toml" --out "$tmp/full" $fres --quiet --set fatigue.max_steps=2 || fail "rerun with a symlink"
+[ -L "$tmp/full/threshold/summary.json" ] && [ ! -e "$tmp/full/calibrated.toml" ] || fail "a folder with a user's symlink removed"
 echo "cli smoke: ok"

@@ -18,7 +18,7 @@ nlohmann::json bench(const BenchOptions& opt) {
   refresh_shapes(m);
   const double build_s = omp_get_wtime() - tb;
   check_carries_load(m);
-  prepare_output_dir(opt.out);
+  prepare_output_dir(opt.out, false, cfg.source);
   const double td = omp_get_wtime();
   const std::vector<double> rho = fictitious_density(m, cfg.solver.density_safety);
   const double density_s = omp_get_wtime() - td;

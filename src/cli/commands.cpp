@@ -188,7 +188,7 @@ nlohmann::json calibrate(const SceneCommand& opt) {
   const Config cfg = load_calibration_scene(opt, "calibrate", true);
   if (cfg.geometry.notch_length <= 0.0)
     throw InputError(fmt::format("{}: the crack-tip study needs a notch; geometry.notch_length = 0", cfg.source));
-  prepare_output_dir(opt.out);
+  prepare_output_dir(opt.out, false, cfg.source);
   std::function<void(double, const TipRecord&)> progress;
   if (!opt.quiet) progress = print_tip_progress;
   const Table1Result t = table1_study(cfg, progress);
@@ -235,7 +235,7 @@ nlohmann::json calibrate_A(const SceneCommand& opt) {
     throw InputError(fmt::format("{}: calibrate-A needs a fatigue scene (fatigue.enabled = true)", cfg.source));
   if (cfg.geometry.notch_length <= 0.0)
     throw InputError(fmt::format("{}: calibrate-A needs a notch; geometry.notch_length = 0", cfg.source));
-  prepare_output_dir(opt.out);
+  prepare_output_dir(opt.out, false, cfg.source);
   Model m = build_model(cfg);
   const FatigueRun run = run_fatigue(m, {opt.out});
   const RateCalibration c = calibrate_A(cfg, run);
@@ -427,7 +427,7 @@ nlohmann::json calibrate_fatigue(const SceneCommand& opt) {
   const Config cfg = load_calibration_scene(opt, "calibrate-fatigue", false);
   check_fit_input(cfg);
   check_threshold_start(cfg);
-  prepare_output_dir(opt.out);
+  prepare_output_dir(opt.out, false, cfg.source);
   return fit_command(cfg, opt, "calibrate-fatigue", t0, nlohmann::json::object());
 }
 
@@ -435,7 +435,7 @@ nlohmann::json calibrate_all(const SceneCommand& opt) {
   const auto t0 = Clock::now();
   Config cfg = load_calibration_scene(opt, "calibrate-all", true);
   check_fit_input(cfg);
-  prepare_output_dir(opt.out);
+  prepare_output_dir(opt.out, false, cfg.source);
   const double lam_th = threshold_load(cfg);
   std::function<void(const TipRecord&)> progress;
   if (!opt.quiet) progress = [lam_th](const TipRecord& r) { print_tip_progress(lam_th, r); };
@@ -468,7 +468,7 @@ nlohmann::json ramp(const RampCommand& opt) {
   cfg.fatigue.enabled = fatigue;
   Model m = build_model(cfg);
   check_carries_load(m);
-  prepare_output_dir(opt.out);
+  prepare_output_dir(opt.out, false, cfg.source);
   RampOptions ro;
   ro.from = opt.from;
   ro.to = opt.to;

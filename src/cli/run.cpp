@@ -143,7 +143,7 @@ nlohmann::json run_scene(const RunOptions& opt) {
   const nlohmann::json eps_c = cfg.fatigue.enabled ? fill_eps_c(cfg, opt.quiet) : nullptr;
   Model m = build_model(cfg);
   check_carries_load(m);
-  prepare_output_dir(opt.out, opt.resume);
+  prepare_output_dir(opt.out, opt.resume, cfg.source);
   if (cfg.fatigue.enabled) return run_fatigue_scene(m, opt, t0, eps_c);
   int restarts = 0;
   const SolveResult s = solve_initial(m, &restarts);

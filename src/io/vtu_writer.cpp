@@ -139,15 +139,18 @@ void remove_outputs(const fs::path& dir) {
     if (e.is_regular_file(ec) && is_output_name(n)) {
       fs::remove(e.path(), ec);
     } else if (e.is_directory(ec) && !e.is_symlink(ec) && is_run_folder(n)) {
+      // Ours: only our files (no symlink, folder or other file; empty once a killed run's temps
+      // are swept).
       bool ours = true;
-      for (const auto& f : fs::directory_iterator(e.path(), ec)) ours = ours && f.is_regular_file(ec) && is_output_name(f.path().filename().string());
+      for (const auto& f : fs::directory_iterator(e.path(), ec))
+        ours = ours && f.symlink_status(ec).type() == fs::file_type::regular && is_output_name(f.path().filename().string());
       if (ours) fs::remove_all(e.path(), ec);
     }
   }
 }
 }  // namespace
 
-void prepare_output_dir(const fs::path& dir, bool keep_outputs) {
+void prepare_output_dir(const fs::path& dir, bool keep_outputs, const fs::path& scene) {
   std::error_code ec;
   fs::create_directories(dir, ec);
   const fs::path probe = dir / ".pdfatigue-write-test";
@@ -171,7 +174,18 @@ void prepare_output_dir(const fs::path& dir, bool keep_outputs) {
   }
   held.insert(canon);  // fd stays open: the lock lasts as long as the process
   remove_stale_temps(dir);  // no other run writes here now: a temp file is a killed run's
-  if (!keep_outputs) remove_outputs(dir);
+  if (keep_outputs) return;
+  // A scene under an output's name in the folder (a calibration's calibrated.toml, run from
+  // where it was written) would be removed with the earlier run's outputs, before it is read again.
+  if (!scene.empty() && is_output_name(scene.filename().string())) {
+    const fs::path parent = scene.has_parent_path() ? scene.parent_path() : fs::path(".");
+    if (fs::equivalent(parent, dir, ec) ||
+        (is_run_folder(parent.filename().string()) && fs::equivalent(parent.has_parent_path() ? parent.parent_path() : fs::path("."), dir, ec)))
+      throw InputError(fmt::format("{}: the scene is one of the outputs of an earlier run in --out {}, which a new run "
+                                   "there removes first; copy the scene elsewhere or choose another --out",
+                                   scene.string(), dir.string()));
+  }
+  remove_outputs(dir);
 }
 
 namespace {

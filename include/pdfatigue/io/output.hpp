@@ -79,8 +79,11 @@ void write_file_atomic(const std::filesystem::path& file, const std::function<vo
 // if another process is writing it (DIR/.pdfatigue.lock, held until this process ends). Unless
 // keep_outputs (a --resume), removes what an earlier run wrote there (pdfatigue's own file names
 // only), so a folder never mixes two runs. Either way it removes the temp files a killed run left
-// (".NAME.PID.tmp" of those names).
-void prepare_output_dir(const std::filesystem::path& dir, bool keep_outputs = false);
+// (".NAME.PID.tmp" of those names). A `scene` that is itself one of the outputs a new run would
+// remove there (calibrate-fatigue's DIR/calibrated.toml run with --out DIR) is refused
+// (InputError) before anything is removed.
+void prepare_output_dir(const std::filesystem::path& dir, bool keep_outputs = false,
+                        const std::filesystem::path& scene = {});
 
 // Writes DIR/summary.json = {version, scene (every key, resolved), scene_file, results}, atomically.
 void write_summary(const std::filesystem::path& dir, const Config& cfg, const nlohmann::json& results);
