@@ -32,7 +32,7 @@ std::string scene_identity(const Config& c) {
 // only one of them has (a checkpoint of a pdfatigue version with other keys).
 std::string scene_difference(const std::string& theirs, const Config& c) {
   const nlohmann::json a = nlohmann::json::parse(theirs, nullptr, false), b = nlohmann::json::parse(scene_identity(c));
-  if (!a.is_object()) return "it was written for a different scene";
+  if (!a.is_object()) return "it was written for a different scene (its scene record is not readable)";
   std::vector<std::string> differ, only_there, only_here;
   for (const auto& [sec, keys] : b.items())
     for (const auto& [k, v] : keys.items()) {
@@ -49,9 +49,11 @@ std::string scene_difference(const std::string& theirs, const Config& c) {
                       "resume it with that version or start the run again",
                       only_here.empty() ? "none" : fmt::format("{}", fmt::join(only_here, ", ")),
                       only_there.empty() ? "none" : fmt::format("{}", fmt::join(only_there, ", ")));
-  if (!differ.empty())
-    why += fmt::format("{}it was written for a different scene ({})", why.empty() ? "" : "; ", fmt::join(differ, "; "));
-  return why.empty() ? "it was written for a different scene" : why;
+  if (!differ.empty() || why.empty())
+    why += fmt::format("{}it was written for a different scene{} (only fatigue.target_crack_extension, max_cycles, "
+                       "max_steps, stop, rate_spread and [output] may change on resume)",
+                       why.empty() ? "" : "; ", differ.empty() ? "" : fmt::format(" ({})", fmt::join(differ, "; ")));
+  return why;
 }
 
 void save_record(bytes::Writer& w, const FatigueRecord& x) {
@@ -168,9 +170,7 @@ std::vector<CheckpointSection> run_sections(const RunParts& s, double& wall_offs
        [&m](const char*& p, const char* end) {
          bytes::Reader r{p, end};
          if (const std::string theirs = r.str(); theirs != scene_identity(m.cfg))
-           throw std::runtime_error(scene_difference(theirs, m.cfg) +
-                                    " (only fatigue.target_crack_extension, max_cycles, max_steps, stop, rate_spread "
-                                    "and [output] may change on resume)");
+           throw std::runtime_error(scene_difference(theirs, m.cfg));
          if (r.pod<std::uint64_t>() != m.points() || r.pod<std::uint64_t>() != m.bonds.size())
            throw std::runtime_error("it does not match the model's size");
        }},

@@ -176,7 +176,7 @@ void prepare_output_dir(const fs::path& dir, bool keep_outputs, const fs::path& 
   remove_stale_temps(dir);  // no other run writes here now: a temp file is a killed run's
   if (keep_outputs) return;
   // A scene under an output's name in the folder (a calibration's calibrated.toml, run from
-  // where it was written) would be removed with the earlier run's outputs, before it is read again.
+  // where it was written) would be deleted with the earlier run's outputs.
   if (!scene.empty() && is_output_name(scene.filename().string())) {
     const fs::path parent = scene.has_parent_path() ? scene.parent_path() : fs::path(".");
     if (fs::equivalent(parent, dir, ec) ||
