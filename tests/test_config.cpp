@@ -53,6 +53,9 @@ TEST_CASE("bad input gets one message naming file, key, value and accepted range
   e = error_of("[geometry]\nnx = 2.5\n");
   CHECK(has(e, "geometry.nx"));
   CHECK(has(e, "not an integer"));
+  CHECK(pdf::load_scene_from_string("[fatigue]\nmax_steps = 1e5\n", "s.toml").fatigue.max_steps == 100000);
+  CHECK(has(error_of("[fatigue]\nmax_steps = 1e9\n"), "out of range"));  // a whole float is an integer
+  CHECK(has(error_of("[fatigue]\nmax_steps = inf\n"), "not an integer"));
   e = error_of("[peridynamics]\nweight = \"cubic\"\n");
   CHECK(has(e, "\"inverse_distance\""));
   e = error_of("[geometry]\nnx = \n");

@@ -117,9 +117,12 @@ void assign(const KeySpec& k, const toml::node& v, const std::string& where) {
     if (!std::isfinite(x) || x < k.lo || x > k.hi || (k.lo_open && x == k.lo)) fail("is out of range");
     **pd = x;
   } else if (auto* pi = std::get_if<int*>(&k.target)) {
-    if (!v.is_integer()) fail("is not an integer");
-    const auto x = *v.value<int64_t>();
-    if (static_cast<double>(x) < k.lo || static_cast<double>(x) > k.hi) fail("is out of range");
+    // An integer, or a float with an integer's value (1e5 for 100000, as the ranges are printed).
+    const bool whole = v.is_floating_point() && std::isfinite(*v.value<double>()) &&
+                       std::floor(*v.value<double>()) == *v.value<double>();
+    if (!v.is_integer() && !whole) fail("is not an integer");
+    const double x = v.is_integer() ? static_cast<double>(*v.value<int64_t>()) : *v.value<double>();
+    if (x < k.lo || x > k.hi) fail("is out of range");
     **pi = static_cast<int>(x);
   } else if (auto* pb = std::get_if<bool*>(&k.target)) {
     if (!v.is_boolean()) fail("is not a boolean");
