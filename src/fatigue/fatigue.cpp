@@ -52,6 +52,7 @@ class FatigueLoop {
       if (out_.resume) {
         resumed();
         refuse_finished();
+        files_.restore_files();
       }
       int last_snapshot = run_.records.back().step;
       if (run_.stop == StopReason::none) run_.stop = finished(run_.records.back());

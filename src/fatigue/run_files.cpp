@@ -254,6 +254,9 @@ void RunFiles::resume(const RunParts& s) {
   wall_offset_ = s.run.records.back().wall_s;
   csv_ = csv_header();
   for (const auto& r : s.run.records) csv_ += csv_row(r);
+}
+
+void RunFiles::restore_files() {
   if (files_) {
     write_file_atomic(dir_ / "crack_growth.csv", csv_);
     write_file_atomic(dir_ / "crack_path.csv", path_csv_);

@@ -35,10 +35,14 @@ class RunFiles {
   void snapshot(const FatigueRecord& r, const Model& m, const FatigueState& st, double lambda);
   // checkpoint.bin of the whole state.
   void checkpoint(const RunParts& s);
-  // Restores every part from checkpoint.bin and rewrites both CSVs and the PVD from it
-  // (snapshots written after the checkpoint are dropped from the PVD; they are redone).
-  // Throws InputError naming the file if it is missing or does not fit.
+  // Restores every part from checkpoint.bin (the CSVs' and the PVD's contents too: snapshots
+  // written after the checkpoint are dropped from the PVD; they are redone); restore_files writes
+  // them. Throws InputError naming the file if it is missing or does not fit.
   void resume(const RunParts& s);
+  // After a resume that goes on: crack_growth.csv, crack_path.csv and the .pvd rewritten to the
+  // checkpoint's records (a run killed after its checkpoint wrote rows beyond it). A refused
+  // resume does not call it: the folder stays as it is.
+  void restore_files();
   // The refusal of a --resume whose checkpoint's run, at record r, is stopped by `again`: what
   // stops it and which key would let it go on.
   static std::string finished_message(const std::filesystem::path& dir, const FatigueRecord& r, StopReason again,
