@@ -158,8 +158,8 @@ SolveResult adr_then_chord(Model& m, SolverState& st, const SolverConfig& opt, d
   SolveResult r;
   try {
     // One fresh factorisation at adr's state (K0 of the state before the tear would only lag),
-    // and no more: where chord does not converge on it, adr, which was converging, goes on
-    // (auto's early hand-over, solver_tangent.cpp, with no cost threshold).
+    // and no more: where chord does not converge on it, adr, which was converging, takes the
+    // solve back (auto's early hand-over, solver_tangent.cpp, with no cost threshold).
     SolverConfig chord = opt;
     chord.method = SolverMethod::automatic;
     chord.hand_over_from_s = 0.0;
