@@ -118,10 +118,8 @@ void assign(const KeySpec& k, const toml::node& v, const std::string& where) {
     **pd = x;
   } else if (auto* pi = std::get_if<int*>(&k.target)) {
     // An integer, or a float with an integer's value (1e5 for 100000, as the ranges are printed).
-    const bool whole = v.is_floating_point() && std::isfinite(*v.value<double>()) &&
-                       std::floor(*v.value<double>()) == *v.value<double>();
-    if (!v.is_integer() && !whole) fail("is not an integer");
-    const double x = v.is_integer() ? static_cast<double>(*v.value<int64_t>()) : *v.value<double>();
+    const double x = v.is_number() ? as_double(v) : NAN;
+    if (!std::isfinite(x) || std::floor(x) != x) fail("is not an integer");
     if (x < k.lo || x > k.hi) fail("is out of range");
     **pi = static_cast<int>(x);
   } else if (auto* pb = std::get_if<bool*>(&k.target)) {
